@@ -117,14 +117,14 @@ def test_whatif_replay_into_another_tuning(recorded, tmp_path):
                 for m in src.messages(['/heating/power'])]
     src.close()
     assert len(temps) == STEPS
-    # one answer per replayed sample; anything else the controller published is its
-    # stale-data notice (a safe mode, stamped with the clock) - never a 'run' answer
+    # one answer per replayed sample and nothing else: the player presents each sample
+    # at its own stamp (pace_by header_stamp), so the controller never sees stale data
+    # (a stale-data notice would be an extra HeatingPower stamped with the clock)
     stamps = [t.header.stamp for t in temps]
-    answers = [p for p in powers if p.header.stamp in stamps]
-    extra = [p for p in powers if p.header.stamp not in stamps]
-    assert [p.header.stamp for p in answers] == stamps
-    assert all(p.mode != 'run' for p in extra), extra
-    powers = answers
+    extra = [(p.header.stamp, p.mode) for p in powers if p.header.stamp not in stamps]
+    assert extra == [], extra
+    assert [p.header.stamp for p in powers] == stamps
+    assert {p.mode for p in powers} == {'run'}
     # the same computation in-process: fast tuning on the recorded measurements
     ctl, cmd = build('ladrc', 'fast', PlantConfig())
     expected = []

@@ -25,6 +25,9 @@ launch:
     - {name: input_dir, value: "$(var bag)"}
     - {name: topics, value: "['/pipe/temperature']"}
     - {name: rate, value: "$(var rate)"}
+    # each sample at its own sample time: a lockstep recording logs samples at the
+    # recorder's clock when it took them, which can be samples off at 500 steps/s
+    - {name: pace_by, value: "header_stamp"}
     - {name: min_subscribers, value: "2"}
     - {name: wait_for_subscribers_s, value: "30.0"}
     # best-effort temperatures: a reader may not yet accept data from a writer that

@@ -4,12 +4,17 @@ A thin node over :class:`skintrace_bringup.bag.reader.BagReader`: the recorded
 CDR bytes are published as they are (``publisher.publish(bytes)``), so nothing
 is deserialized and a malformed record cannot crash the node.
 
-- Pacing: message i goes out at ``start + (log_time_i - log_time_0) / rate`` of
-  wall (steady) time; a late message goes out at once (no catching up by
-  dropping).
+- Pacing: message i goes out at ``start + (t_i - t_0) / rate`` of wall (steady)
+  time; a late message goes out at once (no catching up by dropping). ``t`` is
+  the log time (``pace_by: log_time``, the default, as ``ros2 bag play``) or the
+  header stamp of the message (``pace_by: header_stamp``): a bag recorded under
+  lockstep sim time logs each sample at the recorder's clock when it took it,
+  which may be samples late or early when the loop runs hundreds of steps per
+  second; the stamp is the sample's own time, so a what-if replay by stamp
+  presents every sample at its sample time.
 - ``publish_clock`` (default true): the player is the time source. Before each
-  message it publishes ``/clock`` = that message's log time, and in between at
-  ``clock_rate_hz`` the bag time reached so far (so ``use_sim_time`` nodes see
+  message it publishes ``/clock`` = that message's time ``t``, and in between at
+  ``clock_rate_hz`` the bag time reached so far (never backwards) (so ``use_sim_time`` nodes see
   time flow between sparse samples). A recorded ``/clock`` is then not replayed.
 - Start: when every played topic has a matched subscriber (at most
   ``wait_for_subscribers_s``), then after ``start_delay_s``.
@@ -19,6 +24,7 @@ is deserialized and a malformed record cannot crash the node.
   cannot be opened, 1 when it turns out corrupt part way.
 """
 
+import struct
 import sys
 import threading
 import time
@@ -30,13 +36,37 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from skintrace_plant.rosutil import declare_ranged
+from skintrace_plant.rosutil import declare_ranged, enable_stack_dump
 
 from .bag import qos as qos_mod
 from .bag.decode import message_class
 from .bag.reader import BagError, open_bag
 
 CLOCK_TOPIC = '/clock'
+PACE_BY = ('log_time', 'header_stamp')
+
+
+def _has_header(cls):
+    fields = list(cls.get_fields_and_field_types().items())
+    return bool(fields) and fields[0] == ('header', 'std_msgs/Header')
+
+
+def header_stamp_ns(cdr):
+    """header.stamp [ns] of a CDR-serialized message that starts with a std_msgs/Header.
+
+    The 4-byte encapsulation header says the byte order (0x0001 little endian,
+    0x0000 big endian); builtin_interfaces/Time (int32 sec, uint32 nanosec)
+    follows at once. Raises ValueError for a record too short or of another
+    encapsulation.
+    """
+    data = bytes(cdr)
+    if len(data) < 12:
+        raise ValueError(f'CDR record of {len(data)} bytes has no header stamp')
+    kind = data[1]
+    if data[0] != 0 or kind not in (0, 1):
+        raise ValueError(f'unsupported CDR encapsulation 0x{data[0]:02x}{kind:02x}')
+    sec, nanosec = struct.unpack_from('<iI' if kind == 1 else '>iI', data, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 class BagPlayer(Node):
@@ -73,6 +103,13 @@ class BagPlayer(Node):
         self.start_delay = self._declare(
             'start_delay_s', 0.0, 'Further wall time to wait before the first message',
             read_only=True, unit='s', float_range=(0.0, 3600.0))
+        self.pace_by = self._declare(
+            'pace_by', 'log_time', "Time that paces playback and drives /clock: 'log_time' "
+            "(when the recorder took the message) or 'header_stamp' (the message's own "
+            'header.stamp; every played topic must have a std_msgs/Header first)',
+            read_only=True)
+        if self.pace_by not in PACE_BY:
+            raise ValueError(f'pace_by must be one of {PACE_BY}, got {self.pace_by!r}')
         self.depth = self._declare(
             'qos_depth', 100, 'History depth (keep_last) of each publisher',
             read_only=True, unit='messages', int_range=(1, 100000))
@@ -97,6 +134,9 @@ class BagPlayer(Node):
             if cls is None:
                 self.get_logger().error(f'{name}: type {t.type} is not installed; not played')
                 continue
+            if self.pace_by == 'header_stamp' and not _has_header(cls):
+                raise ValueError(f"pace_by 'header_stamp': {name} ({t.type}) has no "
+                                 'std_msgs/Header first; play it by log_time')
             profile = qos_mod.dict_to_profile(qos_mod.adapt_offer(t.qos_profiles),
                                               depth=self.depth)
             self.publishers_[name] = self.create_publisher(cls, name, profile)
@@ -161,6 +201,13 @@ class BagPlayer(Node):
         else:
             print(f'[bag_player] {text}', file=sys.stderr, flush=True)
 
+    def _advance_clock(self, clock_ns, t_ns):
+        """Publish /clock = t_ns unless that would move it back; the clock now."""
+        if clock_ns is not None and t_ns <= clock_ns:
+            return clock_ns
+        self._publish_clock(t_ns)
+        return t_ns
+
     def _publish_clock(self, ns):
         if self.clock_pub is not None:
             msg = Clock()
@@ -175,28 +222,40 @@ class BagPlayer(Node):
         bag0 = None
         clock_period = 1.0 / self.clock_rate
         next_clock = 0.0
-        # The bag's log times drive /clock even for topics not replayed.
-        source = self.reader.messages(None if self.clock_pub is not None else topics)
+        by_stamp = self.pace_by == 'header_stamp'
+        # By log time, the bag's log times drive /clock even for topics not replayed;
+        # by stamp, only the played messages have a time.
+        source = self.reader.messages(None if self.clock_pub is not None and not by_stamp
+                                      else topics)
+        clock_ns = None   # the last /clock published: it never goes back
         for m in source:
             if self._stop.is_set():
                 return
+            if by_stamp:
+                try:
+                    t_ns = header_stamp_ns(m.data)
+                except ValueError as exc:
+                    self._log('warning', f'{m.topic}: record not played ({exc})')
+                    continue
+            else:
+                t_ns = m.log_time_ns
             if wall0 is None:
-                wall0, bag0 = time.monotonic(), m.log_time_ns
+                wall0, bag0 = time.monotonic(), t_ns
                 next_clock = wall0
-            due = wall0 + (m.log_time_ns - bag0) * 1e-9 / self.rate
+            due = wall0 + (t_ns - bag0) * 1e-9 / self.rate
             while True:
                 now = time.monotonic()
                 if now >= due:
                     break
                 if self.clock_pub is not None and now >= next_clock:
                     bag_now = bag0 + int((now - wall0) * self.rate * 1e9)
-                    self._publish_clock(min(bag_now, m.log_time_ns))
+                    clock_ns = self._advance_clock(clock_ns, min(bag_now, t_ns))
                     next_clock = now + clock_period
                 wake = min(due, next_clock) if self.clock_pub is not None else due
                 if self._stop.wait(max(0.0, wake - time.monotonic())):
                     return
             if self.clock_pub is not None:
-                self._publish_clock(m.log_time_ns)
+                clock_ns = self._advance_clock(clock_ns, t_ns)
                 next_clock = time.monotonic() + clock_period
             pub = self.publishers_.get(m.topic)
             if pub is None:
@@ -209,6 +268,7 @@ class BagPlayer(Node):
 
 
 def main(args=None):
+    enable_stack_dump()
     rclpy.init(args=args)
     node = None
     code = 0
