@@ -46,13 +46,13 @@ def in_process_steps_per_s(steps):
 def realtime_latency(samples=300, rtf=100.0, domain=181):
     import numpy as np
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import Temperature
     from skintrace_bringup.launch_file import load, resolve_launch_path
     from skintrace_bringup.runner import ProcessGroup
     from skintrace_bringup.graph import ParamClient, circuit_expectations, graph_ready
     from skintrace_msgs.msg import FrequencyCommand
+    from skintrace_plant.executor import SampleExecutor
     from skintrace_plant.rosutil import COMMAND_QOS
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
     specs, _ = load(resolve_launch_path('paper.launch.yaml'),
@@ -63,7 +63,7 @@ def realtime_latency(samples=300, rtf=100.0, domain=181):
         ctx = rclpy.Context()
         rclpy.init(context=ctx, domain_id=domain)
         node = rclpy.create_node('latency_probe', context=ctx)
-        ex = SingleThreadedExecutor(context=ctx)
+        ex = SampleExecutor(context=ctx)   # the observer: the leanest executor
         ex.add_node(node)
         t_temp, t_cmd = {}, {}
         key = lambda s: s.sec * 1_000_000_000 + s.nanosec  # noqa: E731

@@ -71,6 +71,13 @@ class NodeProcess:
             try:
                 self.proc.wait(timeout_s)
             except subprocess.TimeoutExpired:
+                # a hang: the node dumps its threads' stacks into its log (SIGUSR1,
+                # registered by every skintrace node), then it is killed
+                self.proc.send_signal(signal.SIGUSR1)
+                try:
+                    self.proc.wait(1.0)
+                except subprocess.TimeoutExpired:
+                    pass
                 self.proc.kill()
                 self.proc.wait(5)
         self._log.close()

@@ -30,7 +30,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from skintrace_plant.rosutil import declare_ranged
+from skintrace_plant.executor import make_executor
+from skintrace_plant.rosutil import declare_ranged, enable_stack_dump
 
 from .bag import qos as qos_mod
 from .bag import schema as schema_mod
@@ -280,11 +281,12 @@ class BagRecorder(Node):
 
 
 def main(args=None):
+    enable_stack_dump()
     rclpy.init(args=args)
     node = None
     try:
         node = BagRecorder()
-        rclpy.spin(node)
+        rclpy.spin(node, executor=make_executor())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as exc:

@@ -9,6 +9,7 @@ No rclpy here: the graph-side supervision lives in :mod:`skintrace_bringup.cli.u
 from dataclasses import dataclass
 import os
 import signal
+import sys
 import subprocess
 import time
 
@@ -101,11 +102,17 @@ class ProcessGroup:
         return self.exit_codes()
 
     def _stop(self, procs, timeout_s):
-        for sig, wait_s in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 5.0),
-                            (signal.SIGKILL, 5.0)):
+        for sig, wait_s in ((signal.SIGINT, timeout_s), (signal.SIGUSR1, 0.5),
+                            (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
             alive = [p for p in procs if p.returncode is None and p.popen.poll() is None]
             if not alive:
                 return
+            if sig == signal.SIGUSR1:
+                # still running after SIGINT: have each dump its threads' stacks into
+                # its log (skintrace nodes register faulthandler for SIGUSR1), then escalate
+                names = ', '.join(p.spec.label for p in alive)
+                print(f'skintrace: {names} did not stop within {timeout_s:g} s of SIGINT; '
+                      f'stacks in the log, then SIGTERM', file=sys.stderr, flush=True)
             for p in alive:
                 try:
                     p.popen.send_signal(sig)

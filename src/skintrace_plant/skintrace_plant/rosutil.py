@@ -175,10 +175,22 @@ def seconds_to_ns(t_s):
     return int(round(float(t_s) * 1e9))
 
 
+def enable_stack_dump():
+    """SIGUSR1 dumps every thread's Python stack to stderr (the node's log).
+
+    The runner sends it to a node that has not stopped within its SIGINT
+    deadline, before escalating to SIGTERM, so a hang says where it hangs.
+    """
+    import faulthandler
+    import signal
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
+
+
 def run_node(node_class, args=None, name=None):
     """The Jazzy ``main()`` shape, once for every skintrace node.
 
-    init; build the node; spin (until ``node.done`` completes, if the node has
+    init; build the node; spin it with :func:`skintrace_plant.executor.make_executor`
+    (until ``node.done`` completes, if the node has
     such a future); KeyboardInterrupt / ExternalShutdownException end it
     cleanly; so does a RuntimeError raised by rclpy *after* the context was
     shut down (SIGINT arriving while a message is being taken); a ValueError
@@ -189,18 +201,23 @@ def run_node(node_class, args=None, name=None):
 
     import rclpy
     from rclpy.executors import ExternalShutdownException
+
+    from .executor import make_executor
+    enable_stack_dump()
     rclpy.init(args=args)
     node = None
+    executor = None
     code = 0
     try:
+        executor = make_executor()
         node = node_class()
         done = getattr(node, 'done', None)
         if done is not None:
-            rclpy.spin_until_future_complete(node, done)
+            rclpy.spin_until_future_complete(node, done, executor=executor)
             if hasattr(node, 'flush'):
                 node.flush()
         else:
-            rclpy.spin(node)
+            rclpy.spin(node, executor=executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
@@ -210,6 +227,8 @@ def run_node(node_class, args=None, name=None):
         print(f'{name or node_class.__name__}: error: {exc}', file=sys.stderr, flush=True)
         code = 2
     finally:
+        if executor is not None:
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
