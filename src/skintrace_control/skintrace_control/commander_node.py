@@ -6,12 +6,14 @@ Subscribes ``/heating/power`` (HeatingPower, reliable); publishes
 request, so the plant knows which sample it belongs to. A repeated request
 (same stamp) gets the cached command (the slew state is not stepped twice).
 
-Watchdog: a timer on the node's clock (sim time under ``use_sim_time``) checks
-the age of the newest request; after ``watchdog_periods`` sample periods
-without one it commands 0 Hz (bypassing the slew limit), sets the
-``watchdog`` flag and logs it; the next request resumes normal operation. In
-lockstep the plant holds sim time while it waits, so the watchdog acts in
-real-time mode (and whenever the clock keeps running).
+Watchdog: a timer on the node's clock (sim time under ``use_sim_time``) with the
+period ``watchdog_periods`` x h, restarted by every request (the classic
+retriggerable watchdog: while requests come it never fires, so it costs no
+callback per sample). When it fires, the newest request is that old: the node
+commands 0 Hz (bypassing the slew limit), sets the ``watchdog`` flag and logs
+it; the next request resumes normal operation. In lockstep the plant holds sim
+time while it waits, so the watchdog acts in real-time mode (and whenever the
+clock keeps running).
 """
 
 import math
@@ -51,9 +53,8 @@ class FrequencyCommanderNode(Node):
                        'Largest frequency change (soft start); 0: no limit', 'Hz/s', 0.0, 1e6)
         self.watchdog_periods = declare(
             self, 'watchdog_periods', 1.5,
-            'Sample periods without a power request before f = 0 (checked every h/4, so f is '
-            '0 within watchdog_periods + 0.25 periods of the last request)', 'periods',
-            1.0, 1000.0)
+            'Sample periods without a power request before f = 0 (a timer restarted by '
+            'every request)', 'periods', 1.0, 1000.0)
         nl = (QuadraticPower(k0, f_max) if k0 > 0 else get_preset(preset).nonlinearity(f_max))
         self.commander = FrequencyCommander(nl, slew or None, self.h, inverse=inverse)
         ParameterValidator(self, checks={'slew_rate_hz_per_s': finite_in(0.0, 1e6),
@@ -66,7 +67,7 @@ class FrequencyCommanderNode(Node):
         self.last_cmd = None
         self.last_request_clock_ns = None
         self.tripped = False
-        self.timer = self.create_timer(self.h / 4.0, self._watchdog)
+        self.timer = self.create_timer(self._watchdog_period_s(), self._watchdog)
         self.get_logger().info(f'frequency_commander: {nl.describe()}, inverse {inverse}, '
                                f'slew {slew:g} Hz/s, watchdog {self.watchdog_periods} periods')
 
@@ -80,6 +81,11 @@ class FrequencyCommanderNode(Node):
             self.commander.reset(f_now)
         if 'watchdog_periods' in changes:
             self.watchdog_periods = float(changes['watchdog_periods'])
+            self.timer.timer_period_ns = int(round(self._watchdog_period_s() * 1e9))
+            self.timer.reset()
+
+    def _watchdog_period_s(self):
+        return self.watchdog_periods * self.h
 
     def _on_power(self, msg):
         stamp = time_to_ns(msg.header.stamp)
@@ -109,12 +115,15 @@ class FrequencyCommanderNode(Node):
         self.last_cmd = cmd
         self.last_request_clock_ns = self.get_clock().now().nanoseconds
         self.pub.publish(cmd)
+        self.timer.reset()   # retrigger the watchdog
 
     def _watchdog(self):
         if self.last_request_clock_ns is None or self.tripped:
             return
         now = self.get_clock().now().nanoseconds
-        if now - self.last_request_clock_ns > self.watchdog_periods * self.h * 1e9:
+        # the timer restarts with each request, so it fires once the newest request is
+        # watchdog_periods old; the check guards against a clock that jumped back
+        if now - self.last_request_clock_ns >= self._watchdog_period_s() * 1e9 * (1 - 1e-9):
             out = self.commander.zero()
             cmd = FrequencyCommand()
             cmd.header.stamp = ns_to_time(now)

@@ -180,8 +180,13 @@ class HeatingController(Node):
         self.awaiting_applied = None   # stamp whose applied power has not come back yet
         self.buffered = deque()        # (stamp_ns, msg, wall_ns) samples waiting for that
         self.timer = self.create_timer(0.05, self._check_timeout, clock=self.wall)
-        # stale-data detection on the node clock (sim time under use_sim_time)
-        self.stale_timer = self.create_timer(h / 2.0, self._tick)
+        # stale-data detection on the node clock (sim time under use_sim_time): a
+        # retriggerable timer, restarted by every valid sample, so it costs no callback
+        # per sample while data flows; it fires h/2 after a sample would have been stale
+        # (the detection delay of an h/2 poll), then polls every h/2 until data is back
+        self.stale_period_ns = self.supervisor.config.stale_after_ns + int(h * 1e9) // 2
+        self.stale_timer = self.create_timer(self.stale_period_ns * 1e-9, self._tick)
+        self.stale_polling = False
         self.create_service(ResetTrip, '~/reset_trip', self._on_reset_trip)
         self.get_logger().info(f'ladrc_controller: {self.kind} ({cfg.name or tuning}), '
                                f'setpoint {self.setpoint_c:g} C, {cfg.describe()}')
@@ -270,6 +275,8 @@ class HeatingController(Node):
         verdict = self.supervisor.check_sample(stamp, msg.temperature)
         if verdict.kind in ('duplicate', 'out_of_order'):
             return
+        if verdict.use_measurement:
+            self._retrigger_stale_timer()
         if verdict.message:
             self.get_logger().warn(verdict.message, throttle_duration_sec=5.0)
         out = None
@@ -344,8 +351,19 @@ class HeatingController(Node):
         self._on_stale(self.supervisor.tick(stamp + self.supervisor.config.stale_after_ns + 1),
                        f'no temperature sample for {self.stale_wall_s:g} s of wall time')
 
+    def _retrigger_stale_timer(self):
+        if self.stale_polling:
+            self.stale_timer.timer_period_ns = self.stale_period_ns
+            self.stale_polling = False
+        self.stale_timer.reset()
+
     def _tick(self):
         """Stale data: no valid sample for stale_periods -> safe mode, said on ~/state."""
+        if not self.stale_polling:
+            # first expiry after the last valid sample: poll every h/2 from now on
+            self.stale_timer.timer_period_ns = int(self.h * 1e9) // 2
+            self.stale_timer.reset()   # next call h/2 from now (not one old period)
+            self.stale_polling = True
         self._on_stale(self.supervisor.tick(self.get_clock().now().nanoseconds))
 
     def _on_stale(self, verdict, why=''):

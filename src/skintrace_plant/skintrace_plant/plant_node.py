@@ -221,17 +221,19 @@ class PipePlant(Node):
         st.flow_velocity_m_s = rec.flow_velocity_m_s
         st.ambient_c = self.sim.ambient_c
         st.command_timeout = timed_out
-        self.state_pub.publish(st)
         if rec.clipped:
             self.get_logger().warn(f'command {rec.commanded_frequency_hz:g} Hz clipped to '
                                    f'{rec.frequency_hz:g} Hz', throttle_duration_sec=10.0)
         if self.max_steps is not None and self.sim.step_index >= self.max_steps:
+            self.state_pub.publish(st)
             self.finished = True
             self.done.set_result(self.sim.step_index)
             self.get_logger().info(f'duration {self.duration_s:g} s reached after '
                                    f'{self.sim.step_index} steps')
             return
+        # the next sample first (the loop waits for it), the record of this step after
         self._publish_sample()
+        self.state_pub.publish(st)
 
     # --- commands ------------------------------------------------------------------
     def _valid_frequency(self, msg):

@@ -86,10 +86,10 @@ def build_specs(launch_path, launch_args, circuits, record_dir):
 class Monitor:
     """The runner's own node: readiness, start gate, data for the summary and status."""
 
-    def __init__(self, circuits_info):
+    def __init__(self, circuits_info, watch_commands=False):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
-        from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower, PlantState
+        from skintrace_msgs.msg import ControllerState, FrequencyCommand, PlantState
         from skintrace_plant.rosutil import COMMAND_QOS, STATE_QOS
         self.rclpy = rclpy
         from rclpy.signals import SignalHandlerOptions
@@ -102,8 +102,7 @@ class Monitor:
         self.circuits = []
         for c in circuits_info:
             ns = c['namespace']
-            data = {'ns': ns, 'states': {}, 'ctrl': {}, 'last_freq': None, 'last_power': None,
-                    'powers': 0,
+            data = {'ns': ns, 'states': {}, 'ctrl': {}, 'last_freq': None, 'powers': 0,
                     'recording': c['recording']}
 
             def on_state(m, d=data):
@@ -114,19 +113,19 @@ class Monitor:
             def on_ctrl(m, d=data):
                 t = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
                 d['ctrl'][t] = (m.setpoint_c, m.mode)
+                d['powers'] += 1   # the controller publishes its state with every request
 
             self.node.create_subscription(PlantState, f'{ns}/pipe/state', on_state, STATE_QOS)
             self.node.create_subscription(ControllerState, f'{ns}/ladrc_controller/state',
                                           on_ctrl, STATE_QOS)
-            self.node.create_subscription(FrequencyCommand, f'{ns}/heating/frequency',
-                                          lambda m, d=data: d.__setitem__('last_freq', m),
-                                          COMMAND_QOS)
-            def on_power(m, d=data):
-                d['last_power'] = m
-                d['powers'] += 1
-
-            self.node.create_subscription(HeatingPower, f'{ns}/heating/power', on_power,
-                                          COMMAND_QOS)
+            if watch_commands:
+                # no plant (what-if replay): no PlantState, so the frequency answers are
+                # watched directly. With a plant, PlantState carries frequency and power
+                # and the monitor stays off the command topics (each reliable reader
+                # costs the loop's publishers a delivery per sample).
+                self.node.create_subscription(FrequencyCommand, f'{ns}/heating/frequency',
+                                              lambda m, d=data: d.__setitem__('last_freq', m),
+                                              COMMAND_QOS)
             self.circuits.append(data)
 
     def spin(self, timeout_s=0.05):
@@ -147,8 +146,10 @@ class Monitor:
     def _expect(c):
         from ..graph import circuit_expectations
         exp = circuit_expectations(recording=c['recording'])
-        # the monitor itself subscribes to each of these topics once
-        return {t: (p, s + 1) if t != 'pipe/temperature' else (p, s) for t, (p, s) in exp.items()}
+        # the monitor itself subscribes to the plant's state
+        pubs, subs = exp['pipe/state']
+        exp['pipe/state'] = (pubs, subs + 1)
+        return exp
 
     def param_client(self, target):
         from ..graph import ParamClient
@@ -265,11 +266,12 @@ def execute(args):
         os.makedirs(os.path.dirname(os.path.abspath(args.record)) or '.', exist_ok=True)
     env = dict(os.environ)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')   # as scripts/env.sh
     env['PYTHONUNBUFFERED'] = '1'
     log_dir = args.log_dir or os.path.join('runs', 'logs', time.strftime('%Y%m%d-%H%M%S'))
     group = ProcessGroup(specs, env, log_dir)
     tty = sys.stderr.isatty()
-    mon = Monitor(info)
+    mon = Monitor(info, watch_commands=not any(sp.executable == 'pipe_plant' for sp in specs))
     t0 = time.monotonic()
     failure = None
     interrupted = False
