@@ -2,6 +2,7 @@
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export FASTDDS_BUILTIN_TRANSPORTS ?= UDPv4
 TOP := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 ENV := set +u; source $(TOP)/scripts/env.sh; set -u;
 PYTEST_ARGS ?=

@@ -3,3 +3,4 @@ import sys
 
 sys.path.insert(0, os.path.dirname(__file__))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')   # as scripts/env.sh

@@ -82,6 +82,8 @@ def collect():
         'rmw_implementation': rmw,
         'discovery_range': os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE'),
         'ros_domain_id': os.environ.get('ROS_DOMAIN_ID', '0'),
+        'fastdds_builtin_transports': os.environ.get('FASTDDS_BUILTIN_TRANSPORTS', 'DEFAULT'),
+        'executor': os.environ.get('SKINTRACE_EXECUTOR', 'sample'),
         'python': platform.python_version(),
         'python_executable': sys.executable,
         'ros_source': source,
