@@ -11,6 +11,24 @@ import time
 _counter = itertools.count()
 
 
+TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SKINTRACE = os.path.join(TOP, 'skintrace')
+
+
+def run_cli(args, env, timeout_s=180):
+    """``./skintrace ARGS``; returns (CompletedProcess, the JSON summary of the last
+    stdout line or None when there is none)."""
+    import json
+    res = subprocess.run([SKINTRACE] + list(args), env=env, capture_output=True, text=True,
+                         timeout=timeout_s, cwd=TOP)
+    lines = res.stdout.strip().splitlines()
+    try:
+        summary = json.loads(lines[-1]) if lines else None
+    except ValueError:
+        summary = None
+    return res, summary
+
+
 def fresh_domain_id():
     """A ROS_DOMAIN_ID for one test graph, distinct per process and call (100..199)."""
     return 100 + (os.getpid() * 7 + next(_counter)) % 100

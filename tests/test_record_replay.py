@@ -4,7 +4,6 @@ topics, types and counts; the what-if launch replays its temperatures into a
 controller with another tuning, whose commands equal the in-process computation
 on the same measurements."""
 
-import json
 import os
 import pathlib
 import subprocess
@@ -21,7 +20,7 @@ from skintrace_control.closed_loop import build  # noqa: E402
 from skintrace_msgs.msg import HeatingPower  # noqa: E402
 from skintrace_plant.simulator import PlantConfig  # noqa: E402
 
-from rosgraph import fresh_domain_id, ros_env  # noqa: E402
+from rosgraph import fresh_domain_id, ros_env, run_cli  # noqa: E402
 
 TOP = pathlib.Path(__file__).resolve().parents[1]
 SKINTRACE = str(TOP / 'skintrace')
@@ -37,12 +36,6 @@ GRAPH_TOPICS = {
 }
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
-
-
-def run_cli(args, env, timeout_s=180):
-    res = subprocess.run([SKINTRACE] + args, env=env, capture_output=True, text=True,
-                         timeout=timeout_s, cwd=TOP)
-    return res, (json.loads(res.stdout.strip().splitlines()[-1]) if res.stdout.strip() else None)
 
 
 def rosbags_counts(bag):

@@ -26,6 +26,7 @@ setup(
         'console_scripts': [
             'bag_recorder = skintrace_bringup.recorder_node:main',
             'bag_player = skintrace_bringup.player_node:main',
+            'foxglove_bridge = skintrace_bringup.foxglove_node:main',
             'skintrace_cli = skintrace_bringup.cli:main',
         ],
     },

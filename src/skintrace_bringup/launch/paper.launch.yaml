@@ -12,6 +12,8 @@ launch:
         description: "plant waits for paused:=false (the runner sets it once the graph is discovered)"}
 - arg: {name: record, default: "false", description: "run the bag recorder"}
 - arg: {name: record_dir, default: "runs/bag", description: "bag directory (record:=true)"}
+- arg: {name: foxglove, default: "false", description: "run the live Foxglove WebSocket view"}
+- arg: {name: foxglove_port, default: "8765", description: "its port on 127.0.0.1"}
 
 - node:
     pkg: skintrace_plant
@@ -46,3 +48,11 @@ launch:
     param:
     - {from: "$(var config)"}
     - {name: output_dir, value: "$(var record_dir)"}
+
+- node:
+    pkg: skintrace_bringup
+    exec: foxglove_bridge
+    name: foxglove_bridge
+    if: "$(var foxglove)"
+    param:
+    - {name: port, value: "$(var foxglove_port)"}

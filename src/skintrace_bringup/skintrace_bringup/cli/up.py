@@ -40,6 +40,11 @@ def add_arguments(parser):
                         help='wall-clock deadline for the whole run [s]')
     parser.add_argument('--ready-timeout-s', type=float, default=60.0,
                         help='wall-clock deadline for graph discovery [s]')
+    parser.add_argument('--foxglove', nargs='?', type=int, const=8765, default=None,
+                        metavar='PORT',
+                        help='live Foxglove WebSocket view on ws://127.0.0.1:PORT (default '
+                             '8765; circuit i of --circuits N on PORT + i - 1); needs '
+                             'foxglove-sdk')
     parser.add_argument('--json', action='store_true', help='summary as a JSON line')
     parser.add_argument('--csv', metavar='FILE', default=None,
                         help='per-sample ground truth of circuit 1 (from /pipe/state) as CSV')
@@ -64,9 +69,11 @@ def circuit_namespaces(n):
 def build_specs(launch_path, launch_args, circuits, record_dir):
     """Node specs for every circuit; returns (specs, per-circuit info)."""
     specs, info = [], []
-    for ns in circuit_namespaces(circuits):
+    for i, ns in enumerate(circuit_namespaces(circuits)):
         args = dict(launch_args)
         args['start_paused'] = 'true'
+        if 'foxglove_port' in args:
+            args['foxglove_port'] = str(int(args['foxglove_port']) + i)
         if record_dir:
             args['record'] = 'true'
             args['record_dir'] = os.path.abspath(
@@ -259,6 +266,11 @@ def execute(args):
         largs['mode'] = args.mode
     if args.real_time_factor is not None:
         largs['real_time_factor'] = repr(float(args.real_time_factor))
+    if args.foxglove is not None:
+        if not 0 < args.foxglove < 65536:
+            raise ValueError(f'--foxglove takes a port 1..65535, got {args.foxglove}')
+        largs['foxglove'] = 'true'
+        largs['foxglove_port'] = str(args.foxglove)
     specs, info = build_specs(launch_path, largs, args.circuits, args.record)
     if args.record and os.path.exists(args.record) and os.listdir(args.record):
         raise ValueError(f'--record {args.record!r} exists and is not empty; choose a new directory')
@@ -376,6 +388,7 @@ def execute(args):
         'steady_state_frequency_hz': first.get('steady_state_frequency_hz'),
         'bag': os.path.abspath(args.record) if args.record else None,
         'launch': launch_path,
+        'config': (info[0]['args'].get('config') if info else None),
         'circuits': len(circuits),
         'steps': steps,
         'power_commands': sum(c['powers'] for c in mon.circuits),
