@@ -19,7 +19,7 @@ from skintrace_bringup.runner import ProcessGroup  # noqa: E402
 from skintrace_control.closed_loop import build, simulate  # noqa: E402
 from skintrace_msgs.msg import PlantState  # noqa: E402
 from skintrace_plant.rosutil import STATE_QOS  # noqa: E402
-from skintrace_plant.simulator import PlantConfig  # noqa: E402
+from skintrace_bringup.scenario import load_scenario  # noqa: E402
 
 from rosgraph import fresh_domain_id, ros_env, wait_for  # noqa: E402
 
@@ -47,9 +47,11 @@ def test_lockstep_up_reproduces_simulate(tmp_path):
     assert summary['ok'] and summary['steps'] == 200
     assert set(summary['exit_codes'].values()) == {0}
     rows = list(csv.DictReader(open(out_csv)))
-    pc = PlantConfig(disturbance='input')
-    ctl, cmd = build('ladrc', 'robust', pc)
-    ref = simulate(pc, ctl, cmd, 80.0, 2000.0)
+    # the in-process loop of the parameter file the nodes were started with
+    scenario = load_scenario(summary['config'])
+    assert (scenario.plant.disturbance, scenario.controller_type, scenario.tuning,
+            scenario.setpoint_c) == ('input', 'ladrc', 'robust', 80.0)
+    ref = scenario.simulate(2000.0)
     assert len(rows) == len(ref)
     meas = np.array([float(r['measured_c']) for r in rows])
     true = np.array([float(r['true_c']) for r in rows])

@@ -105,11 +105,11 @@ class PipePlant(Node):
                               'still. Start with paused:=true and set it false once the graph '
                               'is discovered, so that no subscriber misses the first samples')
 
-        steps = tuple((t, v) for t, v in zip(step_t, step_v) if v > 0.0)
-        self.config = PlantConfig(
-            preset=self.preset_name, sample_period_s=self.h, flow_velocity_m_s=v0,
-            velocity_steps=steps, disturbance=disturbance, noise_std_c=noise, seed=seed,
-            sensor_delay_samples=sensor_delay, ambient_c=ambient, f_max_hz=f_max)
+        self.config = PlantConfig.from_node_parameters({
+            'preset': self.preset_name, 'sample_period_s': self.h, 'flow_velocity_m_s': v0,
+            'velocity_step_times_s': step_t, 'velocity_step_values_m_s': step_v,
+            'disturbance': disturbance, 'noise_std_c': noise, 'noise_seed': seed,
+            'sensor_delay_samples': sensor_delay, 'ambient_c': ambient, 'f_max_hz': f_max})
         self.sim = PlantSimulator(self.config, preset=preset)
         self.h_ns = seconds_to_ns(self.h)
         self.max_steps = int(round(self.duration_s / self.h)) if self.duration_s > 0 else None

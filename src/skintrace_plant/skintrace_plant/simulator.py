@@ -98,6 +98,43 @@ class PlantConfig:
         """A copy with some fields changed."""
         return replace(self, **changes)
 
+    @classmethod
+    def from_node_parameters(cls, params):
+        """The configuration that ``pipe_plant`` builds from its parameters.
+
+        Parameters
+        ----------
+        params : dict
+            Parameter name -> value, names as the node declares them (``preset``,
+            ``sample_period_s``, ``flow_velocity_m_s``, ``velocity_step_times_s`` and
+            ``velocity_step_values_m_s``, ``disturbance``, ``noise_std_c``,
+            ``noise_seed``, ``sensor_delay_samples``, ``ambient_c``, ``f_max_hz``);
+            others are ignored, missing ones take the node's defaults (flow velocity
+            and ambient from the preset). The node and the in-process reproduction
+            of a parameter file (:mod:`skintrace_bringup.scenario`) both use this.
+
+        Raises
+        ------
+        ValueError
+            For invalid values (see the class).
+        """
+        preset = get_preset(params.get('preset', 'paper'))
+        steps = tuple((float(t), float(v)) for t, v in zip(
+            params.get('velocity_step_times_s', [0.0]), params.get('velocity_step_values_m_s', [0.0]))
+            if v > 0.0)
+        ambient = params.get('ambient_c')
+        return cls(
+            preset=params.get('preset', 'paper'),
+            sample_period_s=float(params.get('sample_period_s', 10.0)),
+            flow_velocity_m_s=float(params.get('flow_velocity_m_s', preset.nominal_velocity_m_s)),
+            velocity_steps=steps,
+            disturbance=params.get('disturbance', 'none'),
+            noise_std_c=float(params.get('noise_std_c', 0.0)),
+            seed=int(params.get('noise_seed', 0)),
+            sensor_delay_samples=int(params.get('sensor_delay_samples', 0)),
+            ambient_c=float(preset.ambient_c if ambient is None else ambient),
+            f_max_hz=float(params.get('f_max_hz', 300.0)))
+
 
 @dataclass(frozen=True)
 class StepRecord:

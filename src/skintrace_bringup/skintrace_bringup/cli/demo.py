@@ -33,16 +33,20 @@ def run(args):
     csv_path = os.path.join(out, 'samples.csv')
     print(f'skintrace demo: paper scenario through ROS 2 (lockstep, {args.duration_s:g} s of sim '
           f'time), recording to {bag}', flush=True)
-    up_args = argparse.Namespace(
-        launch='paper.launch.yaml', duration_s=args.duration_s, record=bag, circuits=1,
-        mode='lockstep', real_time_factor=None, arg=[], log_dir=os.path.join(out, 'logs'),
-        timeout_s=600.0, ready_timeout_s=90.0, json=True, csv=csv_path)
+    parser = argparse.ArgumentParser()
+    up.add_arguments(parser)   # every `up` option at its default, then the demo's choices
+    up_args = parser.parse_args([
+        '--launch', 'paper.launch.yaml', '--duration-s', repr(args.duration_s), '--record', bag,
+        '--mode', 'lockstep', '--log-dir', os.path.join(out, 'logs'), '--timeout-s', '600',
+        '--ready-timeout-s', '90', '--json', '--csv', csv_path])
     t0 = time.monotonic()
     summary, circuits, interrupted = up.execute(up_args)
     wall = time.monotonic() - t0
     if interrupted:
         return 130
-    check = _compare_with_simulate(csv_path, args.duration_s) if os.path.exists(csv_path) else None
+    config = (circuits and summary.get('config')) or None
+    check = (_compare_with_simulate(csv_path, args.duration_s, config)
+             if os.path.exists(csv_path) and config else None)
     summary['max_abs_diff_vs_simulate_c'] = check
     summary['wall_s'] = wall
     bag_info = None
@@ -84,14 +88,12 @@ def run(args):
     return 0 if ok else 1
 
 
-def _compare_with_simulate(csv_path, duration_s):
-    """Largest |T_ROS - T_in-process| over all samples [K] (same configuration)."""
+def _compare_with_simulate(csv_path, duration_s, config_path):
+    """Largest |T_ROS - T_in-process| over all samples [K]: the in-process loop is the
+    one the run's parameter file describes (:mod:`skintrace_bringup.scenario`)."""
     import csv
-    from skintrace_control.closed_loop import build, simulate
-    from skintrace_plant.simulator import PlantConfig
-    pc = PlantConfig(disturbance='input')
-    ctl, cmd = build('ladrc', 'robust', pc)
-    ref = simulate(pc, ctl, cmd, 80.0, duration_s)
+    from ..scenario import load_scenario
+    ref = load_scenario(config_path).simulate(duration_s)
     rows = list(csv.DictReader(open(csv_path, encoding='utf-8')))
     if len(rows) != len(ref):
         return float('inf')
