@@ -58,9 +58,12 @@ def test_sigkill_controller_watchdog_then_restart_settles(tmp_path):
         ctl = next(p for p in group.procs if p.spec.executable == 'ladrc_controller')
         ctl.popen.send_signal(signal.SIGKILL)
         ctl.popen.wait(10)
-        last_request_ns = max(powers)
         wait_for(lambda: any(f.watchdog and f.frequency_hz == 0.0 for f in freqs), 30.0,
                  spin=spin, what='the commander watchdog to command 0 Hz')
+        # the last request the commander received, from its own answers (stamped with
+        # the request): a request published at the moment of the kill may reach the
+        # commander and not this observer (seen: power 190 answered, never observed)
+        last_request_ns = max(time_to_ns(f.header.stamp) for f in freqs if not f.watchdog)
         zero = next(f for f in freqs if f.watchdog and f.frequency_hz == 0.0)
         assert time_to_ns(zero.header.stamp) - last_request_ns <= 2 * H_NS
         # the plant applies 0 Hz: it cools; then the controller is started again
