@@ -3,13 +3,17 @@
 
 - lockstep: `skintrace up` of the paper scenario for 2000 samples; steps per
   wall second after the start gate, against the in-process closed loop
-  (`closed_loop.simulate`, same configuration) in the same run.
+  (`closed_loop.simulate`, same configuration) in the same run; the default
+  (SampleExecutor, Fast DDS on loopback UDP) interleaved with rclpy's
+  SingleThreadedExecutor and with Fast DDS's default transports (SHM + UDP),
+  medians of 3 runs each.
 - circuits: the same with N = 1, 2, 5, 10 circuits; cost per circuit-step
   relative to N = 1 (linear scaling means a ratio near 1 or below).
 - real time: realtime mode at 100x (0.1 s wall per 10 s sample); an observer
   node stamps the arrival of each temperature sample and of the frequency
   command answering it (same header stamp); latency = difference, p50/p99,
-  against the in-process compute time of one controller+commander step.
+  against the in-process compute time of one controller+commander step, for
+  both executors; and this machine's sleep wake-up jitter, the floor under it.
 """
 
 import json
@@ -23,8 +27,10 @@ TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(TOP, 'tests'))
 
 
-def up(args, domain):
+def up(args, domain, extra_env=None):
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
+    env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
+    env.update(extra_env or {})
     with tempfile.TemporaryDirectory() as tmp:
         res = subprocess.run([os.path.join(TOP, 'skintrace'), 'up', '--json', '--log-dir', tmp]
                              + args, env=env, capture_output=True, text=True, timeout=900)
@@ -43,7 +49,7 @@ def in_process_steps_per_s(steps):
     return steps / (time.perf_counter() - t0)
 
 
-def realtime_latency(samples=300, rtf=100.0, domain=181):
+def realtime_latency(samples=300, rtf=100.0, domain=181, extra_env=None):
     import numpy as np
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
@@ -55,6 +61,8 @@ def realtime_latency(samples=300, rtf=100.0, domain=181):
     from skintrace_plant.executor import SampleExecutor
     from skintrace_plant.rosutil import COMMAND_QOS
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
+    env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
+    env.update(extra_env or {})
     specs, _ = load(resolve_launch_path('paper.launch.yaml'),
                     {'duration_s': repr(samples * 10.0 + 10.0), 'mode': 'realtime',
                      'real_time_factor': repr(rtf), 'start_paused': 'true'})
@@ -109,23 +117,74 @@ def compute_per_step_ms(n=2000):
     return (time.perf_counter() - t0) / n * 1e3
 
 
+def sleep_jitter_ms(n=3000, period_s=0.002):
+    """How late this machine wakes a sleeping thread: the floor under any latency."""
+    import numpy as np
+    over = []
+    for _ in range(n):
+        t = time.perf_counter()
+        time.sleep(period_s)
+        over.append((time.perf_counter() - t - period_s) * 1e3)
+    o = np.array(over)
+    return {'p50_ms': float(np.percentile(o, 50)), 'p99_ms': float(np.percentile(o, 99)),
+            'max_ms': float(o.max())}
+
+
+# lockstep configurations, each run REPEATS times, interleaved (same run, same load)
+CONFIGS = {
+    'SampleExecutor, UDPv4 (default)': {'SKINTRACE_EXECUTOR': 'sample',
+                                        'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'},
+    "rclpy SingleThreadedExecutor, UDPv4": {'SKINTRACE_EXECUTOR': 'single_threaded',
+                                            'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'},
+    'SampleExecutor, Fast DDS default (SHM + UDP)': {'SKINTRACE_EXECUTOR': 'sample',
+                                                     'FASTDDS_BUILTIN_TRANSPORTS': 'DEFAULT'},
+}
+REPEATS = 3
+
+
 def main():
+    import statistics
     steps = 2000
     base = in_process_steps_per_s(steps)
-    one = up(['--duration-s', repr(steps * 10.0)], 171)
+    runs = {k: [] for k in CONFIGS}
+    gate_to_exit = {k: [] for k in CONFIGS}
+    domain = 160
+    for _ in range(REPEATS):
+        for name, extra in CONFIGS.items():
+            domain += 1
+            s = up(['--duration-s', repr(steps * 10.0)], domain, extra)
+            runs[name].append(s['loop_steps_per_s'])
+            gate_to_exit[name].append(s['steps_per_s'])
+    med = {k: statistics.median(v) for k, v in runs.items()}
+    med_exit = {k: statistics.median(v) for k, v in gate_to_exit.items()}
+    default = next(iter(CONFIGS))
     circuits = {}
     for n in (1, 2, 5, 10):
         s = up(['--duration-s', repr(500 * 10.0), '--circuits', str(n)], 172 + n)
         circuits[n] = s['run_wall_s'] / (500 * n)
-    lat = realtime_latency()
+    lat = realtime_latency(extra_env=CONFIGS[default])
+    lat_rclpy = realtime_latency(domain=182, extra_env=CONFIGS["rclpy SingleThreadedExecutor, UDPv4"])
+    jitter = sleep_jitter_ms()
     step_ms = compute_per_step_ms()
     rows = '\n'.join(f'| {n} | {circuits[n] * 1e3:.3f} | {circuits[n] / circuits[1]:.2f} |'
                      for n in circuits)
+    lock_rows = '\n'.join(
+        f'| {k} | {med[k]:.0f} | {", ".join(f"{x:.0f}" for x in runs[k])} | '
+        f'{med[k] / med[default]:.2f} |' for k in CONFIGS)
     print(f'''## ROS 2 graph: lockstep throughput, circuits, real-time latency
 
-Lockstep over DDS (3 node processes, Fast DDS on loopback), paper scenario, {steps} samples:
-**{one["steps_per_s"]:.0f} steps/s** (target >= 500), against {base:.0f} steps/s for the
-in-process closed loop of the same configuration (ratio DDS / in-process = {one["steps_per_s"] / base:.3f}).
+Lockstep over DDS (3 node processes and the runner's monitor, loopback), paper scenario,
+{steps} samples per run, {REPEATS} runs per configuration interleaved in this run:
+**{med[default]:.0f} steps/s** median with the defaults (target >= 500), against {base:.0f}
+steps/s for the in-process closed loop of the same configuration (ratio DDS / in-process =
+{med[default] / base:.3f}). Steps/s is the loop alone (`loop_steps_per_s` of `up --json`:
+first to last PlantState seen by the monitor); from the start gate to the plant's exit
+(`steps_per_s`, which also holds the plant's wait for its last samples to be
+acknowledged and its exit, 0.2-3 s per run here) the median is {med_exit[default]:.0f}.
+
+| configuration | median steps/s | runs | relative to the default |
+| --- | --- | --- | --- |
+{lock_rows}
 
 | circuits | wall ms per circuit-step | relative to 1 circuit |
 | --- | --- | --- |
@@ -133,13 +192,19 @@ in-process closed loop of the same configuration (ratio DDS / in-process = {one[
 
 Real-time mode at 100x, {lat["samples"]} samples: latency from a temperature sample to the
 frequency command answering it (both seen by one observer node) p50 **{lat["p50_ms"]:.2f} ms**,
-p99 **{lat["p99_ms"]:.2f} ms** (target p99 <= 5 ms), max {lat["max_ms"]:.2f} ms; the pure
-controller + commander computation of one sample takes {step_ms:.3f} ms in-process
-(p50 latency / compute = {lat["p50_ms"] / step_ms:.1f}).''')
-    print(json.dumps({'lockstep_steps_per_s': one['steps_per_s'],
+p99 **{lat["p99_ms"]:.2f} ms** (target p99 <= 5 ms), max {lat["max_ms"]:.2f} ms; with rclpy's
+executor p50 {lat_rclpy["p50_ms"]:.2f} ms, p99 {lat_rclpy["p99_ms"]:.2f} ms. The pure
+controller + commander computation of one sample takes {step_ms:.3f} ms in-process. The
+floor under any latency here: a thread sleeping 2 ms wakes late by p50
+{jitter["p50_ms"]:.2f} ms, p99 {jitter["p99_ms"]:.2f} ms, max {jitter["max_ms"]:.1f} ms on this
+machine (two wake-ups, controller and commander, sit on the measured path).''')
+    print(json.dumps({'lockstep_steps_per_s': med[default],
+                      'lockstep_runs': runs,
+                      'lockstep_gate_to_exit_steps_per_s': med_exit[default],
                       'in_process_steps_per_s': base,
                       'circuit_step_ms': {str(k): v * 1e3 for k, v in circuits.items()},
-                      'latency_ms': lat, 'compute_per_step_ms': step_ms}))
+                      'latency_ms': lat, 'latency_ms_rclpy_executor': lat_rclpy,
+                      'sleep_jitter_ms': jitter, 'compute_per_step_ms': step_ms}))
 
 
 if __name__ == '__main__':

@@ -66,7 +66,7 @@ def run(args):
         ('final frequency', summary['final_frequency_hz'], 'Hz'),
         ('energy', summary['energy_kwh'], 'kWh'),
         ('samples', summary['steps'], ''),
-        ('lockstep steps per wall second', summary['steps_per_s'], '1/s'),
+        ('lockstep steps per wall second (loop)', summary['loop_steps_per_s'], '1/s'),
         ('max |ROS - in-process| temperature', check, 'degC'),
         ('wall time', wall, 's'),
     ])

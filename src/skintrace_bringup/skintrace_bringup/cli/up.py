@@ -113,6 +113,9 @@ class Monitor:
                     'recording': c['recording']}
 
             def on_state(m, d=data):
+                now = time.monotonic()
+                d.setdefault('first_state_wall', now)
+                d['last_state_wall'] = now
                 d['states'][m.step] = (m.header.stamp.sec * 1e9 + m.header.stamp.nanosec,
                                        m.true_temperature_c, m.measured_temperature_c,
                                        m.frequency_hz, m.applied_power_w, m.command_timeout)
@@ -198,6 +201,12 @@ def summarise(data, h):
         'sim_time_s': float(t[-1] + h),
     })
     return out
+
+
+def _loop_rate(data):
+    n = len(data['states'])
+    span = data.get('last_state_wall', 0.0) - data.get('first_state_wall', 0.0)
+    return (n - 1) / span if n > 1 and span > 0 else None
 
 
 def write_csv(path, data):
@@ -395,6 +404,9 @@ def execute(args):
         'ready_s': t_ready,
         'run_wall_s': t_run,
         'steps_per_s': (steps / t_run) if t_run else None,
+        # the loop alone: first to last PlantState seen by the monitor (no start-up,
+        # no shutdown), circuit 1
+        'loop_steps_per_s': _loop_rate(mon.circuits[0]) if mon.circuits else None,
         'exit_codes': codes,
         'logs': os.path.abspath(log_dir),
         'ok': not failure and not bad and not interrupted,
