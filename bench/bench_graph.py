@@ -7,7 +7,8 @@
   (SampleExecutor, Fast DDS on loopback UDP) interleaved with rclpy's
   SingleThreadedExecutor and with Fast DDS's default transports (SHM + UDP),
   medians of 3 runs each.
-- circuits: the same with N = 1, 2, 5, 10 circuits; cost per circuit-step
+- circuits: the same with N = 1, 2, 5, 10 circuits (500 samples each); wall
+  time of the loops (first to last PlantState of any circuit) per circuit-step,
   relative to N = 1 (linear scaling means a ratio near 1 or below).
 - real time: realtime mode at 100x (0.1 s wall per 10 s sample); an observer
   node stamps the arrival of each temperature sample and of the frequency
@@ -49,7 +50,7 @@ def in_process_steps_per_s(steps):
     return steps / (time.perf_counter() - t0)
 
 
-def realtime_latency(samples=300, rtf=100.0, domain=181, extra_env=None):
+def realtime_latency(samples=300, rtf=100.0, domain=181, extra_env=None, rt_priority=0):
     import numpy as np
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
@@ -65,7 +66,8 @@ def realtime_latency(samples=300, rtf=100.0, domain=181, extra_env=None):
     env.update(extra_env or {})
     specs, _ = load(resolve_launch_path('paper.launch.yaml'),
                     {'duration_s': repr(samples * 10.0 + 10.0), 'mode': 'realtime',
-                     'real_time_factor': repr(rtf), 'start_paused': 'true'})
+                     'real_time_factor': repr(rtf), 'start_paused': 'true',
+                     'rt_priority': str(rt_priority)})
     with tempfile.TemporaryDirectory() as tmp:
         group = ProcessGroup(specs, env, tmp).start()
         ctx = rclpy.Context()
@@ -140,6 +142,7 @@ CONFIGS = {
                                                      'FASTDDS_BUILTIN_TRANSPORTS': 'DEFAULT'},
 }
 REPEATS = 3
+RT_PRIORITY = 10   # SCHED_FIFO priority of the loop nodes in the third latency run
 
 
 def main():
@@ -161,9 +164,10 @@ def main():
     circuits = {}
     for n in (1, 2, 5, 10):
         s = up(['--duration-s', repr(500 * 10.0), '--circuits', str(n)], 172 + n)
-        circuits[n] = s['run_wall_s'] / (500 * n)
+        circuits[n] = s['loop_wall_s'] / (500 * n)   # the loops, not start-up and exit
     lat = realtime_latency(extra_env=CONFIGS[default])
     lat_rclpy = realtime_latency(domain=182, extra_env=CONFIGS["rclpy SingleThreadedExecutor, UDPv4"])
+    lat_rt = realtime_latency(domain=183, extra_env=CONFIGS[default], rt_priority=RT_PRIORITY)
     jitter = sleep_jitter_ms()
     step_ms = compute_per_step_ms()
     rows = '\n'.join(f'| {n} | {circuits[n] * 1e3:.3f} | {circuits[n] / circuits[1]:.2f} |'
@@ -178,7 +182,7 @@ Lockstep over DDS (3 node processes and the runner's monitor, loopback), paper s
 **{med[default]:.0f} steps/s** median with the defaults (target >= 500), against {base:.0f}
 steps/s for the in-process closed loop of the same configuration (ratio DDS / in-process =
 {med[default] / base:.3f}). Steps/s is the loop alone (`loop_steps_per_s` of `up --json`:
-first to last PlantState seen by the monitor); from the start gate to the plant's exit
+first to last PlantState by its DDS source timestamp); from the start gate to the plant's exit
 (`steps_per_s`, which also holds the plant's wait for its last samples to be
 acknowledged and its exit, 0.2-3 s per run here) the median is {med_exit[default]:.0f}.
 
@@ -192,8 +196,11 @@ acknowledged and its exit, 0.2-3 s per run here) the median is {med_exit[default
 
 Real-time mode at 100x, {lat["samples"]} samples: latency from a temperature sample to the
 frequency command answering it (both seen by one observer node) p50 **{lat["p50_ms"]:.2f} ms**,
-p99 **{lat["p99_ms"]:.2f} ms** (target p99 <= 5 ms), max {lat["max_ms"]:.2f} ms; with rclpy's
-executor p50 {lat_rclpy["p50_ms"]:.2f} ms, p99 {lat_rclpy["p99_ms"]:.2f} ms. The pure
+p99 **{lat["p99_ms"]:.2f} ms** (target p99 <= 5 ms), max {lat["max_ms"]:.2f} ms with the defaults
+(normal scheduling); with rclpy's executor p50 {lat_rclpy["p50_ms"]:.2f} ms, p99
+{lat_rclpy["p99_ms"]:.2f} ms; with the loop nodes under SCHED_FIFO priority {RT_PRIORITY}
+(`--arg rt_priority:={RT_PRIORITY}`, parameter `realtime_priority`) p50
+**{lat_rt["p50_ms"]:.2f} ms**, p99 **{lat_rt["p99_ms"]:.2f} ms**, max {lat_rt["max_ms"]:.2f} ms. The pure
 controller + commander computation of one sample takes {step_ms:.3f} ms in-process. The
 floor under any latency here: a thread sleeping 2 ms wakes late by p50
 {jitter["p50_ms"]:.2f} ms, p99 {jitter["p99_ms"]:.2f} ms, max {jitter["max_ms"]:.1f} ms on this
@@ -204,6 +211,7 @@ machine (two wake-ups, controller and commander, sit on the measured path).''')
                       'in_process_steps_per_s': base,
                       'circuit_step_ms': {str(k): v * 1e3 for k, v in circuits.items()},
                       'latency_ms': lat, 'latency_ms_rclpy_executor': lat_rclpy,
+                      'latency_ms_sched_fifo': lat_rt,
                       'sleep_jitter_ms': jitter, 'compute_per_step_ms': step_ms}))
 
 

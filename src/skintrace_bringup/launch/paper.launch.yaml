@@ -12,6 +12,8 @@ launch:
         description: "plant waits for paused:=false (the runner sets it once the graph is discovered)"}
 - arg: {name: record, default: "false", description: "run the bag recorder"}
 - arg: {name: record_dir, default: "runs/bag", description: "bag directory (record:=true)"}
+- arg: {name: rt_priority, default: "0",
+        description: "SCHED_FIFO priority of the plant, controller and commander (0: normal; for realtime mode)"}
 - arg: {name: foxglove, default: "false", description: "run the live Foxglove WebSocket view"}
 - arg: {name: foxglove_port, default: "8765", description: "its port on 127.0.0.1"}
 
@@ -25,6 +27,7 @@ launch:
     - {name: mode, value: "$(var mode)"}
     - {name: real_time_factor, value: "$(var real_time_factor)"}
     - {name: paused, value: "$(var start_paused)"}
+    - {name: realtime_priority, value: "$(var rt_priority)"}
 
 - node:
     pkg: skintrace_control
@@ -32,6 +35,7 @@ launch:
     name: ladrc_controller
     param:
     - {from: "$(var config)"}
+    - {name: realtime_priority, value: "$(var rt_priority)"}
 
 - node:
     pkg: skintrace_control
@@ -39,6 +43,7 @@ launch:
     name: frequency_commander
     param:
     - {from: "$(var config)"}
+    - {name: realtime_priority, value: "$(var rt_priority)"}
 
 - node:
     pkg: skintrace_bringup

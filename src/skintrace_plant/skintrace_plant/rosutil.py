@@ -186,6 +186,38 @@ def enable_stack_dump():
     faulthandler.register(signal.SIGUSR1, all_threads=True)
 
 
+def apply_realtime_priority(node):
+    """Declare ``realtime_priority`` on ``node`` and apply it to every thread of the process.
+
+    0 (the default) keeps the normal scheduler. 1..99 puts all threads of the
+    process (the executor's and the DDS threads that receive and signal data)
+    under SCHED_FIFO with that priority, as a real-time control loop runs; meant
+    for real-time mode (a lockstep loop runs flat out and would starve the rest
+    of the machine up to the kernel's RT throttling). Not permitted (no
+    CAP_SYS_NICE): a warning, and the node runs with normal scheduling.
+
+    Returns
+    -------
+    int
+        The priority in effect (0 when none).
+    """
+    import os
+    prio = declare(node, 'realtime_priority', 0,
+                   'SCHED_FIFO priority of all threads of this node process (0: normal '
+                   'scheduling); for real-time mode', 'priority', 0, 99, read_only=True)
+    if not prio:
+        return 0
+    try:
+        for tid in os.listdir('/proc/self/task'):
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(int(prio)))
+    except (PermissionError, OSError, AttributeError) as exc:
+        node.get_logger().warning(f'realtime_priority {prio} not applied ({exc}); running '
+                                  'with normal scheduling')
+        return 0
+    node.get_logger().info(f'SCHED_FIFO priority {prio} for all threads')
+    return int(prio)
+
+
 def run_node(node_class, args=None, name=None):
     """The Jazzy ``main()`` shape, once for every skintrace node.
 
@@ -194,12 +226,14 @@ def run_node(node_class, args=None, name=None):
     such a future); KeyboardInterrupt / ExternalShutdownException end it
     cleanly; so does a RuntimeError raised by rclpy *after* the context was
     shut down (SIGINT arriving while a message is being taken); a ValueError
-    from the node's configuration is one line on stderr and exit code 2;
+    or rclpy ParameterException from the node's configuration (e.g. a parameter
+    out of its descriptor's range) is one line on stderr and exit code 2;
     finally destroy_node and try_shutdown. Returns the exit code.
     """
     import sys
 
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
 
     from .executor import make_executor
@@ -211,6 +245,7 @@ def run_node(node_class, args=None, name=None):
     try:
         executor = make_executor()
         node = node_class()
+        apply_realtime_priority(node)
         done = getattr(node, 'done', None)
         if done is not None:
             rclpy.spin_until_future_complete(node, done, executor=executor)
@@ -223,7 +258,9 @@ def run_node(node_class, args=None, name=None):
     except RuntimeError:
         if rclpy.ok():
             raise
-    except ValueError as exc:
+    except (ValueError, ParameterException) as exc:
+        # a bad configuration (a parameter out of its range, of the wrong type, a
+        # file that does not exist...): one line, exit code 2
         print(f'{name or node_class.__name__}: error: {exc}', file=sys.stderr, flush=True)
         code = 2
     finally:

@@ -112,10 +112,12 @@ class Monitor:
             data = {'ns': ns, 'states': {}, 'ctrl': {}, 'last_freq': None, 'powers': 0,
                     'recording': c['recording']}
 
-            def on_state(m, d=data):
-                now = time.monotonic()
-                d.setdefault('first_state_wall', now)
-                d['last_state_wall'] = now
+            def on_state(m, info, d=data):
+                # the plant's publish time (DDS source timestamp, system clock): the
+                # loop's own pace, whatever the monitor's delay in taking the message
+                sent = info['source_timestamp'] * 1e-9
+                d['first_state_wall'] = min(d.get('first_state_wall', sent), sent)
+                d['last_state_wall'] = max(d.get('last_state_wall', sent), sent)
                 d['states'][m.step] = (m.header.stamp.sec * 1e9 + m.header.stamp.nanosec,
                                        m.true_temperature_c, m.measured_temperature_c,
                                        m.frequency_hz, m.applied_power_w, m.command_timeout)
@@ -207,6 +209,12 @@ def _loop_rate(data):
     n = len(data['states'])
     span = data.get('last_state_wall', 0.0) - data.get('first_state_wall', 0.0)
     return (n - 1) / span if n > 1 and span > 0 else None
+
+
+def _loop_wall(circuits):
+    firsts = [c['first_state_wall'] for c in circuits if 'first_state_wall' in c]
+    lasts = [c['last_state_wall'] for c in circuits if 'last_state_wall' in c]
+    return (max(lasts) - min(firsts)) if firsts and lasts else None
 
 
 def write_csv(path, data):
@@ -404,9 +412,11 @@ def execute(args):
         'ready_s': t_ready,
         'run_wall_s': t_run,
         'steps_per_s': (steps / t_run) if t_run else None,
-        # the loop alone: first to last PlantState seen by the monitor (no start-up,
-        # no shutdown), circuit 1
+        # the loop alone: first to last PlantState as published (no start-up, no
+        # shutdown), circuit 1
         'loop_steps_per_s': _loop_rate(mon.circuits[0]) if mon.circuits else None,
+        # all circuits: first PlantState of any to the last of any, as published
+        'loop_wall_s': _loop_wall(mon.circuits),
         'exit_codes': codes,
         'logs': os.path.abspath(log_dir),
         'ok': not failure and not bad and not interrupted,
