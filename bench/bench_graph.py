@@ -7,7 +7,8 @@
   (SampleExecutor, Fast DDS on loopback UDP) interleaved with rclpy's
   SingleThreadedExecutor and with Fast DDS's default transports (SHM + UDP),
   medians of 3 runs each.
-- circuits: the same with N = 1, 2, 5, 10 circuits (500 samples each); wall
+- circuits: the same with N = 1, 2, 5, 10 circuits (500 samples each, median of
+  3 interleaved runs); wall
   time of the loops (first to last PlantState of any circuit) per circuit-step,
   relative to N = 1 (linear scaling means a ratio near 1 or below).
 - real time: realtime mode at 100x (0.1 s wall per 10 s sample); an observer
@@ -161,10 +162,12 @@ def main():
     med = {k: statistics.median(v) for k, v in runs.items()}
     med_exit = {k: statistics.median(v) for k, v in gate_to_exit.items()}
     default = next(iter(CONFIGS))
-    circuits = {}
-    for n in (1, 2, 5, 10):
-        s = up(['--duration-s', repr(500 * 10.0), '--circuits', str(n)], 172 + n)
-        circuits[n] = s['loop_wall_s'] / (500 * n)   # the loops, not start-up and exit
+    circuit_runs = {n: [] for n in (1, 2, 5, 10)}
+    for _ in range(REPEATS):
+        for n in circuit_runs:
+            s = up(['--duration-s', repr(500 * 10.0), '--circuits', str(n)], 172 + n)
+            circuit_runs[n].append(s['loop_wall_s'] / (500 * n))   # the loops only
+    circuits = {n: statistics.median(v) for n, v in circuit_runs.items()}
     lat = realtime_latency(extra_env=CONFIGS[default])
     lat_rclpy = realtime_latency(domain=182, extra_env=CONFIGS["rclpy SingleThreadedExecutor, UDPv4"])
     lat_rt = realtime_latency(domain=183, extra_env=CONFIGS[default], rt_priority=RT_PRIORITY)
@@ -189,6 +192,8 @@ acknowledged and its exit, 0.2-3 s per run here) the median is {med_exit[default
 | configuration | median steps/s | runs | relative to the default |
 | --- | --- | --- | --- |
 {lock_rows}
+
+Circuits: median of {REPEATS} interleaved runs of 500 samples each.
 
 | circuits | wall ms per circuit-step | relative to 1 circuit |
 | --- | --- | --- |
