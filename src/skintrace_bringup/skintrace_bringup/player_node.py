@@ -36,7 +36,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from skintrace_plant.rosutil import declare_ranged, enable_stack_dump
+from skintrace_plant.rosutil import declare_ranged, enable_stack_dump, end_process
 
 from .bag import qos as qos_mod
 from .bag.decode import message_class
@@ -288,7 +288,7 @@ def main(args=None):
             node.stop()
             node.destroy_node()
         rclpy.try_shutdown()
-    return code
+    end_process(code)
 
 
 if __name__ == '__main__':

@@ -31,7 +31,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from skintrace_plant.executor import make_executor
-from skintrace_plant.rosutil import declare_ranged, enable_stack_dump
+from skintrace_plant.rosutil import declare_ranged, enable_stack_dump, end_process
 
 from .bag import qos as qos_mod
 from .bag import schema as schema_mod
@@ -284,6 +284,7 @@ def main(args=None):
     enable_stack_dump()
     rclpy.init(args=args)
     node = None
+    code = 0
     try:
         node = BagRecorder()
         rclpy.spin(node, executor=make_executor())
@@ -292,13 +293,12 @@ def main(args=None):
     except ValueError as exc:
         # Bad parameters (existing directory, invalid name ...): one line, exit 2.
         print(f'bag_recorder: error: {exc}', file=sys.stderr, flush=True)
-        rclpy.try_shutdown()
-        return 2
+        code = 2
     finally:
         if node is not None:
-            node.destroy_node()
+            node.destroy_node()   # closes the bag
         rclpy.try_shutdown()
-    return 0
+    end_process(code)
 
 
 if __name__ == '__main__':

@@ -218,6 +218,26 @@ def apply_realtime_priority(node):
     return int(prio)
 
 
+def end_process(code):
+    """Exit the node process now with ``code``, skipping interpreter teardown.
+
+    Called once every ROS entity is destroyed and rclpy is shut down (the DDS
+    participant goes with the last node, so peers are told). What is skipped is
+    only the teardown of the interpreter and of the C++ libraries' static
+    objects: a node process was seen to hang there (10 s after SIGINT, killed by
+    the SIGUSR1 meant for a stack dump, i.e. after faulthandler had already been
+    finalized). Standard streams are flushed first.
+    """
+    import os
+    import sys
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(int(code))
+
+
 def run_node(node_class, args=None, name=None):
     """The Jazzy ``main()`` shape, once for every skintrace node.
 
@@ -228,7 +248,8 @@ def run_node(node_class, args=None, name=None):
     shut down (SIGINT arriving while a message is being taken); a ValueError
     or rclpy ParameterException from the node's configuration (e.g. a parameter
     out of its descriptor's range) is one line on stderr and exit code 2;
-    finally destroy_node and try_shutdown. Returns the exit code.
+    finally destroy_node and try_shutdown; then the process ends with the exit
+    code (:func:`end_process`: no interpreter teardown).
     """
     import sys
 
@@ -269,7 +290,7 @@ def run_node(node_class, args=None, name=None):
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return code
+    end_process(code)
 
 
 def declare_ranged(node, name, default, description, read_only=False, unit=None,
