@@ -33,8 +33,12 @@ def test_realtime_priority_applies_to_every_thread(tmp_path, prio):
     node = NodeProcess('skintrace_control', 'frequency_commander', ros_env(fresh_domain_id()),
                        tmp_path, params={'realtime_priority': prio})
     try:
-        wait_for(lambda: 'frequency_commander:' in node.output() or node.poll() is not None,
-                 30.0, what='the commander to start')
+        # the priority is applied right after the node is built and said in its log
+        # (for 0: the node's start line is enough)
+        said = (('frequency_commander:',) if prio == 0 else
+                ('SCHED_FIFO priority', f'realtime_priority {prio} not applied'))
+        wait_for(lambda: any(w in node.output() for w in said) or node.poll() is not None,
+                 30.0, what='the commander to start and apply its priority')
         assert node.poll() is None, node.output()
         tids = [int(t) for t in os.listdir(f'/proc/{node.proc.pid}/task')]
         assert len(tids) > 1   # the executor thread and the DDS threads
