@@ -4,6 +4,7 @@ topics, types and counts; the what-if launch replays its temperatures into a
 controller with another tuning, whose commands equal the in-process computation
 on the same measurements."""
 
+import json
 import os
 import pathlib
 import subprocess
@@ -86,9 +87,18 @@ def test_recorded_bag_has_every_topic_type_and_count(recorded):
     import csv
     csv_meas = [float(r['measured_c']) for r in csv.DictReader(open(tmp / 'up.csv'))]
     assert ours == pytest.approx(csv_meas, abs=1e-12)
-    info = subprocess.run([SKINTRACE, 'bag', 'info', str(bag), '--json'], capture_output=True,
-                          text=True, env=ros_env(fresh_domain_id()), timeout=60)
+    info = subprocess.run([SKINTRACE, 'bag', 'info', str(bag), '--json', '--stamp-lag'],
+                          capture_output=True, text=True, env=ros_env(fresh_domain_id()),
+                          timeout=60)
     assert info.returncode == 0, info.stderr
+    # how far from its sample time the recorder logged each message (the reason the
+    # what-if replay paces by stamp): every stamped topic, every message counted
+    lag = json.loads(info.stdout)['stamp_lag_s']
+    assert lag['/pipe/temperature']['messages'] == STEPS
+    assert {'/pipe/temperature', '/heating/power', '/heating/frequency',
+            '/pipe/state'} <= set(lag)
+    assert all(d['min_s'] <= d['max_s'] for d in lag.values())
+    assert '/clock' not in lag   # rosgraph_msgs/Clock has no header
     assert os.path.exists(bag / 'metadata.yaml')
 
 

@@ -24,7 +24,6 @@ is deserialized and a malformed record cannot crash the node.
   cannot be opened, 1 when it turns out corrupt part way.
 """
 
-import struct
 import sys
 import threading
 import time
@@ -39,34 +38,11 @@ from rosgraph_msgs.msg import Clock
 from skintrace_plant.rosutil import declare_ranged, enable_stack_dump, end_process
 
 from .bag import qos as qos_mod
-from .bag.decode import message_class
+from .bag.decode import has_header, header_stamp_ns, message_class
 from .bag.reader import BagError, open_bag
 
 CLOCK_TOPIC = '/clock'
 PACE_BY = ('log_time', 'header_stamp')
-
-
-def _has_header(cls):
-    fields = list(cls.get_fields_and_field_types().items())
-    return bool(fields) and fields[0] == ('header', 'std_msgs/Header')
-
-
-def header_stamp_ns(cdr):
-    """header.stamp [ns] of a CDR-serialized message that starts with a std_msgs/Header.
-
-    The 4-byte encapsulation header says the byte order (0x0001 little endian,
-    0x0000 big endian); builtin_interfaces/Time (int32 sec, uint32 nanosec)
-    follows at once. Raises ValueError for a record too short or of another
-    encapsulation.
-    """
-    data = bytes(cdr)
-    if len(data) < 12:
-        raise ValueError(f'CDR record of {len(data)} bytes has no header stamp')
-    kind = data[1]
-    if data[0] != 0 or kind not in (0, 1):
-        raise ValueError(f'unsupported CDR encapsulation 0x{data[0]:02x}{kind:02x}')
-    sec, nanosec = struct.unpack_from('<iI' if kind == 1 else '>iI', data, 4)
-    return sec * 1_000_000_000 + nanosec
 
 
 class BagPlayer(Node):
@@ -134,7 +110,7 @@ class BagPlayer(Node):
             if cls is None:
                 self.get_logger().error(f'{name}: type {t.type} is not installed; not played')
                 continue
-            if self.pace_by == 'header_stamp' and not _has_header(cls):
+            if self.pace_by == 'header_stamp' and not has_header(cls):
                 raise ValueError(f"pace_by 'header_stamp': {name} ({t.type}) has no "
                                  'std_msgs/Header first; play it by log_time')
             profile = qos_mod.dict_to_profile(qos_mod.adapt_offer(t.qos_profiles),
@@ -166,6 +142,14 @@ class BagPlayer(Node):
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
+
+    def flush(self, timeout_s=5.0):
+        """Wait (at most ``timeout_s`` per publisher) until reliable subscribers have
+        acknowledged what was played, so the end of the bag is not lost at exit."""
+        from rclpy.duration import Duration
+        for pub in list(self.publishers_.values()) + [self.clock_pub]:
+            if pub is not None:
+                pub.wait_for_all_acked(Duration(seconds=timeout_s))
 
     def _run(self):
         try:
@@ -286,6 +270,8 @@ def main(args=None):
     finally:
         if node is not None:
             node.stop()
+            if rclpy.ok():
+                node.flush()
             node.destroy_node()
         rclpy.try_shutdown()
     end_process(code)

@@ -1,4 +1,4 @@
-"""bag_player's pace_by header_stamp: the stamp read from the raw CDR bytes."""
+"""The header stamp read from raw CDR bytes (bag_player pace_by header_stamp, bag info --stamp-lag)."""
 
 import struct
 
@@ -11,7 +11,7 @@ from sensor_msgs.msg import Temperature  # noqa: E402
 from skintrace_msgs.msg import HeatingPower  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 
-from skintrace_bringup.player_node import _has_header, header_stamp_ns  # noqa: E402
+from skintrace_bringup.bag.decode import has_header, header_stamp_ns  # noqa: E402
 
 
 @pytest.mark.parametrize('sec,nanosec', [(0, 0), (130, 0), (2**31 - 1, 999_999_999),
@@ -38,5 +38,5 @@ def test_bad_records_raise_value_error(data):
 
 
 def test_which_types_have_a_header():
-    assert _has_header(Temperature) and _has_header(HeatingPower)
-    assert not _has_header(Float64)
+    assert has_header(Temperature) and has_header(HeatingPower)
+    assert not has_header(Float64)

@@ -15,6 +15,7 @@ other non-numeric fields are left out.
 import importlib
 import math
 import numbers
+import struct
 
 _rclpy_classes = {}
 _rosbags_stores = {}
@@ -125,3 +126,27 @@ def to_float(value):
     if value is None:
         return math.nan
     return float(value)
+
+
+def has_header(cls):
+    """True when a message class starts with a std_msgs/Header field ``header``."""
+    fields = list(cls.get_fields_and_field_types().items())
+    return bool(fields) and fields[0] == ('header', 'std_msgs/Header')
+
+
+def header_stamp_ns(cdr):
+    """header.stamp [ns] of a CDR-serialized message that starts with a std_msgs/Header.
+
+    The 4-byte encapsulation header says the byte order (0x0001 little endian,
+    0x0000 big endian); builtin_interfaces/Time (int32 sec, uint32 nanosec)
+    follows at once. Raises ValueError for a record too short or of another
+    encapsulation.
+    """
+    data = bytes(cdr)
+    if len(data) < 12:
+        raise ValueError(f'CDR record of {len(data)} bytes has no header stamp')
+    kind = data[1]
+    if data[0] != 0 or kind not in (0, 1):
+        raise ValueError(f'unsupported CDR encapsulation 0x{data[0]:02x}{kind:02x}')
+    sec, nanosec = struct.unpack_from('<iI' if kind == 1 else '>iI', data, 4)
+    return sec * 1_000_000_000 + nanosec

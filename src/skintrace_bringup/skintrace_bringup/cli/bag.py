@@ -48,6 +48,9 @@ def add_arguments(parser):
     p = sub.add_parser('info', help='topics, types, counts, duration, truncation')
     p.add_argument('bag', metavar='DIR', help='bag directory (or a .mcap file)')
     p.add_argument('--json', action='store_true', help='print one JSON object')
+    p.add_argument('--stamp-lag', action='store_true',
+                   help='also: per topic with a header, log time - header stamp [s] '
+                        '(min, max): how far from its sample time each message was recorded')
     p = sub.add_parser('export', help='numeric fields to CSV')
     p.add_argument('bag', metavar='DIR', help='bag directory (or a .mcap file)')
     p.add_argument('--csv', required=True, metavar='OUT',
@@ -91,11 +94,33 @@ def _stamp(ns):
     return secs
 
 
+def stamp_lag(reader):
+    """Per topic whose type starts with a std_msgs/Header: min and max of log time -
+    header stamp [s] and the message count. Types not installed are skipped."""
+    from ..bag.decode import has_header, header_stamp_ns, message_class
+    topics = [t.name for t in reader.info.topics.values()
+              if (cls := message_class(t.type)) is not None and has_header(cls)]
+    out = {}
+    for m in reader.messages(topics):
+        try:
+            lag = (m.log_time_ns - header_stamp_ns(m.data)) * 1e-9
+        except ValueError:
+            continue
+        d = out.setdefault(m.topic, {'min_s': lag, 'max_s': lag, 'messages': 0})
+        d['min_s'], d['max_s'] = min(d['min_s'], lag), max(d['max_s'], lag)
+        d['messages'] += 1
+    return out
+
+
 def _info(args):
     reader = _open(args.bag)
     info = reader.info
+    lag = stamp_lag(reader) if getattr(args, 'stamp_lag', False) else None
     if args.json:
-        print_json(info.as_dict())
+        out = info.as_dict()
+        if lag is not None:
+            out['stamp_lag_s'] = lag
+        print_json(out)
         return 0
     rows = [
         ('path', info.path, ''),
@@ -118,6 +143,11 @@ def _info(args):
         for t in info.topics.values():
             rel = ','.join(sorted({q['reliability'] for q in t.qos_profiles})) or '-'
             print(f'  {t.name:<{w0}}  {t.type:<{w1}}  {t.count:>8} msgs  {rel}')
+    if lag:
+        print('log time - header stamp:')
+        for name, d in lag.items():
+            print(f"  {name}  min {d['min_s']:.3f} s  max {d['max_s']:.3f} s  "
+                  f"({d['messages']} msgs)")
     return 0
 
 
