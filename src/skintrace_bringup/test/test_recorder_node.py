@@ -317,9 +317,11 @@ def test_records_the_graph_topics_and_sigint_completes_the_bag(graph, tmp_path):
              graph.executor)
     assert player.proc.returncode == 0, player.log()
     player.stop()
-    for _ in range(20):
-        graph.executor.spin_once(timeout_sec=0.01)
-    for t in ('/heating/power', '/pipe/state', '/heating/frequency', '/ladrc_controller/state'):
+    reliable = ('/heating/power', '/pipe/state', '/heating/frequency', '/ladrc_controller/state')
+    wait_for(lambda: all(len([m for m in received[t] if not is_warmup(m)]) >= len(sent[t])
+                         for t in reliable) and len(received['/clock']) >= n, 10,
+             'the played messages to arrive', graph.executor)
+    for t in reliable:
         assert [m for m in received[t] if not is_warmup(m)] == sent[t], t
     assert len(received['/pipe/temperature']) >= n - 2  # best effort
     # /clock now comes from the player: the bag's log times, not the recorded /clock
@@ -462,8 +464,8 @@ def test_player_topic_selection_without_clock_and_a_cut_short_bag(graph, tmp_pat
                   graph_domain(graph), tmp_path / 'player.log')
     wait_for(lambda: player.proc.poll() is not None, 60, 'the player to finish', graph.executor)
     assert player.stop() == 0, player.log()
-    for _ in range(20):
-        graph.executor.spin_once(timeout_sec=0.01)
+    wait_for(lambda: len(got['/heating/power']) >= 40 and len(got['/clock']) >= 40, 10,
+             'the played messages to arrive', graph.executor)
     assert got['/heating/power'] == [sample(HeatingPower, k) for k in range(40)]
     assert got['/heating/frequency'] == []
     # publish_clock false: the recorded /clock is replayed as it was
@@ -482,8 +484,8 @@ def test_player_topic_selection_without_clock_and_a_cut_short_bag(graph, tmp_pat
                   graph_domain(graph), tmp_path / 'player_cut.log')
     wait_for(lambda: player.proc.poll() is not None, 60, 'the player to finish', graph.executor)
     assert player.stop() == 0, player.log()
-    for _ in range(20):
-        graph.executor.spin_once(timeout_sec=0.01)
+    wait_for(lambda: len(got['/heating/power']) >= readable, 10,
+             'the readable part to arrive', graph.executor)
     assert got['/heating/power'] == [sample(HeatingPower, k) for k in range(readable)]
     assert 'cut short' in player.log()
     # not a bag: exit 2, one line
