@@ -5,7 +5,8 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 # Fast DDS: loopback UDP only, no shared-memory transport. SHM segments left in
 # /dev/shm by a killed or hung process broke later participants here ("Failed
 # init_port ... open_and_lock_file failed" on stdout, best-effort samples lost for
-# seconds); UDP on loopback costs about 5 % of lockstep throughput (BENCHMARKS.md).
+# seconds); lockstep throughput over loopback UDP is no lower than with SHM
+# (BENCHMARKS.md, bench/bench_graph.py).
 export FASTDDS_BUILTIN_TRANSPORTS="${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 if [ -f /opt/ros/jazzy/setup.bash ]; then

@@ -206,9 +206,8 @@ def summarise(data, h):
 
 
 def _loop_rate(data):
-    n = len(data['states'])
-    span = data.get('last_state_wall', 0.0) - data.get('first_state_wall', 0.0)
-    return (n - 1) / span if n > 1 and span > 0 else None
+    n, span = len(data['states']), _loop_wall([data])
+    return (n - 1) / span if n > 1 and span else None
 
 
 def _loop_wall(circuits):
