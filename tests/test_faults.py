@@ -150,3 +150,62 @@ def test_commander_watchdog_zeroes_frequency_when_requests_stop(tmp_path):
         h.node.destroy_node()
         rclpy.try_shutdown(context=h.ctx)
     assert code == 0
+
+
+def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
+    """The controller's retriggerable stale-data timer: restarted by every valid sample,
+    no false stale alarm while samples come every h (3 s of samples with h = 0.2 s,
+    many times its period of stale_periods * h + h/2 = 0.7 s), and once they stop the
+    node goes to safe_hold with the sensor-failure alarm by itself (a timer that never
+    fires fails the second half).
+
+    No /clock here: the node clock is the system clock, so the samples carry
+    system-time stamps, one h apart."""
+    import time
+    did = fresh_domain_id()
+    h = 0.2
+    ctl = NodeProcess('skintrace_control', 'ladrc_controller', ros_env(did), tmp_path,
+                      params={'sample_period_s': h, 'applied_power_timeout_s': 0.0})
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=did)
+    node = rclpy.create_node('stale_tester', context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    states = []
+    node.create_subscription(ControllerState, '/ladrc_controller/state', states.append,
+                             STATE_QOS)
+    pub = node.create_publisher(Temperature, '/pipe/temperature', qos_profile_sensor_data)
+    spin = lambda: ex.spin_once(0.01)  # noqa: E731
+    try:
+        wait_for(lambda: pub.get_subscription_count() >= 1 and
+                 node.count_publishers('/ladrc_controller/state') >= 1, 30.0, spin=spin,
+                 what='the controller to be discovered')
+        t_end = time.monotonic() + 3.0
+        next_due = time.monotonic()
+        sent = 0
+        while time.monotonic() < t_end:   # pacing a sensor, not waiting for a condition
+            if time.monotonic() >= next_due:
+                msg = Temperature()
+                msg.header.stamp = ns_to_time(time.time_ns())
+                msg.temperature = 70.0
+                pub.publish(msg)
+                sent += 1
+                next_due += h
+            spin()
+        wait_for(lambda: len(states) >= sent - 2, 10.0, spin=spin,
+                 what='the answers to the samples')
+        flowing = list(states)
+        assert len(flowing) >= 10
+        assert {s.mode for s in flowing} == {'run'}, [s.mode for s in flowing]
+        assert not any(s.alarm_sensor_failure for s in flowing)
+        # samples stop: the timer fires and the node says so on ~/state
+        wait_for(lambda: any(s.mode == 'safe_hold' and s.alarm_sensor_failure
+                             for s in states[len(flowing):]), 15.0, spin=spin,
+                 what='safe_hold on stale data')
+        assert ctl.poll() is None
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        code = ctl.stop()
+    assert code == 0, ctl.output()[-2000:]
