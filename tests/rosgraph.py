@@ -29,9 +29,25 @@ def run_cli(args, env, timeout_s=180):
     return res, summary
 
 
+def domain_range():
+    """(first, count) of the ROS_DOMAIN_IDs the tests may use: 100..199 unless
+    ``SKINTRACE_TEST_DOMAINS=FIRST-LAST`` (inclusive) narrows it, so that two
+    checkouts testing on one machine never share a graph."""
+    spec = os.environ.get('SKINTRACE_TEST_DOMAINS', '').strip()
+    if not spec:
+        return 100, 100
+    lo, _, hi = spec.partition('-')
+    lo, hi = int(lo), int(hi or lo)
+    if not 0 <= lo <= hi <= 232:
+        raise ValueError(f'SKINTRACE_TEST_DOMAINS={spec!r}: want FIRST-LAST within 0..232')
+    return lo, hi - lo + 1
+
+
 def fresh_domain_id():
-    """A ROS_DOMAIN_ID for one test graph, distinct per process and call (100..199)."""
-    return 100 + (os.getpid() * 7 + next(_counter)) % 100
+    """A ROS_DOMAIN_ID for one test graph, distinct per process and call (within
+    :func:`domain_range`)."""
+    lo, n = domain_range()
+    return lo + (os.getpid() * 7 + next(_counter)) % n
 
 
 def ros_env(domain_id, **extra):
