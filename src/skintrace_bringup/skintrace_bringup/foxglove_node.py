@@ -12,7 +12,7 @@ open ``ws://127.0.0.1:<port>`` in Foxglove and use Plot panels on
 Types are taken from the ROS graph once a topic has a publisher, so nothing is
 subscribed before it exists. A message that cannot be converted is counted and
 skipped, never fatal. ``foxglove-sdk`` missing: one line on stderr, exit 2
-(the shared :func:`skintrace_plant.rosutil.run_node` shape).
+(the shared :func:`skintrace_infra.rosutil.run_node` shape).
 
 Sensor topics are read with sensor-data QoS, the rest reliable and volatile
 (compatible with the loop's transient-local publishers, without replaying their
@@ -25,7 +25,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
-from skintrace_plant.rosutil import declare_ranged, run_node
+from skintrace_infra.rosutil import declare_ranged, run_node
 
 from .bag.decode import message_class
 

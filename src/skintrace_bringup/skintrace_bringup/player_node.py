@@ -35,7 +35,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from skintrace_plant.rosutil import declare_ranged, enable_stack_dump, end_process
+from skintrace_infra.rosutil import declare_ranged, enable_stack_dump, end_process
 
 from .bag import qos as qos_mod
 from .bag.decode import has_header, header_stamp_ns, message_class

@@ -30,8 +30,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from skintrace_plant.executor import make_executor
-from skintrace_plant.rosutil import declare_ranged, enable_stack_dump, end_process
+from skintrace_infra.executor import make_executor
+from skintrace_infra.rosutil import declare_ranged, enable_stack_dump, end_process
 
 from .bag import qos as qos_mod
 from .bag import schema as schema_mod
@@ -172,7 +172,7 @@ class BagRecorder(Node):
             request = qos_mod.adapt_request(offered)
         elif topic.sub is None and topic.convention is not None:
             # the graph's reliable publishers keep a transient-local history
-            # (skintrace_plant.rosutil.STATE_QOS): ask for it from the start, so the
+            # (skintrace_infra.rosutil.STATE_QOS): ask for it from the start, so the
             # subscription need not be replaced (and lose messages) on discovery
             request = qos_mod.normalize({
                 'reliability': topic.convention,

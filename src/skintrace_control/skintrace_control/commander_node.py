@@ -23,7 +23,7 @@ from rclpy.node import Node
 from skintrace_msgs.msg import FrequencyCommand, HeatingPower
 from skintrace_plant.nonlinearity import QuadraticPower
 from skintrace_plant.presets import get_preset
-from skintrace_plant.rosutil import (COMMAND_PUB_QOS, LATEST_QOS, ParameterValidator, declare,
+from skintrace_infra.rosutil import (COMMAND_PUB_QOS, LATEST_QOS, ParameterValidator, declare,
                                      run_node,
                                      finite_in, ns_to_time, time_to_ns)
 

@@ -27,7 +27,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Temperature
 from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower
 from skintrace_msgs.srv import ResetTrip
-from skintrace_plant.rosutil import (COMMAND_PUB_QOS, LATEST_QOS, STATE_QOS, ParameterValidator,
+from skintrace_infra.rosutil import (COMMAND_PUB_QOS, LATEST_QOS, STATE_QOS, ParameterValidator,
                                      run_node,
                                      declare, finite_in, time_to_ns)
 from skintrace_plant.simulator import PlantConfig

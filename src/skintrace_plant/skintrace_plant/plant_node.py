@@ -33,7 +33,7 @@ from sensor_msgs.msg import Temperature
 from skintrace_msgs.msg import FrequencyCommand, PlantState
 
 from .presets import get_preset
-from .rosutil import (CLOCK_QOS, COMMAND_QOS, STATE_QOS, ParameterValidator,  # noqa: F401
+from skintrace_infra.rosutil import (CLOCK_QOS, COMMAND_QOS, STATE_QOS, ParameterValidator,  # noqa: F401
                       run_node, declare, finite_in, ns_to_time, seconds_to_ns, time_to_ns)
 from .simulator import DISTURBANCES, PlantConfig, PlantSimulator
 

@@ -97,7 +97,7 @@ class Monitor:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from skintrace_msgs.msg import ControllerState, FrequencyCommand, PlantState
-        from skintrace_plant.rosutil import COMMAND_QOS, STATE_QOS
+        from skintrace_infra.rosutil import COMMAND_QOS, STATE_QOS
         self.rclpy = rclpy
         from rclpy.signals import SignalHandlerOptions
         self.ctx = rclpy.Context()

@@ -24,7 +24,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.task import Future  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 
-from skintrace_plant.executor import SampleExecutor, make_executor  # noqa: E402
+from skintrace_infra.executor import SampleExecutor, make_executor  # noqa: E402
 
 KINDS = ('sample', 'single_threaded')
 _domain = [140 + os.getpid() % 40]

@@ -12,10 +12,11 @@ the model modules of this package do not).
 
 import math
 
-from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .stamps import ns_to_time, seconds_to_ns, time_to_ns  # noqa: F401  (re-exported for the nodes)
 
 # --- QoS of the skintrace graph ------------------------------------------------
 # Temperatures use sensor-data QoS (best effort). Everything else is reliable.
@@ -160,21 +161,6 @@ def one_of(*choices):
     return check
 
 
-def ns_to_time(t_ns):
-    """builtin_interfaces/Time from integer nanoseconds."""
-    t_ns = int(t_ns)
-    return Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
-
-
-def time_to_ns(stamp):
-    """Integer nanoseconds from builtin_interfaces/Time."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
-def seconds_to_ns(t_s):
-    return int(round(float(t_s) * 1e9))
-
-
 def enable_stack_dump():
     """SIGUSR1 dumps every thread's Python stack to stderr (the node's log).
 
@@ -241,7 +227,7 @@ def end_process(code):
 def run_node(node_class, args=None, name=None):
     """The Jazzy ``main()`` shape, once for every skintrace node.
 
-    init; build the node; spin it with :func:`skintrace_plant.executor.make_executor`
+    init; build the node; spin it with :func:`skintrace_infra.executor.make_executor`
     (until ``node.done`` completes, if the node has
     such a future); KeyboardInterrupt / ExternalShutdownException end it
     cleanly; so does a RuntimeError raised by rclpy *after* the context was

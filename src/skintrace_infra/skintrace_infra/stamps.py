@@ -1,0 +1,28 @@
+"""Stamp conversion between integer nanoseconds and ROS time, in one place.
+
+Pure: imports nothing of ROS at module level. ``builtin_interfaces/Time`` is
+built only by :func:`ns_to_time`; :func:`time_to_ns` reads any object with
+``sec`` and ``nanosec`` (a rclpy message, a rosbags or mcap-decoded message).
+"""
+
+
+def time_to_ns(stamp) -> int:
+    """Integer nanoseconds from anything with ``sec`` and ``nanosec`` (builtin_interfaces/Time)."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def ns_to_time(t_ns: int):
+    """builtin_interfaces/Time from integer nanoseconds (floor division for negative times)."""
+    from builtin_interfaces.msg import Time
+    t_ns = int(t_ns)
+    return Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+
+
+def seconds_to_ns(t_s: float) -> int:
+    """Integer nanoseconds from seconds, rounded to the nearest ns."""
+    return int(round(float(t_s) * 1e9))
+
+
+def ns_to_seconds(t_ns: int) -> float:
+    """Seconds (float) from integer nanoseconds."""
+    return int(t_ns) * 1e-9
