@@ -8,6 +8,9 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 # seconds); lockstep throughput over loopback UDP is no lower than with SHM
 # (BENCHMARKS.md, bench/bench_graph.py).
 export FASTDDS_BUILTIN_TRANSPORTS="${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4}"
+# Fast DDS profile (config/fastdds.xml): a 50 ms heartbeat, so that a node's wait for
+# its last samples to be acknowledged before exit ends in a round trip, not in 0-3 s.
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_st_top/config/fastdds.xml}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 if [ -f /opt/ros/jazzy/setup.bash ]; then
   export SKINTRACE_ROS_SOURCE=apt

@@ -13,7 +13,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/launch', glob('launch/*.launch.yaml')),
         # the workspace's config/ (parameter files) is installed with the launch files
-        ('share/' + package_name + '/config', glob('../../config/*.yaml')),
+        ('share/' + package_name + '/config', glob('../../config/*.yaml')
+         + glob('../../config/*.xml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -28,6 +29,7 @@ setup(
             'bag_player = skintrace_bringup.player_node:main',
             'foxglove_bridge = skintrace_bringup.foxglove_node:main',
             'skintrace_cli = skintrace_bringup.cli:main',
+            'node_container = skintrace_bringup.container:main',
         ],
     },
 )

@@ -26,6 +26,14 @@ PAPER_PRINTED_INVERSE_GAIN = 1.49
 
 
 def _check_array(name, value, lo, hi):
+    if type(value) is float or type(value) is int:
+        # the per-sample scalar path: the same checks without numpy's per-call cost
+        x = float(value)
+        if not math.isfinite(x):
+            raise ValueError(f'{name} must be finite, got {value!r}')
+        if x < lo or x > hi:
+            raise ValueError(f'{name} must lie in [{lo:g}, {hi:g}], got {value!r}')
+        return np.float64(x)
     arr = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(arr)):
         raise ValueError(f'{name} must be finite, got {value!r}')

@@ -166,7 +166,10 @@ def load_model_file(path):
 
 def get_preset(name_or_path):
     """The preset called ``name_or_path``, or the model file at that path."""
-    _load_builtin()
+    if name_or_path not in _REGISTRY:
+        # only a preset not registered yet needs the electromagnetics (scipy.special,
+        # scipy.optimize: ~1 s of imports that the paper preset does not use)
+        _load_builtin()
     if name_or_path in _REGISTRY:
         return _REGISTRY[name_or_path]()
     if isinstance(name_or_path, str) and (name_or_path.endswith(('.yaml', '.yml'))

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy import signal
 
 from .validation import require_finite, require_nonnegative, require_positive
 
@@ -120,10 +119,11 @@ def discretize_fopdt(gain_k_per_w, time_constant_s, dead_time_s, sample_period_s
     if abs(d_float - d) > 1e-9 * max(1.0, d_float):
         raise ValueError(
             f'dead_time_s ({dead:g} s) must be a whole multiple of sample_period_s ({h:g} s)')
-    num, den, _ = signal.cont2discrete(([k], [tau, 1.0]), h, method='zoh')
-    num = np.ravel(num)
-    # cont2discrete returns num = [0, b1], den = [1, a1]
-    return DiscreteFOPDT(a1=float(den[1]), b1=float(num[-1]), d=d, sample_period_s=h)
+    # The exact ZOH of a first-order lag, in closed form (what
+    # scipy.signal.cont2discrete(..., method='zoh') returns to rounding, see
+    # test_thermal.py): importing scipy.signal for it cost every process ~1 s.
+    pole = math.exp(-h / tau)
+    return DiscreteFOPDT(a1=-pole, b1=-k * math.expm1(-h / tau), d=d, sample_period_s=h)
 
 
 @dataclass(frozen=True)

@@ -63,6 +63,18 @@ def test_discretize_fopdt_is_zoh(k, tau, h):
     assert m.time_constant_s == pytest.approx(tau, rel=1e-12)
 
 
+@pytest.mark.parametrize('k, tau, h', [(0.003, 6.8, 10.0), (2.0, 100.0, 1.0), (0.5, 3.0, 7.0),
+                                     (1.1e-4, 3.3e4, 10.0), (4.0, 0.2, 60.0)])
+def test_discretize_fopdt_matches_scipy_cont2discrete(k, tau, h):
+    # outside oracle: scipy's ZOH of the state-space form (matrix exponential);
+    # the module uses the closed form so that it need not import scipy.signal
+    from scipy import signal
+    num, den, _ = signal.cont2discrete(([k], [tau, 1.0]), h, method='zoh')
+    m = discretize_fopdt(k, tau, 0.0, h)
+    assert m.a1 == pytest.approx(float(den[1]), rel=1e-13, abs=1e-300)
+    assert m.b1 == pytest.approx(float(np.ravel(num)[-1]), rel=1e-11)
+
+
 def test_discretize_dead_time_in_samples():
     assert discretize_fopdt(1.0, 5.0, 60.0, 10.0).d == 6
     assert discretize_fopdt(1.0, 5.0, 60.0, 20.0).d == 3

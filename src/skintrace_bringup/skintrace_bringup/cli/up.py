@@ -21,6 +21,8 @@ from ..launch_file import LaunchError, load, resolve_launch_path
 from ..runner import ProcessGroup
 from .output import print_json, print_table
 
+_CLI_T0 = time.monotonic()   # when the verb's module was imported (the phases' origin)
+
 
 def add_arguments(parser):
     parser.add_argument('--launch', default='paper.launch.yaml',
@@ -45,6 +47,10 @@ def add_arguments(parser):
                         help='live Foxglove WebSocket view on ws://127.0.0.1:PORT (default '
                              '8765; circuit i of --circuits N on PORT + i - 1); needs '
                              'foxglove-sdk')
+    parser.add_argument('--container', action='store_true',
+                        help='run every node of every circuit in one process on one executor '
+                             '(node_container; same names, topics, parameters and services; '
+                             'a fault stops only its own circuit)')
     parser.add_argument('--json', action='store_true', help='summary as a JSON line')
     parser.add_argument('--csv', metavar='FILE', default=None,
                         help='per-sample ground truth of circuit 1 (from /pipe/state) as CSV')
@@ -295,11 +301,18 @@ def execute(args):
     env = dict(os.environ)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')   # as scripts/env.sh
+    _default_dds_profile(env)
     env['PYTHONUNBUFFERED'] = '1'
     log_dir = args.log_dir or os.path.join('runs', 'logs', time.strftime('%Y%m%d-%H%M%S'))
+    container = None
+    if getattr(args, 'container', False):
+        from ..containerize import containerize
+        specs, container = containerize(specs, log_dir)
     group = ProcessGroup(specs, env, log_dir)
     tty = sys.stderr.isatty()
-    mon = Monitor(info, watch_commands=not any(sp.executable == 'pipe_plant' for sp in specs))
+    marks = {'cli_start': _CLI_T0}
+    marks['specs'] = time.monotonic()
+    mon = None
     t0 = time.monotonic()
     failure = None
     interrupted = False
@@ -313,7 +326,15 @@ def execute(args):
     signal.signal(signal.SIGTERM, on_signal)
     try:
         group.start()
-        plants = [p for p in group.procs if p.spec.executable == 'pipe_plant']
+        marks['spawned'] = time.monotonic()
+        # the monitor's rclpy start-up overlaps the nodes' (they start paused: it
+        # misses nothing)
+        mon = Monitor(info, watch_commands=not any(sp.executable == 'pipe_plant'
+                                                   for sp in _all_specs(specs, container)))
+        marks['monitor'] = time.monotonic()
+        plants = [p for p in group.procs if p.spec.executable == 'pipe_plant'
+                  or (container is not None and p.spec is container.spec
+                      and container.has_plants)]
         # the processes whose clean exit ends the run: plants (duration reached) or,
         # in a graph without a plant (what-if replay), the bag players
         finite = plants or [p for p in group.procs if p.spec.executable == 'bag_player']
@@ -333,6 +354,7 @@ def execute(args):
                                    + group.tail(p))
             mon.spin()
         t_ready = time.monotonic() - t0
+        marks['discovered'] = time.monotonic()
         for name in plant_names:
             client = mon.param_client(name)
             got = client.get(['sample_period_s', 'duration_s'])
@@ -346,6 +368,7 @@ def execute(args):
             if not res['paused'][0]:
                 raise RuntimeError(f'{name} refused paused:=false: {res["paused"][1]}')
         t_start = time.monotonic()
+        marks['released'] = t_start
         last_status = 0.0
         while True:
             mon.spin(0.02)
@@ -367,6 +390,7 @@ def execute(args):
                 sys.stderr.flush()
                 last_status = time.monotonic()
         t_run = time.monotonic() - t_start
+        marks['finished'] = time.monotonic()
         # let the monitor drain what is in flight (deadline, not a fixed sleep)
         drain = time.monotonic() + (10.0 if plants else 1.0)
         while time.monotonic() < drain:
@@ -384,13 +408,19 @@ def execute(args):
     finally:
         if tty:
             sys.stderr.write('\n')
+        marks['drained'] = time.monotonic()
         codes = group.stop()
+        marks['stopped'] = time.monotonic()
         for s, hnd in old_handlers.items():
             signal.signal(s, hnd)
+    if container is not None:
+        codes = container.exit_codes(codes)
     try:
-        circuits = [summarise(c, h) for c in mon.circuits]
+        circuits = [summarise(c, h) for c in mon.circuits] if mon is not None else []
     finally:
-        mon.close()
+        if mon is not None:
+            mon.close()
+    marks['summarised'] = time.monotonic()
     bad = {k: v for k, v in codes.items() if v not in (0, None)}
     first = circuits[0] if circuits else {}
     steps = sum(c.get('steps', 0) for c in circuits)
@@ -407,28 +437,62 @@ def execute(args):
         'config': (info[0]['args'].get('config') if info else None),
         'circuits': len(circuits),
         'steps': steps,
-        'power_commands': sum(c['powers'] for c in mon.circuits),
+        'power_commands': sum(c['powers'] for c in mon.circuits) if mon else 0,
         'ready_s': t_ready,
         'run_wall_s': t_run,
         'steps_per_s': (steps / t_run) if t_run else None,
         # the loop alone: first to last PlantState as published (no start-up, no
         # shutdown), circuit 1
-        'loop_steps_per_s': _loop_rate(mon.circuits[0]) if mon.circuits else None,
+        'loop_steps_per_s': _loop_rate(mon.circuits[0]) if mon and mon.circuits else None,
         # all circuits: first PlantState of any to the last of any, as published
-        'loop_wall_s': _loop_wall(mon.circuits),
+        'loop_wall_s': _loop_wall(mon.circuits) if mon else None,
+        'container': container is not None,
         'exit_codes': codes,
+        # wall time of each start-up/shutdown phase [s] (bench/bench_startup.py): from
+        # the CLI module's import to each mark, in order
+        'phases_s': _phases(marks),
         'logs': os.path.abspath(log_dir),
         'ok': not failure and not bad and not interrupted,
         'error': failure,
     }
     if len(circuits) > 1:
         summary['per_circuit'] = [{'namespace': c['namespace'], **s} for c, s in zip(info, circuits)]
-    if args.csv and mon.circuits:
+    if args.csv and mon and mon.circuits:
         write_csv(args.csv, mon.circuits[0])
         summary['csv'] = os.path.abspath(args.csv)
     if args.record and summary['ok']:
         summary['plot'] = _plot_bag(args.record, info)
     return summary, circuits, interrupted
+
+
+def _all_specs(specs, container):
+    return list(specs) + (list(container.members) if container is not None else [])
+
+
+def _default_dds_profile(env):
+    """FASTRTPS_DEFAULT_PROFILES_FILE -> the installed config/fastdds.xml (a 50 ms
+    heartbeat, see that file), unless set."""
+    if 'FASTRTPS_DEFAULT_PROFILES_FILE' in env:
+        return
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        path = os.path.join(get_package_share_directory('skintrace_bringup'), 'config',
+                            'fastdds.xml')
+    except Exception:  # noqa: BLE001 - without the profile Fast DDS keeps its defaults
+        return
+    if os.path.exists(path):
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = path
+
+
+def _phases(marks):
+    """Durations [s] between consecutive marks ``{name: monotonic time}`` (insertion
+    order), each under the name of the mark that ends it."""
+    out, prev = {}, None
+    for name, t in marks.items():
+        if prev is not None:
+            out[name] = t - prev
+        prev = t
+    return out
 
 
 def _plot_bag(bag_dir, info):

@@ -1,0 +1,317 @@
+"""Many nodes, one process: the skintrace node container (``node_container``).
+
+rclpy has no component container like rclcpp_components, but several
+:class:`rclpy.node.Node` objects can share one process, one context (one DDS
+participant) and one executor. This module builds every node of a list of
+launch specs (the same :class:`~skintrace_bringup.launch_file.NodeSpec` the
+runner turns into processes) from the same node classes, each with the
+command-line arguments it would get as a process (``__node``, ``__ns``,
+``--params-file``, ``-p``, ``-r``) as *node-local* arguments, so names,
+namespaces, topics, parameters and services are those of separate processes.
+
+Behaviour that differs from separate processes, by design:
+
+- A node whose callback raises is reported (its traceback on stderr, exit code
+  1 in the status file) and its circuit (every node of its namespace) is
+  destroyed; the other circuits go on. The container exits 1 at the end if any
+  node faulted.
+- A plant that reaches ``duration_s`` is flushed (its last samples
+  acknowledged) and destroyed, as its process would end; the container exits
+  once every plant is done (the other nodes are destroyed then), or at
+  SIGINT/SIGTERM.
+- ``realtime_priority`` applies to the whole process (all nodes share its
+  threads): the highest one asked for.
+
+``node_container --spec FILE`` reads a JSON list of node specs (written by
+``skintrace up --container``); ``--status FILE`` receives ``{label: exit code}``
+at the end.
+"""
+
+import argparse
+import importlib
+import json
+import os
+import sys
+import traceback
+
+#: (package, executable) -> 'module:Class' of the nodes that can share a process.
+#: The bag player (its own reader thread and pacing loop) runs as a process.
+NODE_CLASSES = {
+    ('skintrace_plant', 'pipe_plant'): 'skintrace_plant.plant_node:PipePlant',
+    ('skintrace_control', 'ladrc_controller'): 'skintrace_control.controller_node:HeatingController',
+    ('skintrace_control', 'frequency_commander'):
+        'skintrace_control.commander_node:FrequencyCommanderNode',
+    ('skintrace_bringup', 'bag_recorder'): 'skintrace_bringup.recorder_node:BagRecorder',
+    ('skintrace_bringup', 'foxglove_bridge'): 'skintrace_bringup.foxglove_node:FoxgloveBridge',
+}
+
+#: exit codes in the status file, as a node process would end
+EXIT_OK, EXIT_FAULT, EXIT_CONFIG = 0, 1, 2
+
+
+def containable(spec):
+    """True when the node of ``spec`` (package, executable) can run in the container."""
+    return (spec.package, spec.executable) in NODE_CLASSES
+
+
+def spec_to_dict(spec):
+    """The JSON form of a NodeSpec (what ``--spec`` reads)."""
+    return {'package': spec.package, 'executable': spec.executable, 'label': spec.label,
+            'namespace': spec.namespace,
+            # exactly the process's arguments after the executable path
+            'argv': spec.command('')[1:]}
+
+
+def node_class(package, executable):
+    try:
+        target = NODE_CLASSES[(package, executable)]
+    except KeyError:
+        raise ValueError(f'{package}/{executable} cannot run in the node container; known: '
+                         + ', '.join(f'{p}/{e}' for p, e in NODE_CLASSES)) from None
+    module, _, cls = target.partition(':')
+    return getattr(importlib.import_module(module), cls)
+
+
+def ros_args_of(argv):
+    """The ``--ros-args ...`` part of a process command line (node-local arguments)."""
+    if '--ros-args' not in argv:
+        return []
+    return list(argv[argv.index('--ros-args'):])
+
+
+def circuit_of(namespace):
+    """The circuit a node belongs to: its first namespace component ('' for none)."""
+    ns = (namespace or '').strip('/')
+    return ns.split('/')[0] if ns else ''
+
+
+class Member:
+    """One node in the container."""
+
+    def __init__(self, entry):
+        self.label = entry['label']
+        self.package = entry['package']
+        self.executable = entry['executable']
+        self.circuit = circuit_of(entry.get('namespace', ''))
+        self.argv = list(entry['argv'])
+        self.node = None
+        self.code = None       # exit code once it ended
+        self.realtime_priority = 0
+
+    @property
+    def is_plant(self):
+        return self.executable == 'pipe_plant'
+
+
+def _guarded_executor_class():
+    from skintrace_infra.executor import SampleExecutor
+
+    class ContainerExecutor(SampleExecutor):
+        """SampleExecutor that catches an exception of a callback and names the node
+        that owns the entity (subscription, timer, service, client); the container
+        then takes that node's circuit down and goes on."""
+
+        def __init__(self, *, context=None):
+            super().__init__(context=context)
+            self._owners = None
+            self.faults = []   # (node, exception, traceback text)
+
+        def wake(self):
+            self._owners = None
+            super().wake()
+
+        def _owner(self, entity):
+            if self._owners is None:
+                owners = {}
+                for node in self.get_nodes():
+                    for group in (node.subscriptions, node.timers, node.services, node.clients):
+                        for e in group:
+                            owners[id(e)] = node
+                self._owners = owners
+            return self._owners.get(id(entity))
+
+        def _serve_guarded(self, serve, entity):
+            try:
+                serve(entity)
+            except Exception as exc:  # noqa: BLE001 - one node's fault, not the container's
+                node = self._owner(entity)
+                if node is None:
+                    raise
+                self.faults.append((node, exc, traceback.format_exc()))
+
+        def _serve_timer(self, tmr):
+            self._serve_guarded(super()._serve_timer, tmr)
+
+        def _serve_subscription(self, sub):
+            self._serve_guarded(super()._serve_subscription, sub)
+
+        def _serve_service(self, srv):
+            self._serve_guarded(super()._serve_service, srv)
+
+        def _serve_client(self, client):
+            self._serve_guarded(super()._serve_client, client)
+
+    return ContainerExecutor
+
+
+def _apply_realtime_priority(prio, log):
+    if not prio:
+        return
+    try:
+        for tid in os.listdir('/proc/self/task'):
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(int(prio)))
+        log(f'SCHED_FIFO priority {prio} for all threads of the container')
+    except (PermissionError, OSError, AttributeError) as exc:
+        log(f'realtime_priority {prio} not applied ({exc}); normal scheduling')
+
+
+class Container:
+    """Build, spin and end the nodes of ``entries`` (dicts of :func:`spec_to_dict`)."""
+
+    def __init__(self, entries, log=None):
+        self.members = [Member(e) for e in entries]
+        self.log = log or (lambda text: print(f'node_container: {text}', file=sys.stderr,
+                                              flush=True))
+        self.executor = None
+
+    def _by_node(self, node):
+        return next((m for m in self.members if m.node is node), None)
+
+    def build(self):
+        """Construct every node (raises ValueError/ParameterException for a bad
+        configuration, like a node process, after destroying what was built)."""
+        from skintrace_infra.rosutil import declare
+        self.executor = _guarded_executor_class()()
+        prio = 0
+        for m in self.members:
+            cls = node_class(m.package, m.executable)
+            m.node = cls(cli_args=ros_args_of(m.argv), use_global_arguments=False)
+            # the parameter every node process declares in run_node
+            m.realtime_priority = int(declare(
+                m.node, 'realtime_priority', 0,
+                'SCHED_FIFO priority of all threads of this node process (0: normal '
+                'scheduling); in the node container: of the whole container', 'priority',
+                0, 99, read_only=True))
+            prio = max(prio, m.realtime_priority)
+            self.executor.add_node(m.node)
+        _apply_realtime_priority(prio, self.log)
+
+    def _end(self, m, code):
+        """Destroy one member's node with exit code ``code``."""
+        if m.node is None:
+            return
+        node, m.node = m.node, None
+        if m.code is None:
+            m.code = code
+        try:
+            self.executor.remove_node(node)
+        finally:
+            node.destroy_node()
+
+    def _fault(self, node, exc, text):
+        m = self._by_node(node)
+        if m is None or m.node is None:
+            return
+        self.log(f'{m.label} raised {type(exc).__name__} in a callback; stopping circuit '
+                 f"{m.circuit or '/'} (the others go on):\n{text.rstrip()}")
+        m.code = EXIT_FAULT
+        for other in self.members:
+            if other.circuit == m.circuit:
+                self._end(other, EXIT_OK)
+
+    def _plants_done(self):
+        for m in self.members:
+            if m.is_plant and m.node is not None and m.node.done.done():
+                if hasattr(m.node, 'flush'):
+                    m.node.flush()
+                self._end(m, EXIT_OK)
+
+    def _spin_once(self, timeout_s):
+        ex = self.executor
+        ex.spin_once(timeout_sec=timeout_s)
+        for node, exc, text in ex.faults:
+            self._fault(node, exc, text)
+        ex.faults.clear()
+
+    def spin(self, drain_s=0.2):
+        """Spin until every plant is done (or, without plants, until shutdown); then,
+        for at most ``drain_s``, let the remaining nodes (a recorder) take what the
+        last plant sent."""
+        import time
+
+        import rclpy
+        has_plants = any(m.is_plant for m in self.members)
+        while rclpy.ok():
+            self._spin_once(0.1)
+            self._plants_done()
+            if not any(m.node is not None for m in self.members):
+                return
+            if has_plants and not any(m.is_plant and m.node is not None for m in self.members):
+                break
+        deadline = time.monotonic() + drain_s
+        while rclpy.ok() and time.monotonic() < deadline and any(
+                m.executable == 'bag_recorder' and m.node is not None for m in self.members):
+            self._spin_once(0.02)
+
+    def close(self):
+        for m in self.members:
+            self._end(m, EXIT_OK)
+        if self.executor is not None:
+            self.executor.shutdown()
+
+    def status(self):
+        return {m.label: (m.code if m.code is not None else EXIT_OK) for m in self.members}
+
+
+def main(argv=None):
+    """``node_container --spec FILE [--status FILE]`` (the Jazzy main() shape)."""
+    import rclpy
+    from rclpy.exceptions import ParameterException
+    from rclpy.executors import ExternalShutdownException
+    from skintrace_infra.rosutil import enable_stack_dump, end_process
+
+    parser = argparse.ArgumentParser(prog='node_container', description=__doc__.split('\n')[0])
+    parser.add_argument('--spec', required=True, help='JSON list of node specs')
+    parser.add_argument('--status', default=None, help='write {label: exit code} here at the end')
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ours = argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv
+    args = parser.parse_args(ours)
+    enable_stack_dump()
+    with open(args.spec, encoding='utf-8') as fh:
+        entries = json.load(fh)
+    rclpy.init(args=argv)
+    container = Container(entries)
+    code = EXIT_OK
+    try:
+        container.build()
+        container.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+    except (ValueError, ParameterException) as exc:
+        print(f'node_container: error: {exc}', file=sys.stderr, flush=True)
+        code = EXIT_CONFIG
+        for m in container.members:
+            if m.node is None and m.code is None:
+                m.code = EXIT_CONFIG
+                break
+    finally:
+        try:
+            container.close()
+        finally:
+            rclpy.try_shutdown()
+    status = container.status()
+    if code == EXIT_OK and any(c != EXIT_OK for c in status.values()):
+        code = EXIT_FAULT
+    if args.status:
+        tmp = args.status + '.tmp'
+        with open(tmp, 'w', encoding='utf-8') as fh:
+            json.dump(status, fh)
+        os.replace(tmp, args.status)
+    end_process(code)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
