@@ -5,7 +5,9 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export FASTDDS_BUILTIN_TRANSPORTS ?= UDPv4
 TOP := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 ENV := set +u; source $(TOP)/scripts/env.sh; set -u;
-PYTEST_ARGS ?=
+# the test suite on both cores (pytest-xdist; each worker its own slice of the
+# test ROS domains, tests/rosgraph.py); PYTEST_ARGS= runs it in one process
+PYTEST_ARGS ?= -n 2
 
 .PHONY: bootstrap build test unit-test integration-test demo bench clean lock doctor
 

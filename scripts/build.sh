@@ -3,12 +3,15 @@
 set -euo pipefail
 top="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$top"
-set +u; source scripts/env.sh; set -u
+# where ROS comes from, as scripts/env.sh decides it (env.sh itself is sourced only when
+# a build is needed: sourcing the workspace overlay costs ~0.1 s of every ./skintrace)
+if [ -f /opt/ros/jazzy/setup.bash ]; then ros_source=apt; else ros_source=pip; fi
 stamp="$top/install/.skintrace-build"
-want="$( (find src -type f \( -name '*.msg' -o -name '*.srv' -o -name 'CMakeLists.txt' -o -name 'package.xml' -o -name 'setup.py' -o -name 'setup.cfg' -o -name '*.launch.yaml' \) -print0 | sort -z | xargs -0 sha256sum; find src -name '__init__.py' | sort; find config -name '*.yaml' | sort; echo "$SKINTRACE_ROS_SOURCE") | sha256sum | cut -d' ' -f1)"
+want="$( (find src -type f \( -name '*.msg' -o -name '*.srv' -o -name 'CMakeLists.txt' -o -name 'package.xml' -o -name 'setup.py' -o -name 'setup.cfg' -o -name '*.launch.yaml' \) -print0 | sort -z | xargs -0 sha256sum; find src -name '__init__.py' | sort; find config \( -name '*.yaml' -o -name '*.xml' \) | sort; echo "$ros_source") | sha256sum | cut -d' ' -f1)"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
   exit 0
 fi
+set +u; source scripts/env.sh; set -u
 command -v colcon >/dev/null 2>&1 || { echo "skintrace build: colcon not found (run make bootstrap)" >&2; exit 1; }
 echo "skintrace build: colcon build (ROS from $SKINTRACE_ROS_SOURCE)"
 # Python packages are installed as symlinks, so edits to .py files need no rebuild.

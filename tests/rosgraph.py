@@ -43,10 +43,36 @@ def domain_range():
     return lo, hi - lo + 1
 
 
+def xdist_worker():
+    """(index, count) of this pytest-xdist worker (``PYTEST_XDIST_WORKER=gw<i>``), or
+    (0, 1) when the tests run in one process."""
+    name = os.environ.get('PYTEST_XDIST_WORKER', '')
+    count = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1') or 1)
+    if not name.startswith('gw') or count < 2:
+        return 0, 1
+    return int(name[2:]), count
+
+
+def worker_domain_range():
+    """(first, count) of the domains this process may use: with pytest-xdist, worker
+    i of n gets the i-th of n equal slices of :func:`domain_range`, so graphs of
+    tests running at the same time on different workers never share a domain."""
+    lo, n = domain_range()
+    index, workers = xdist_worker()
+    if workers == 1:
+        return lo, n
+    per = n // workers
+    if per < 1:
+        raise ValueError(f'{n} test domains cannot be shared by {workers} pytest-xdist '
+                         f'workers; widen SKINTRACE_TEST_DOMAINS or use fewer workers')
+    return lo + index * per, per
+
+
 def fresh_domain_id():
     """A ROS_DOMAIN_ID for one test graph, distinct per process and call (within
-    :func:`domain_range`)."""
-    lo, n = domain_range()
+    :func:`worker_domain_range`: the whole :func:`domain_range`, or this xdist
+    worker's slice of it)."""
+    lo, n = worker_domain_range()
     return lo + (os.getpid() * 7 + next(_counter)) % n
 
 

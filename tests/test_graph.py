@@ -1,6 +1,9 @@
 """The ROS 2 graph end to end, launch_testing style: the nodes of
 paper.launch.yaml as separate processes, readiness by discovery (deadlines,
-no fixed sleeps), active checks while it runs, post-shutdown checks."""
+no fixed sleeps), active checks while it runs, post-shutdown checks.
+
+Every test runs twice: with one process per node (the reference) and with every
+node in one ``node_container`` process (``skintrace up --container``)."""
 
 import csv
 import json
@@ -13,6 +16,7 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from skintrace_bringup.containerize import containerize  # noqa: E402
 from skintrace_bringup.graph import ParamClient, circuit_expectations, graph_ready  # noqa: E402
 from skintrace_bringup.launch_file import load, resolve_launch_path  # noqa: E402
 from skintrace_bringup.runner import ProcessGroup  # noqa: E402
@@ -28,24 +32,31 @@ SKINTRACE = os.path.join(TOP, 'skintrace')
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
+#: how the nodes run: one process each (the reference), or all in the node container
+MODES = ['processes', 'container']
+
 
 def run_cli(args, env, timeout_s=120):
     return subprocess.run([SKINTRACE] + args, env=env, capture_output=True, text=True,
                           timeout=timeout_s, cwd=TOP)
 
 
-def test_lockstep_up_reproduces_simulate(tmp_path):
+@pytest.mark.parametrize('mode', MODES)
+def test_lockstep_up_reproduces_simulate(tmp_path, mode):
     """A lockstep ROS run equals `skintrace simulate` of the same configuration
     to 1e-9 C at every sample (config/paper.yaml: paper plant, D(z) at the input,
     LADRC robust, 80 C, 2000 s)."""
     env = ros_env(fresh_domain_id())
     out_csv = tmp_path / 'up.csv'
     res = run_cli(['up', '--duration-s', '2000', '--json', '--csv', str(out_csv),
-                   '--log-dir', str(tmp_path / 'logs')], env)
+                   '--log-dir', str(tmp_path / 'logs')]
+                  + (['--container'] if mode == 'container' else []), env)
     assert res.returncode == 0, res.stdout + res.stderr
     summary = json.loads(res.stdout.strip().splitlines()[-1])
     assert summary['ok'] and summary['steps'] == 200
     assert set(summary['exit_codes'].values()) == {0}
+    assert summary['container'] == (mode == 'container')
+    assert {'pipe_plant', 'ladrc_controller', 'frequency_commander'} <= set(summary['exit_codes'])
     rows = list(csv.DictReader(open(out_csv)))
     # the in-process loop of the parameter file the nodes were started with
     scenario = load_scenario(summary['config'])
@@ -64,13 +75,16 @@ def test_lockstep_up_reproduces_simulate(tmp_path):
     assert summary['final_temperature_c'] == pytest.approx(ref.true_c[-1], abs=1e-9)
 
 
-@pytest.fixture
-def running_graph(tmp_path):
-    """paper.launch.yaml, run until stopped; yields (node, executor, states, group)."""
+@pytest.fixture(params=MODES)
+def running_graph(tmp_path, request):
+    """paper.launch.yaml, run until stopped, as processes or in the node container;
+    yields (node, executor, states, group, env)."""
     did = fresh_domain_id()
     env = ros_env(did)
     specs, _ = load(resolve_launch_path('paper.launch.yaml'),
                     {'duration_s': '0.0', 'start_paused': 'true'})
+    if request.param == 'container':
+        specs, _plan = containerize(specs, str(tmp_path / 'logs'))
     group = ProcessGroup(specs, env, str(tmp_path / 'logs')).start()
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=did)

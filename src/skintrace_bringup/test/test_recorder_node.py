@@ -48,7 +48,11 @@ GRAPH = {  # topic -> (class, publisher QoS, expected recorded reliability)
 
 
 def domain_id():
-    return 100 + (os.getpid() * 13 + next(_ids) * 37) % 100
+    try:   # the harness's domains (SKINTRACE_TEST_DOMAINS, per xdist worker)
+        from rosgraph import fresh_domain_id
+    except ImportError:
+        return 100 + (os.getpid() * 13 + next(_ids) * 37) % 100
+    return fresh_domain_id()
 
 
 def wait_for(predicate, timeout_s, what, spin=None):

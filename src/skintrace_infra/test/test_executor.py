@@ -31,8 +31,12 @@ _domain = [140 + os.getpid() % 40]
 
 
 def _next_domain():
-    _domain[0] += 1
-    return 100 + _domain[0] % 100
+    try:   # the harness's domains (SKINTRACE_TEST_DOMAINS, per xdist worker)
+        from rosgraph import fresh_domain_id
+    except ImportError:
+        _domain[0] += 1
+        return 100 + _domain[0] % 100
+    return fresh_domain_id()
 
 
 @pytest.fixture

@@ -1,0 +1,254 @@
+#!/usr/bin/env python3
+"""Many circuits in one process: `skintrace up --container --circuits N`.
+
+Measured in one run:
+
+- memory: peak resident set (VmRSS sampled every 50 ms) of the node_container
+  process for N = 1, 10, 50 lockstep circuits (200 samples each), and per added
+  circuit ((RSS(N) - RSS(1)) / (N - 1)); against the resident set of the node
+  processes of one circuit run as separate processes (the same run);
+- lockstep aggregate throughput (all circuits' samples per wall second of the
+  loops, first to last PlantState of any circuit) of 10 circuits in the
+  container against 10 circuits as separate processes (30 node processes);
+- real time at 1x: 50 circuits in the container, every sample's latency from
+  the temperature sample to the frequency command answering it, taken from
+  the DDS source timestamps of both messages (publication times, so the
+  observer's own delays do not count), p99 per circuit.
+
+Targets (issue 13): <= 30 MB per added circuit; p99 <= 50 ms for every circuit.
+Exit code 1 when a target is missed. ``--update`` replaces this script's section
+of BENCHMARKS.md.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SKINTRACE = os.path.join(TOP, 'skintrace')
+sys.path.insert(0, os.path.join(TOP, 'tests'))
+HEADING = '## Many circuits in one process (bench/bench_container.py)'
+
+
+def env_for(domain):
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
+    env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
+    return env
+
+
+def _children(pid):
+    out = []
+    for d in os.listdir('/proc'):
+        if not d.isdigit():
+            continue
+        try:
+            with open(f'/proc/{d}/stat') as fh:
+                fields = fh.read().rsplit(')', 1)[1].split()
+            if int(fields[1]) == pid:
+                out.append(int(d))
+        except (OSError, IndexError, ValueError):
+            pass
+    return out
+
+
+def _rss_mb(pid):
+    try:
+        with open(f'/proc/{pid}/status') as fh:
+            for line in fh:
+                if line.startswith('VmRSS:'):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return 0.0
+
+
+def _cmdline(pid):
+    try:
+        with open(f'/proc/{pid}/cmdline', 'rb') as fh:
+            return fh.read().replace(b'\0', b' ').decode(errors='replace')
+    except OSError:
+        return ''
+
+
+def up(args, domain, timeout=900):
+    """Run `skintrace up --json ARGS`; returns (summary, peak RSS [MB] of the
+    container process, peak summed RSS [MB] of the node processes)."""
+    peak = {'container': 0.0, 'nodes': 0.0}
+    with tempfile.TemporaryDirectory() as tmp:
+        proc = subprocess.Popen([SKINTRACE, 'up', '--json', '--log-dir', tmp] + args,
+                                env=env_for(domain), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, cwd=TOP)
+        done = threading.Event()
+
+        def sample():
+            while not done.is_set():
+                kids = _children(proc.pid)
+                nodes = [k for k in kids if 'node_container' not in _cmdline(k)]
+                cont = [k for k in kids if 'node_container' in _cmdline(k)]
+                peak['container'] = max(peak['container'], sum(_rss_mb(k) for k in cont))
+                peak['nodes'] = max(peak['nodes'], sum(_rss_mb(k) for k in nodes))
+                time.sleep(0.05)
+
+        t = threading.Thread(target=sample, daemon=True)
+        t.start()
+        out, err = proc.communicate(timeout=timeout)
+        done.set()
+        t.join()
+    if proc.returncode != 0:
+        raise RuntimeError(f'up {args}: exit {proc.returncode}\n{out[-1500:]}{err[-1500:]}')
+    return json.loads(out.strip().splitlines()[-1]), peak['container'], peak['nodes']
+
+
+def realtime_latency(circuits, wall_s, domain):
+    """Container, realtime 1x: per-circuit sample-to-command latencies [ms] from the
+    DDS source timestamps."""
+    import rclpy
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import Temperature
+    from skintrace_msgs.msg import FrequencyCommand
+    from skintrace_infra.rosutil import COMMAND_QOS
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node('latency_probe', context=ctx)
+    from skintrace_infra.executor import SampleExecutor
+    ex = SampleExecutor(context=ctx)
+    ex.add_node(node)
+    sent_temp, sent_cmd = {}, {}
+    key = lambda s: s.sec * 1_000_000_000 + s.nanosec  # noqa: E731
+    for i in range(1, circuits + 1):
+        ns = f'/circuit_{i}'
+        node.create_subscription(
+            Temperature, f'{ns}/pipe/temperature',
+            lambda m, info, i=i: sent_temp.setdefault((i, key(m.header.stamp)),
+                                                      info['source_timestamp']),
+            qos_profile_sensor_data)
+        node.create_subscription(
+            FrequencyCommand, f'{ns}/heating/frequency',
+            lambda m, info, i=i: sent_cmd.setdefault((i, key(m.header.stamp)),
+                                                     info['source_timestamp']),
+            COMMAND_QOS)
+    result = {}
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            ex.spin_once(0.05)
+
+    t = threading.Thread(target=spin, daemon=True)
+    t.start()
+    try:
+        result['summary'], result['rss'], _ = up(
+            ['--container', '--circuits', str(circuits), '--mode', 'realtime',
+             '--real-time-factor', '1', '--duration-s', repr(wall_s)], domain)
+    finally:
+        stop.set()
+        t.join()
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    per = {}
+    for (i, k), tc in sent_cmd.items():
+        tt = sent_temp.get((i, k))
+        if tt is not None:
+            per.setdefault(i, []).append((tc - tt) * 1e-6)
+    return per, result
+
+
+def update_benchmarks(section):
+    from bench_startup import update_benchmarks as upd   # same splice, other heading
+    import bench_startup
+    bench_startup.HEADING, old = HEADING, bench_startup.HEADING
+    try:
+        upd(section)
+    finally:
+        bench_startup.HEADING = old
+
+
+def main(argv):
+    import numpy as np
+    from rosgraph import domain_range
+    lo, n = domain_range()
+    subprocess.run([SKINTRACE, '--help'], capture_output=True, cwd=TOP, check=True)
+    load = [os.getloadavg()[0]]
+    mem = {}
+    summaries = {}
+    for i, nc in enumerate((1, 10, 50)):
+        s, rss, _ = up(['--container', '--circuits', str(nc), '--duration-s', '2000'], lo + i)
+        if not s['ok'] or s['steps'] != 200 * nc:
+            raise RuntimeError(f'container, {nc} circuits: {s.get("error")} steps {s["steps"]}')
+        mem[nc], summaries[nc] = rss, s
+    s1p, _, rss_proc1 = up(['--duration-s', '2000'], lo + 3)
+    load.append(os.getloadavg()[0])
+    # lockstep, 10 circuits: container against separate processes, interleaved twice
+    thr = {'container': [], 'processes': []}
+    for r in range(2):
+        for mode in ('processes', 'container'):
+            args = ['--circuits', '10', '--duration-s', '2000'] + (
+                ['--container'] if mode == 'container' else [])
+            s, _, _ = up(args, lo + 4 + r)
+            if not s['ok']:
+                raise RuntimeError(f'{mode}: {s.get("error")}')
+            thr[mode].append(s['steps'] / s['loop_wall_s'])
+    load.append(os.getloadavg()[0])
+    rt_circuits, rt_wall = 50, 60.0
+    per, rt = realtime_latency(rt_circuits, rt_wall, lo + 6)
+    load.append(os.getloadavg()[0])
+    p99 = {i: float(np.percentile(v, 99)) for i, v in per.items()}
+    allv = np.concatenate([np.array(v) for v in per.values()]) if per else np.array([np.nan])
+    worst = max(p99.values()) if p99 else float('nan')
+    per_added = (mem[50] - mem[1]) / 49.0
+    per_added_10 = (mem[10] - mem[1]) / 9.0
+    t_cont = float(np.median(thr['container']))
+    t_proc = float(np.median(thr['processes']))
+    targets = {'<= 30 MB per added circuit': per_added <= 30.0,
+               'p99 <= 50 ms for every circuit at 1x': len(p99) == rt_circuits and worst <= 50.0}
+    section = f'''{HEADING}
+
+`./skintrace up --container --circuits N`: every node of every circuit in one process
+(`node_container`, one executor, one DDS participant). One run; the machine was shared
+while it ran (1-minute load average {", ".join(f"{x:.1f}" for x in load)} on
+{os.cpu_count()} CPUs): compare ratios, not absolute times.
+
+Memory (peak resident set of the container, lockstep, 200 samples per circuit):
+
+| circuits | container RSS [MB] | per added circuit [MB] |
+| --- | --- | --- |
+| 1 | {mem[1]:.0f} | |
+| 10 | {mem[10]:.0f} | {per_added_10:.1f} |
+| 50 | {mem[50]:.0f} | **{per_added:.1f}** (target <= 30: {"met" if targets["<= 30 MB per added circuit"] else "MISSED"}) |
+
+One circuit as separate processes (same run): {rss_proc1:.0f} MB for its node processes
+together, {mem[1] / rss_proc1:.2f}x of it for the container with one circuit; 50 circuits
+as processes would need about {50 * rss_proc1 / 1024:.1f} GB, in the container {mem[50] / 1024:.2f} GB.
+
+Lockstep aggregate throughput, 10 circuits of 200 samples, median of 2 interleaved runs
+(all circuits' samples per wall second of the loops): container
+{t_cont:.0f} steps/s ({", ".join(f"{x:.0f}" for x in thr["container"])}), separate
+processes (30 node processes) {t_proc:.0f} steps/s ({", ".join(f"{x:.0f}" for x in thr["processes"])}):
+ratio container / processes = **{t_cont / t_proc:.2f}**. In the container every circuit's
+callbacks share one Python thread; as processes they spread over the CPUs.
+
+Real time at 1x, {rt_circuits} circuits in the container, {rt_wall:.0f} s of sim time
+({allv.size} samples answered in all; latency from the DDS source timestamp of a temperature
+sample to that of the frequency command answering it): p50 {float(np.median(allv)):.2f} ms,
+p99 over all {float(np.percentile(allv, 99)):.2f} ms, worst circuit's p99 **{worst:.2f} ms**
+(target <= 50 ms for every circuit: {"met" if targets["p99 <= 50 ms for every circuit at 1x"] else "MISSED"};
+{len(p99)} of {rt_circuits} circuits answered), container RSS {rt["rss"]:.0f} MB.'''
+    print(section)
+    if '--update' in argv:
+        update_benchmarks(section)
+    print(json.dumps({'rss_mb': mem, 'rss_per_added_circuit_mb': per_added,
+                      'rss_one_circuit_processes_mb': rss_proc1,
+                      'lockstep_10_steps_per_s': thr, 'latency_p99_ms_per_circuit': p99,
+                      'latency_worst_p99_ms': worst, 'load_average_1min': load,
+                      'targets_met': targets}))
+    return 0 if all(targets.values()) else 1
+
+
+if __name__ == '__main__':
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,82 @@
+"""The node container (skintrace_bringup.container) in this test's process: two
+circuits of the paper launch on one executor, one of them with a node whose
+callback raises. The faulting node's circuit is stopped and reported; the other
+circuit runs to its end and equals the in-process simulation."""
+
+import os
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from rclpy.node import Node  # noqa: E402
+from skintrace_bringup import container as container_mod  # noqa: E402
+from skintrace_bringup.container import EXIT_FAULT, EXIT_OK, Container, spec_to_dict  # noqa: E402
+from skintrace_bringup.launch_file import NodeSpec, load, resolve_launch_path  # noqa: E402
+from skintrace_bringup.scenario import load_scenario  # noqa: E402
+from skintrace_msgs.msg import PlantState  # noqa: E402
+from skintrace_infra.rosutil import STATE_QOS  # noqa: E402
+
+from rosgraph import fresh_domain_id, wait_for  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.graph]
+
+
+class Boom(Node):
+    """A node whose first timer callback raises (a programming error in a node)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('boom', **kwargs)
+        self.create_timer(0.05, self._tick)
+
+    def _tick(self):
+        raise ZeroDivisionError('boom')
+
+
+def circuit_specs(ns, duration_s='300.0'):
+    specs, resolved = load(resolve_launch_path('paper.launch.yaml'), {'duration_s': duration_s})
+    for s in specs:
+        s.namespace = ns + s.namespace
+        s.remaps.append(('/clock', ns + '/clock'))
+    return specs, resolved
+
+
+def test_fault_of_one_circuit_does_not_stop_the_other(monkeypatch):
+    monkeypatch.setitem(container_mod.NODE_CLASSES, ('tests', 'boom'), 'test_container:Boom')
+    good, resolved = circuit_specs('/circuit_1')
+    bad, _ = circuit_specs('/circuit_2')
+    bad.append(NodeSpec(package='tests', executable='boom', name='boom', namespace='/circuit_2'))
+    entries = [spec_to_dict(s) for s in good + bad]
+    did = fresh_domain_id()
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(did))
+    rclpy.init(domain_id=did)
+    logs = []
+    c = Container(entries, log=logs.append)
+    try:
+        c.build()
+        # the same names and namespaces as separate processes
+        names = {(n.get_namespace(), n.get_name()) for n in (m.node for m in c.members)}
+        assert ('/circuit_1', 'pipe_plant') in names and ('/circuit_2', 'boom') in names
+        watcher = rclpy.create_node('container_watcher')
+        states = {}
+        watcher.create_subscription(PlantState, '/circuit_1/pipe/state',
+                                    lambda m: states.__setitem__(m.step, m), STATE_QOS)
+        c.executor.add_node(watcher)
+        c.spin()
+        status = c.status()
+        ref = load_scenario(resolved['config']).simulate(300.0)
+        wait_for(lambda: len(states) >= len(ref), 10.0,
+                 spin=lambda: c.executor.spin_once(timeout_sec=0.05),
+                 what='the last PlantState of circuit 1')
+    finally:
+        c.close()
+        rclpy.try_shutdown()
+    assert status['circuit_2/boom'] == EXIT_FAULT
+    assert any('circuit_2/boom raised ZeroDivisionError' in t for t in logs), logs
+    assert all(status[k] == EXIT_OK for k in status if k.startswith('circuit_1/'))
+    # circuit 2 was stopped at once: its plant never reached its end, and the
+    # unharmed circuit 1 ran every sample of its 300 s, equal to the in-process loop
+    assert sorted(states) == list(range(len(ref)))
+    true = np.array([states[k].true_temperature_c for k in sorted(states)])
+    np.testing.assert_allclose(true, ref.true_c, rtol=0, atol=1e-9)
