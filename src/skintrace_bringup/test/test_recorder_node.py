@@ -322,8 +322,12 @@ def test_records_the_graph_topics_and_sigint_completes_the_bag(graph, tmp_path):
     assert player.proc.returncode == 0, player.log()
     player.stop()
     reliable = ('/heating/power', '/pipe/state', '/heating/frequency', '/ladrc_controller/state')
+    # the player has exited once its subscribers acknowledged everything; what this
+    # process has not taken yet is in its reader queue: wait for the bag's end on /clock
+    clock_ns = lambda c: c.clock.sec * 10**9 + c.clock.nanosec  # noqa: E731
     wait_for(lambda: all(len([m for m in received[t] if not is_warmup(m)]) >= len(sent[t])
-                         for t in reliable) and len(received['/clock']) >= n, 10,
+                         for t in reliable) and len(received['/clock']) >= n
+             and clock_ns(received['/clock'][-1]) >= info.end_ns, 10,
              'the played messages to arrive', graph.executor)
     for t in reliable:
         assert [m for m in received[t] if not is_warmup(m)] == sent[t], t
