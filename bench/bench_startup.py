@@ -28,7 +28,7 @@ import time
 
 TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SKINTRACE = os.path.join(TOP, 'skintrace')
-REPEATS = 5
+REPEATS = 3
 HEADING = '## Start-up and exit (bench/bench_startup.py)'
 
 FLOOR_NODE = r'''
@@ -39,10 +39,14 @@ me = sys.argv[1]
 node = rclpy.create_node(me)
 others = {f'floor_{i}' for i in range(3)} - {me}
 deadline = time.monotonic() + 60
-while not others <= set(node.get_node_names()):
+seen = set()
+while not others <= seen:
     if time.monotonic() > deadline:
         sys.exit(1)
     rclpy.spin_once(node, timeout_sec=0.01)
+    seen |= set(node.get_node_names())
+print('seen', flush=True)
+sys.stdin.read()   # stay in the graph until all three have seen each other
 node.destroy_node()
 rclpy.try_shutdown()
 '''
@@ -58,8 +62,13 @@ def floor_s(domain):
     """Three rclpy processes that see each other, spawn to last exit [s]."""
     env = env_for(domain)
     t0 = time.perf_counter()
-    procs = [subprocess.Popen([sys.executable, '-c', FLOOR_NODE, f'floor_{i}'], env=env)
+    procs = [subprocess.Popen([sys.executable, '-c', FLOOR_NODE, f'floor_{i}'], env=env,
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
              for i in range(3)]
+    for p in procs:   # each says when it has seen the other two
+        p.stdout.readline()
+    for p in procs:   # then all leave
+        p.stdin.close()
     codes = [p.wait(120) for p in procs]
     dt = time.perf_counter() - t0
     if any(codes):

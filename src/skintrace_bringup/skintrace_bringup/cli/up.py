@@ -1,7 +1,9 @@
 """``skintrace up``: run a launch description as separate node processes,
 supervise them, and summarise the run.
 
-Each node runs as its own process (``--ros-args`` for parameters and remaps).
+Each node runs as its own process (``--ros-args`` for parameters and remaps);
+with ``--container`` (or ``--arg container:=true``) every node of every circuit
+runs in one ``node_container`` process instead (:mod:`skintrace_bringup.container`).
 The plants start paused; once the whole graph is discovered (every expected
 publisher and subscriber seen) the runner sets ``paused:=false`` through the
 standard parameter service, so no subscriber (recorder included) misses the
@@ -101,7 +103,6 @@ class Monitor:
 
     def __init__(self, circuits_info, watch_commands=False):
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from skintrace_msgs.msg import ControllerState, FrequencyCommand, PlantState
         from skintrace_infra.rosutil import COMMAND_QOS, STATE_QOS
         self.rclpy = rclpy
@@ -110,7 +111,10 @@ class Monitor:
         # the runner handles SIGINT itself (KeyboardInterrupt: stop the nodes in order)
         rclpy.init(args=[], context=self.ctx, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(f'skintrace_up_{os.getpid()}', context=self.ctx)
-        self.ex = SingleThreadedExecutor(context=self.ctx)
+        # the nodes' lean executor: the monitor takes two messages per sample and
+        # circuit, on the CPUs the loop runs on (rclpy's executor cost it a multiple)
+        from skintrace_infra.executor import make_executor
+        self.ex = make_executor(context=self.ctx)
         self.ex.add_node(self.node)
         self.circuits = []
         for c in circuits_info:
@@ -280,6 +284,13 @@ def execute(args):
     """Run the graph; returns (summary dict, per-circuit metrics, interrupted)."""
     launch_path = resolve_launch_path(args.launch)
     largs = parse_launch_args(args.arg)
+    if 'container' in largs:
+        # the launch argument container:=true|false is --container (the runner's own:
+        # it decides how the launch file's nodes are started, not which)
+        value = largs.pop('container').strip().lower()
+        if value not in ('true', 'false', '1', '0'):
+            raise ValueError(f'container takes true or false, got {value!r}')
+        args.container = getattr(args, 'container', False) or value in ('true', '1')
     if args.duration_s is not None:
         if not (math.isfinite(args.duration_s) and args.duration_s > 0):
             raise ValueError(f'--duration-s must be > 0, got {args.duration_s}')
@@ -361,10 +372,11 @@ def execute(args):
             h = float(got['sample_period_s'])
             expected = int(round(float(got['duration_s']) / h)) if got['duration_s'] else None
             temp_subs = 1 + (1 if info[plant_names.index(name)]['recording'] else 0)
-            res = client.set({'min_temperature_subscribers': temp_subs})
+            # one request, applied in this order (set_parameters, not atomic): the
+            # subscriber count first, then the release
+            res = client.set({'min_temperature_subscribers': temp_subs, 'paused': False})
             if not res['min_temperature_subscribers'][0]:
                 raise RuntimeError(f'{name}: {res["min_temperature_subscribers"][1]}')
-            res = client.set({'paused': False})
             if not res['paused'][0]:
                 raise RuntimeError(f'{name} refused paused:=false: {res["paused"][1]}')
         t_start = time.monotonic()
