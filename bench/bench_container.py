@@ -31,6 +31,7 @@ import time
 TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SKINTRACE = os.path.join(TOP, 'skintrace')
 sys.path.insert(0, os.path.join(TOP, 'tests'))
+ROUNDS = int(os.environ.get('SKINTRACE_BENCH_ROUNDS', '2'))   # lockstep 10-circuit rounds
 HEADING = '## Many circuits in one process (bench/bench_container.py)'
 
 
@@ -185,7 +186,7 @@ def main(argv):
     load.append(os.getloadavg()[0])
     # lockstep, 10 circuits: container against separate processes, interleaved twice
     thr = {'container': [], 'processes': []}
-    for r in range(2):
+    for r in range(ROUNDS):
         for mode in ('processes', 'container'):
             args = ['--circuits', '10', '--duration-s', '2000'] + (
                 ['--container'] if mode == 'container' else [])
@@ -225,7 +226,7 @@ One circuit as separate processes (same run): {rss_proc1:.0f} MB for its node pr
 together, {mem[1] / rss_proc1:.2f}x of it for the container with one circuit; 50 circuits
 as processes would need about {50 * rss_proc1 / 1024:.1f} GB, in the container {mem[50] / 1024:.2f} GB.
 
-Lockstep aggregate throughput, 10 circuits of 200 samples, median of 2 interleaved runs
+Lockstep aggregate throughput, 10 circuits of 200 samples, median of {ROUNDS} interleaved run(s)
 (all circuits' samples per wall second of the loops): container
 {t_cont:.0f} steps/s ({", ".join(f"{x:.0f}" for x in thr["container"])}), separate
 processes (30 node processes) {t_proc:.0f} steps/s ({", ".join(f"{x:.0f}" for x in thr["processes"])}):
