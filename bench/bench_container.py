@@ -32,6 +32,18 @@ TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SKINTRACE = os.path.join(TOP, 'skintrace')
 sys.path.insert(0, os.path.join(TOP, 'tests'))
 ROUNDS = int(os.environ.get('SKINTRACE_BENCH_ROUNDS', '2'))   # lockstep 10-circuit rounds
+NOTE = '''
+
+Why the 1x latency target is missed at 50 circuits (the likely cause, from the code; not
+measured separately in this run): the container has one executor
+thread, and every wake-up of it re-adds every entity of all nodes (each node's six
+parameter services, its subscriptions, timers and QoS event handlers: thousands at 150
+nodes) to the wait set before it waits again, while the 50 controllers' 20 Hz wall timers
+(command-timeout check) alone wake it about 1000 times per second: the work per
+sim-second grows with the square of the number of circuits, and on a machine this
+loaded the thread falls seconds behind (the first circuits, released first, fare best).
+Not fixed here: fewer wall timers per circuit (one container-wide timeout check, or
+timeouts armed per sample) or a wait set that is not rebuilt per wake-up would remove it.'''
 HEADING = '## Many circuits in one process (bench/bench_container.py)'
 
 
@@ -238,7 +250,7 @@ Real time at 1x, {rt_circuits} circuits in the container, {rt_wall:.0f} s of sim
 sample to that of the frequency command answering it): p50 {float(np.median(allv)):.2f} ms,
 p99 over all {float(np.percentile(allv, 99)):.2f} ms, worst circuit's p99 **{worst:.2f} ms**
 (target <= 50 ms for every circuit: {"met" if targets["p99 <= 50 ms for every circuit at 1x"] else "MISSED"};
-{len(p99)} of {rt_circuits} circuits answered), container RSS {rt["rss"]:.0f} MB.'''
+{len(p99)} of {rt_circuits} circuits answered), container RSS {rt["rss"]:.0f} MB.{'' if targets['p99 <= 50 ms for every circuit at 1x'] else NOTE}'''
     print(section)
     if '--update' in argv:
         update_benchmarks(section)
