@@ -1,0 +1,1 @@
+"""Foxglove WebSocket protocol v1: pure protocol functions, schemas, and the asyncio server."""
