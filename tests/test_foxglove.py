@@ -2,9 +2,12 @@
 Foxglove WebSocket protocol on loopback.
 
 A WebSocket client (the `websockets` package) speaks the protocol as the
-Foxglove app does: it reads the server's channel advertisements, subscribes the
-temperature channel and decodes a message-data frame (opcode 0x01, uint32
-subscription id, uint64 log time, JSON payload). Waits have deadlines.
+Foxglove app does: it reads the server's channel advertisements, subscribes
+the temperature and the /diagnostics channels, decodes message-data frames
+(opcode 0x01, uint32 subscription id, uint64 log time, CDR payload) with
+rclpy's deserializer, and sees the close frame (code 1000) when the bridge is
+stopped with SIGINT. Waits have deadlines. The test with Foxglove's own npm
+client against a whole circuit is tests/test_foxglove_client.py.
 """
 
 import json
@@ -17,11 +20,14 @@ import pytest
 
 from rosgraph import NodeProcess, fresh_domain_id, ros_env, run_cli, wait_for
 
-foxglove = pytest.importorskip('foxglove')
-ws_client = pytest.importorskip('websockets.sync.client')
+ws_client = pytest.importorskip('websockets.sync.client',
+                                reason='websockets is not installed: no Foxglove bridge')
+from websockets.exceptions import ConnectionClosed  # noqa: E402
 
 import rclpy  # noqa: E402
-from rclpy.qos import qos_profile_sensor_data  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+from rclpy.qos import QoSProfile, qos_profile_sensor_data  # noqa: E402
+from rclpy.serialization import deserialize_message  # noqa: E402
 from sensor_msgs.msg import Temperature  # noqa: E402
 
 SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
@@ -33,15 +39,17 @@ def free_port():
         return s.getsockname()[1]
 
 
-def test_bridge_serves_temperature_over_foxglove_websocket(tmp_path):
+def test_bridge_serves_cdr_with_ros_schemas_and_closes_cleanly(tmp_path):
     domain = fresh_domain_id()
     env = ros_env(domain)
     bridge = NodeProcess('skintrace_bringup', 'foxglove_bridge', env, tmp_path,
-                         params={'port': 0, 'topics': ['pipe/temperature']})
+                         params={'port': 0, 'topics': ['pipe/temperature', '/diagnostics'],
+                                 'discovery_period_s': 0.2})
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
     node = rclpy.create_node('fox_probe', context=ctx)
     pub = node.create_publisher(Temperature, 'pipe/temperature', qos_profile_sensor_data)
+    diag = node.create_publisher(DiagnosticArray, '/diagnostics', QoSProfile(depth=10))
     try:
         port = {}
 
@@ -53,33 +61,46 @@ def test_bridge_serves_temperature_over_foxglove_websocket(tmp_path):
 
         wait_for(logged_port, 30.0, what='the bridge to log its port')
         assert bridge.poll() is None, bridge.output()
-        wait_for(lambda: pub.get_subscription_count() >= 1, 30.0,
-                 spin=lambda: time.sleep(0.02), what='the bridge to subscribe the temperature')
+        wait_for(lambda: pub.get_subscription_count() >= 1 and diag.get_subscription_count() >= 1,
+                 30.0, spin=lambda: time.sleep(0.02),
+                 what='the bridge to subscribe the temperature and /diagnostics')
         with ws_client.connect(f'ws://127.0.0.1:{port["p"]}', subprotocols=SUBPROTOCOLS,
                                open_timeout=10) as ws:
-            channel = None
+            assert ws.subprotocol in SUBPROTOCOLS
+            channels = {}
             deadline = time.monotonic() + 20.0
-            while channel is None:
-                assert time.monotonic() < deadline, 'no advertisement of /pipe/temperature'
+            while len(channels) < 2:
+                assert time.monotonic() < deadline, f'advertised only {sorted(channels)}'
                 frame = ws.recv(timeout=5.0)
                 if isinstance(frame, str):
                     op = json.loads(frame)
                     if op.get('op') == 'advertise':
-                        for ch in op['channels']:
-                            if ch['topic'] == '/pipe/temperature':
-                                channel = ch
-            assert channel['encoding'] == 'json'
+                        channels.update({ch['topic']: ch for ch in op['channels']})
+            temp, dch = channels['/pipe/temperature'], channels['/diagnostics']
+            assert (temp['encoding'], temp['schemaName'], temp['schemaEncoding']) == (
+                'cdr', 'sensor_msgs/msg/Temperature', 'ros2msg')
+            # the full definition, nested types included (as rosbag2 writes it into MCAP)
+            assert temp['schema'].count('MSG: ') == 2   # std_msgs/Header, its Time
+            assert 'MSG: builtin_interfaces/Time' in temp['schema']
+            assert 'float64 temperature' in temp['schema']
+            assert 'MSG: diagnostic_msgs/KeyValue' in dch['schema']
             ws.send(json.dumps({'op': 'subscribe',
-                                'subscriptions': [{'id': 7, 'channelId': channel['id']}]}))
-            got = None
+                                'subscriptions': [{'id': 7, 'channelId': temp['id']},
+                                                  {'id': 8, 'channelId': dch['id']}]}))
+            got = {}
             k = 0
             deadline = time.monotonic() + 20.0
-            while got is None:
-                assert time.monotonic() < deadline, 'no message data frame'
+            while len(got) < 2:
+                assert time.monotonic() < deadline, f'message data only for {sorted(got)}'
                 msg = Temperature()
                 msg.header.stamp.sec, msg.header.stamp.nanosec = 130 + k, 5
-                msg.temperature = 79.25
+                msg.temperature = float('nan') if k % 2 else 79.25
                 pub.publish(msg)
+                d = DiagnosticArray()
+                d.header.stamp.sec = 140 + k
+                d.status = [DiagnosticStatus(level=DiagnosticStatus.WARN, name='ladrc_controller',
+                                             message='high temperature alarm')]
+                diag.publish(d)
                 k += 1
                 try:
                     frame = ws.recv(timeout=0.2)
@@ -87,19 +108,32 @@ def test_bridge_serves_temperature_over_foxglove_websocket(tmp_path):
                     continue
                 if isinstance(frame, bytes) and frame[0] == 0x01:
                     sub_id, log_time = struct.unpack_from('<IQ', frame, 1)
-                    got = (sub_id, log_time, json.loads(frame[13:]))
-        sub_id, log_time, payload = got
-        assert sub_id == 7
-        assert payload['temperature'] == 79.25
-        # the log time is the message's stamp (sim time on the Foxglove timeline)
-        stamp = payload['header']['stamp']
-        assert log_time == stamp['sec'] * 1_000_000_000 + stamp['nanosec']
-        assert stamp['sec'] >= 130 and stamp['nanosec'] == 5
+                    cls = Temperature if sub_id == 7 else DiagnosticArray
+                    m = deserialize_message(frame[13:], cls)
+                    if sub_id == 8 or m.temperature == 79.25:
+                        got[sub_id] = (log_time, m)
+            # the log time is the message's stamp (sim time on the Foxglove timeline)
+            log_time, m = got[7]
+            assert m.temperature == 79.25 and m.header.stamp.nanosec == 5
+            assert log_time == m.header.stamp.sec * 1_000_000_000 + 5
+            log_time, m = got[8]
+            assert m.status[0].message == 'high temperature alarm'
+            assert log_time == m.header.stamp.sec * 1_000_000_000
+            # SIGINT: a close frame with code 1000, and the process gone within 2 s
+            t0 = time.monotonic()
+            bridge.proc.send_signal(2)
+            with pytest.raises(ConnectionClosed):
+                while True:
+                    ws.recv(timeout=5.0)
+            assert ws.close_code == 1000
+            assert bridge.wait(5.0) is not None
+            stopped_s = time.monotonic() - t0
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
         code = bridge.stop()
     assert code == 0, bridge.output()
+    assert stopped_s < 2.0, f'bridge took {stopped_s:.2f} s to stop after SIGINT'
 
 
 def test_up_with_foxglove_view_runs_and_exits_cleanly(tmp_path):
@@ -117,3 +151,17 @@ def test_foxglove_port_out_of_range_is_a_clear_error(tmp_path):
                       '--log-dir', str(tmp_path / 'logs')], env)
     assert res.returncode != 0
     assert '--foxglove takes a port 1..65535' in res.stderr + res.stdout
+
+
+def test_busy_port_is_one_line_and_exit_2(tmp_path):
+    env = ros_env(fresh_domain_id())
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        s.listen()
+        bridge = NodeProcess('skintrace_bringup', 'foxglove_bridge', env, tmp_path,
+                             params={'port': s.getsockname()[1]})
+        code = bridge.wait(60.0)
+        out = bridge.output()
+    bridge.stop()
+    assert code == 2, out
+    assert 'foxglove_bridge: error:' in out and 'address already in use' in out.lower(), out

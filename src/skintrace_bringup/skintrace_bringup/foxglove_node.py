@@ -187,7 +187,10 @@ class FoxgloveBridge(Node):
                       'namespace': self.get_namespace()},
             request_timeout_s=self.request_timeout_s + 1.0,
             log=lambda text: self.get_logger().warning(text))
-        self.port = self.server.start()
+        try:
+            self.port = self.server.start()
+        except OSError as exc:
+            raise ValueError(f'cannot listen on {host}:{port} ({exc.strerror or exc})') from None
         self._timer = self.create_timer(self.discovery_period_s, self._discover, clock=self.wall)
         self._expire_timer = self.create_timer(0.2, self._expire, clock=self.wall)
         self._discover()
