@@ -14,6 +14,8 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.launch.yaml')),
         # the workspace's config/ (parameter files) is installed with the launch files
         ('share/' + package_name + '/config', glob('../../config/*.yaml')),
+        # the saved Foxglove / Lichtblick layout
+        ('share/' + package_name + '/config/foxglove', glob('../../config/foxglove/*.json')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

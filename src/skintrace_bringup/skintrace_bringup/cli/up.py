@@ -42,9 +42,9 @@ def add_arguments(parser):
                         help='wall-clock deadline for graph discovery [s]')
     parser.add_argument('--foxglove', nargs='?', type=int, const=8765, default=None,
                         metavar='PORT',
-                        help='live Foxglove WebSocket view on ws://127.0.0.1:PORT (default '
-                             '8765; circuit i of --circuits N on PORT + i - 1); needs '
-                             'foxglove-sdk')
+                        help='live view and tuning from the Foxglove app or Lichtblick on '
+                             'ws://127.0.0.1:PORT (default 8765; circuit i of --circuits N on '
+                             'PORT + i - 1); needs websockets')
     parser.add_argument('--json', action='store_true', help='summary as a JSON line')
     parser.add_argument('--csv', metavar='FILE', default=None,
                         help='per-sample ground truth of circuit 1 (from /pipe/state) as CSV')
