@@ -62,6 +62,9 @@ DEFAULT_TOPICS = ('pipe/temperature', 'heating/power', 'heating/frequency',
 DEFAULT_SERVICES = ('ladrc_controller/reset_trip',)
 #: First field types whose time sits in the first 8 bytes of the CDR body.
 _STAMPED_FIRST = ('std_msgs/Header', 'builtin_interfaces/Time')
+#: Types logged at the latest /clock instead of their stamp: a log record carries
+#: the clock of the node that wrote it, wall time for nodes without sim time.
+_CLOCK_TIMED = ('rcl_interfaces/msg/Log',)
 
 
 def value_of(pv):
@@ -237,7 +240,8 @@ class FoxgloveBridge(Node):
             self.subscriptions_[topic] = None
             return
         fields = list(cls.get_fields_and_field_types().values())
-        self.stamped[topic] = bool(fields) and fields[0] in _STAMPED_FIRST
+        self.stamped[topic] = (bool(fields) and fields[0] in _STAMPED_FIRST
+                               and type_name not in _CLOCK_TIMED)
         self.channels[topic] = self.server.add_channel(topic, 'cdr', type_name, schema,
                                                        schema_encoding)
         self.subscriptions_[topic] = self.create_subscription(
