@@ -208,11 +208,12 @@ def test_official_client_watches_and_tunes_the_circuit(tmp_path):
     up = subprocess.Popen(
         [SKINTRACE, 'up', '--foxglove', str(port), '--mode', 'realtime', '--real-time-factor',
          str(RTF), '--arg', 'duration_s:=0.0', '--json', '--log-dir', str(tmp_path / 'logs')],
-        env=env, cwd=TOP, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        env=env, cwd=TOP, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        start_new_session=True)   # its own process group: cleanup reaches every node
     clients = []
     try:
         try:
-            wait_for(lambda: port_open(port) or up.poll() is not None, 120.0,
+            wait_for(lambda: port_open(port) or up.poll() is not None, 180.0,
                      what=f'the bridge to listen on port {port}')
         except AssertionError as exc:
             up.send_signal(signal.SIGINT)
@@ -250,4 +251,9 @@ def test_official_client_watches_and_tunes_the_circuit(tmp_path):
             try:
                 up.wait(30)
             except subprocess.TimeoutExpired:
-                up.kill()
+                pass
+        try:
+            os.killpg(up.pid, signal.SIGKILL)   # nothing of this graph outlives the test
+        except (ProcessLookupError, PermissionError):
+            pass
+        up.wait(10)

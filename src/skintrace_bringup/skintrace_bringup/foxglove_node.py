@@ -12,8 +12,9 @@ package) bound to ``host`` (loopback by default), accepting the subprotocols
   passed through as DDS delivered it, so the ROS panels and message paths work,
   NaN stays NaN, and the schema text is the one the bags carry. The log time
   of a message is its header stamp (sim time), else the latest ``/clock``.
-- ``time``: every ``/clock`` sample is sent as the server time, so the
-  client's timeline and plots run on sim time.
+- ``time``: every ``/clock`` sample (rosgraph_msgs/Clock; ``/circuit_<i>/clock``
+  when the runner remaps it) is sent as the server time, so the client's
+  timeline and plots run on sim time.
 - ``parameters`` / ``parametersSubscribe``: the parameters of every other node
   in the namespace, named ``<node>.<parameter>`` (``/ladrc_controller.setpoint_c``),
   read and set through the nodes' own parameter services. A rejected value
@@ -176,6 +177,7 @@ class FoxgloveBridge(Node):
         self.services_ = {}         # name -> (client, srv class)
         self.param_nodes = {}       # fqn -> _ParamNode
         self.clock_ns = None
+        self.clock_topics = set()
         self.logged = 0
         self.skipped = 0
         self._gathers = []
@@ -242,6 +244,9 @@ class FoxgloveBridge(Node):
         fields = list(cls.get_fields_and_field_types().values())
         self.stamped[topic] = (bool(fields) and fields[0] in _STAMPED_FIRST
                                and type_name not in _CLOCK_TIMED)
+        if type_name == 'rosgraph_msgs/msg/Clock':
+            # the server time (the name may be remapped: /circuit_<i>/clock under --circuits)
+            self.clock_topics.add(topic)
         self.channels[topic] = self.server.add_channel(topic, 'cdr', type_name, schema,
                                                        schema_encoding)
         self.subscriptions_[topic] = self.create_subscription(
@@ -265,7 +270,7 @@ class FoxgloveBridge(Node):
     def _on_message(self, topic, data):
         try:
             t = fp.cdr_leading_stamp_ns(data) if self.stamped.get(topic) else None
-            if topic == '/clock' and t is not None:
+            if topic in self.clock_topics and t is not None:
                 self.clock_ns = t
                 self.server.broadcast_time(t)
             if t is None:
