@@ -230,7 +230,8 @@ def test_official_client_watches_and_tunes_the_circuit(tmp_path):
             set_setpoint_through_ros(domain, external)
             rep = c.next_event('report', 30.0)
             rates.append(check_report(rep, subprotocol, setpoint, external))
-            print(f'{subprotocol}: controller followed in {rep["controllerFollowed"]["wall_s"]:.2f} '
+            followed = rep['controllerFollowed']['wall_s']
+            print(f'{subprotocol}: controller followed in {followed:.2f} '
                   f's, plant in {rep["plantFollowed"]["sim_s"]:.0f} s sim; sim/wall '
                   f'{rep["time"]["slope"]:.2f} over {rep["time"]["wall_s"]:.1f} s')
         # SIGINT: every connected client sees a close frame with code 1000, within 2 s

@@ -191,7 +191,8 @@ def test_service_calls_answer_or_fail_with_the_reason(server):
             ws.send(struct.pack('<BIII', 0x02, sid, call_id, len(encoding)) + encoding + payload)
 
         call(1, b'hello')
-        resp = recv_until(ws, lambda f: isinstance(f, bytes) and f[0] == fp.OP_SERVICE_CALL_RESPONSE)
+        resp = recv_until(ws, lambda f: isinstance(f, bytes)
+                          and f[0] == fp.OP_SERVICE_CALL_RESPONSE)
         s, c, n = struct.unpack_from('<III', resp, 1)
         assert (s, c, resp[13:13 + n], resp[13 + n:]) == (sid, 1, b'cdr', b'ok:hello')
         call(2, b'fail')
