@@ -133,6 +133,7 @@ def test_bridge_serves_cdr_with_ros_schemas_and_closes_cleanly(tmp_path):
         rclpy.try_shutdown(context=ctx)
         code = bridge.stop()
     assert code == 0, bridge.output()
+    print(f'foxglove_bridge: close 1000 and exit {stopped_s:.2f} s after SIGINT')
     assert stopped_s < 2.0, f'bridge took {stopped_s:.2f} s to stop after SIGINT'
 
 
