@@ -61,7 +61,7 @@ def realtime_latency(samples=300, rtf=100.0, domain=181, extra_env=None, rt_prio
     from skintrace_bringup.graph import ParamClient, circuit_expectations, graph_ready
     from skintrace_msgs.msg import FrequencyCommand
     from skintrace_infra.executor import SampleExecutor
-    from skintrace_infra.rosutil import COMMAND_QOS
+    from skintrace_infra.qos import COMMAND_QOS
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
     env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
     env.update(extra_env or {})

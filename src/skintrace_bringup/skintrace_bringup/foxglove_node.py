@@ -12,7 +12,7 @@ open ``ws://127.0.0.1:<port>`` in Foxglove and use Plot panels on
 Types are taken from the ROS graph once a topic has a publisher, so nothing is
 subscribed before it exists. A message that cannot be converted is counted and
 skipped, never fatal. ``foxglove-sdk`` missing: one line on stderr, exit 2
-(the shared :func:`skintrace_infra.rosutil.run_node` shape).
+(the shared :func:`skintrace_infra.node_main.run_node` shape).
 
 Sensor topics are read with sensor-data QoS, the rest reliable and volatile
 (compatible with the loop's transient-local publishers, without replaying their
@@ -22,15 +22,14 @@ history into the view).
 import math
 
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
-from skintrace_infra.rosutil import declare_ranged, run_node
+from skintrace_infra.node_main import run_node
+from skintrace_infra.params import declare_all
 
 from .bag.decode import message_class
+from .foxglove_params import DEFAULT_TOPICS, FOXGLOVE_BRIDGE  # noqa: F401
 
-DEFAULT_TOPICS = ('pipe/temperature', 'heating/power', 'heating/frequency',
-                  'ladrc_controller/state', 'pipe/state')
 SENSOR_TYPES = ('sensor_msgs/msg/Temperature',)
 
 
@@ -70,15 +69,8 @@ class FoxgloveBridge(Node):
         except ImportError as exc:
             raise ValueError(f'foxglove-sdk is not installed ({exc}); pip install foxglove-sdk')
         self._foxglove = foxglove
-        host = declare_ranged(self, 'host', '127.0.0.1',
-                              'Address the WebSocket server binds to (loopback by default)',
-                              read_only=True)
-        port = declare_ranged(self, 'port', 8765,
-                              'WebSocket port (0: any free port, logged at start)',
-                              read_only=True, unit='port', int_range=(0, 65535))
-        topics = declare_ranged(self, 'topics', list(DEFAULT_TOPICS),
-                                'Topics to show (relative names resolve in the namespace)',
-                                read_only=True, ptype=Parameter.Type.STRING_ARRAY)
+        v = declare_all(self, FOXGLOVE_BRIDGE)
+        host, port, topics = v['host'], v['port'], v['topics']
         self.topics = [self.resolve_topic_name(t) for t in topics if t]
         self.server = foxglove.start_server(name=f'skintrace {self.get_namespace()}',
                                             host=host, port=port)

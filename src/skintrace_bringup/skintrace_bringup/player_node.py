@@ -28,21 +28,20 @@ import sys
 import threading
 import time
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 
-from skintrace_infra.rosutil import declare_ranged, enable_stack_dump, end_process
+from skintrace_infra.node_main import run_node
+from skintrace_infra.params import declare_all
 
+from .bag_params import BAG_PLAYER, PACE_BY  # noqa: F401  (PACE_BY: the choices of pace_by)
 from .bag import qos as qos_mod
 from .bag.decode import has_header, header_stamp_ns, message_class
 from .bag.reader import BagError, open_bag
 
 CLOCK_TOPIC = '/clock'
-PACE_BY = ('log_time', 'header_stamp')
 
 
 class BagPlayer(Node):
@@ -50,45 +49,12 @@ class BagPlayer(Node):
 
     def __init__(self, **kwargs):
         super().__init__('bag_player', **kwargs)
-        self.input_dir = self._declare(
-            'input_dir', '', 'Bag to play: a bag directory (metadata.yaml + .mcap) or a '
-            '.mcap file', read_only=True)
-        self.rate = self._declare(
-            'rate', 1.0, 'Playback speed factor (2.0 = twice as fast as recorded)',
-            read_only=True, float_range=(0.01, 1000.0))
-        topics = self._declare(
-            'topics', Parameter.Type.STRING_ARRAY, 'Topics to play (names as recorded); not '
-            'set = every topic in the bag', read_only=True)
-        self.loop = self._declare('loop', False, 'Start again at the end of the bag',
-                                  read_only=True)
-        self.publish_clock = self._declare(
-            'publish_clock', True, 'Publish /clock from the bag log times (the player is '
-            'the time source; a recorded /clock is then not replayed)', read_only=True)
-        self.clock_rate = self._declare(
-            'clock_rate_hz', 20.0, 'How often /clock is published between messages '
-            '(wall time)', read_only=True, unit='Hz', float_range=(0.1, 1000.0))
-        self.wait_subscribers = self._declare(
-            'wait_for_subscribers_s', 3.0, 'Before the first message, wait until every '
-            'played topic has a matched subscriber, at most this long (wall time); '
-            'messages published before discovery completes are lost', read_only=True,
-            unit='s', float_range=(0.0, 3600.0))
-        self.min_subscribers = self._declare(
-            'min_subscribers', 1, 'Subscribers every played topic needs before the first '
-            'message (e.g. 2 for a what-if controller and a recorder)', read_only=True,
-            unit='subscribers', int_range=(0, 1000))
-        self.start_delay = self._declare(
-            'start_delay_s', 0.0, 'Further wall time to wait before the first message',
-            read_only=True, unit='s', float_range=(0.0, 3600.0))
-        self.pace_by = self._declare(
-            'pace_by', 'log_time', "Time that paces playback and drives /clock: 'log_time' "
-            "(when the recorder took the message) or 'header_stamp' (the message's own "
-            'header.stamp; every played topic must have a std_msgs/Header first)',
-            read_only=True)
-        if self.pace_by not in PACE_BY:
-            raise ValueError(f'pace_by must be one of {PACE_BY}, got {self.pace_by!r}')
-        self.depth = self._declare(
-            'qos_depth', 100, 'History depth (keep_last) of each publisher',
-            read_only=True, unit='messages', int_range=(1, 100000))
+        v = declare_all(self, BAG_PLAYER)
+        self.input_dir, self.rate, topics = v['input_dir'], v['rate'], v['topics']
+        self.loop, self.publish_clock = v['loop'], v['publish_clock']
+        self.clock_rate, self.wait_subscribers = v['clock_rate_hz'], v['wait_for_subscribers_s']
+        self.min_subscribers, self.start_delay = v['min_subscribers'], v['start_delay_s']
+        self.pace_by, self.depth = v['pace_by'], v['qos_depth']
         if not self.input_dir:
             raise ValueError('parameter input_dir is required (the bag to play)')
         self.reader = open_bag(self.input_dir)
@@ -121,6 +87,7 @@ class BagPlayer(Node):
             self.clock_pub = self.create_publisher(
                 Clock, CLOCK_TOPIC, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.finished = threading.Event()
+        self.done = Future()   # run_node spins until the playback thread has ended
         self._stop = threading.Event()
         self.exit_code = 0
         self.published = 0
@@ -129,9 +96,6 @@ class BagPlayer(Node):
             f'playing {info.path}: {sum(info.topics[n].count for n in self.publishers_)} '
             f'messages on {len(self.publishers_)} topics, {info.duration_ns * 1e-9:.3f} s '
             f'at rate {self.rate:g}' + (' (loop)' if self.loop else ''))
-
-    def _declare(self, name, default, description, **kwargs):
-        return declare_ranged(self, name, default, description, **kwargs)
 
     # -- playback -------------------------------------------------------------
     def start(self):
@@ -178,6 +142,7 @@ class BagPlayer(Node):
         finally:
             self._log('info', f'played {self.published} messages')
             self.finished.set()
+            self.done.set_result(self.exit_code)
 
     def _log(self, level, text):
         if self.context.ok():
@@ -252,29 +217,10 @@ class BagPlayer(Node):
 
 
 def main(args=None):
-    enable_stack_dump()
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = BagPlayer()
-        node.start()
-        while rclpy.ok() and not node.finished.is_set():
-            rclpy.spin_once(node, timeout_sec=0.1)
-        code = node.exit_code
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as exc:  # bad parameters or not a bag: one line, exit 2
-        print(f'bag_player: error: {exc}', file=sys.stderr, flush=True)
-        code = 2
-    finally:
-        if node is not None:
-            node.stop()
-            if rclpy.ok():
-                node.flush()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    end_process(code)
+    # run_node: start() the playback thread, spin until it is done, flush() what was
+    # played, exit with exit_code; stop() on every way out; a bad parameter or not a
+    # bag (ValueError): one line, exit 2
+    return run_node(BagPlayer, args, name='bag_player')
 
 
 if __name__ == '__main__':

@@ -24,30 +24,18 @@ and hands the CDR bytes to the writer.
 import datetime
 import sys
 
-import rclpy
-from rcl_interfaces.msg import ParameterType
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from skintrace_infra.executor import make_executor
-from skintrace_infra.rosutil import declare_ranged, enable_stack_dump, end_process
+from skintrace_infra.node_main import run_node
+from skintrace_infra.params import declare_all
 
+from .bag_params import BAG_RECORDER, GRAPH_TOPICS
 from .bag import qos as qos_mod
 from .bag import schema as schema_mod
 from .bag.decode import message_class
 from .bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
 
-#: The skintrace graph: topic (relative names resolve in the recorder's namespace)
-#: -> (type, the QoS its publisher uses by convention, or None: wait for the graph).
-GRAPH_TOPICS = {
-    '/clock': ('rosgraph_msgs/msg/Clock', None),
-    'pipe/temperature': ('sensor_msgs/msg/Temperature', 'best_effort'),
-    'pipe/state': ('skintrace_msgs/msg/PlantState', 'reliable'),
-    'heating/power': ('skintrace_msgs/msg/HeatingPower', 'reliable'),
-    'heating/frequency': ('skintrace_msgs/msg/FrequencyCommand', 'reliable'),
-    'ladrc_controller/state': ('skintrace_msgs/msg/ControllerState', 'reliable'),
-}
 DEFAULT_TOPICS = list(GRAPH_TOPICS)
 #: Never recorded when ``topics`` is empty (= everything).
 IGNORED = ('/rosout', '/parameter_events')
@@ -79,31 +67,10 @@ class BagRecorder(Node):
 
     def __init__(self, **kwargs):
         super().__init__('bag_recorder', **kwargs)
-        self.output_dir = self._declare(
-            'output_dir', '', 'Bag directory to create (must not exist or be empty); '
-            "'' = rosbag2_YYYY_MM_DD-HH_MM_SS in the working directory", read_only=True)
-        topics = self._declare(
-            'topics', DEFAULT_TOPICS, 'Topics to record (relative names resolve in this '
-            "node's namespace); an empty list records every topic of the graph except "
-            '/rosout and /parameter_events', read_only=True,
-            ptype=ParameterType.PARAMETER_STRING_ARRAY)
-        self.chunk_size = self._declare(
-            'chunk_size_bytes', DEFAULT_CHUNK_SIZE, 'MCAP chunk size: a chunk is written to '
-            'disk when its uncompressed size reaches this (rosbag2 default 768 KiB); bounds '
-            'what a SIGKILL can lose', read_only=True, unit='bytes',
-            int_range=(64, 2**31 - 1))
-        self.flush_interval = self._declare(
-            'flush_interval_s', 1.0, 'Write the chunk in progress (and metadata.yaml) at '
-            'least this often (wall time); bounds what a SIGKILL can lose in time. '
-            '0 = only when a chunk is full', read_only=True, unit='s',
-            float_range=(0.0, 3600.0))
-        self.depth = self._declare(
-            'qos_depth', 1000, 'History depth (keep_last) of each subscription: how many '
-            'messages may wait for the recorder before the oldest is dropped',
-            read_only=True, unit='messages', int_range=(1, 100000))
-        self.discovery_period = self._declare(
-            'discovery_period_s', 0.1, 'How often the graph is polled for publishers of '
-            'the topics (wall time)', read_only=True, unit='s', float_range=(0.01, 60.0))
+        v = declare_all(self, BAG_RECORDER)
+        self.output_dir, topics = v['output_dir'], v['topics']
+        self.chunk_size, self.flush_interval = v['chunk_size_bytes'], v['flush_interval_s']
+        self.depth, self.discovery_period = v['qos_depth'], v['discovery_period_s']
 
         self.record_all = len(topics) == 0
         self.topics = {}
@@ -121,10 +88,6 @@ class BagRecorder(Node):
         self._poll()
         what = 'all topics' if self.record_all else ', '.join(self.topics)
         self.get_logger().info(f'recording to {self.writer.path} ({what})')
-
-    # -- parameters -----------------------------------------------------------
-    def _declare(self, name, default, description, **kwargs):
-        return declare_ranged(self, name, default, description, **kwargs)
 
     # -- topics ---------------------------------------------------------------
     def _want(self, given):
@@ -172,7 +135,7 @@ class BagRecorder(Node):
             request = qos_mod.adapt_request(offered)
         elif topic.sub is None and topic.convention is not None:
             # the graph's reliable publishers keep a transient-local history
-            # (skintrace_infra.rosutil.STATE_QOS): ask for it from the start, so the
+            # (skintrace_infra.qos.STATE_QOS): ask for it from the start, so the
             # subscription need not be replaced (and lose messages) on discovery
             request = qos_mod.normalize({
                 'reliability': topic.convention,
@@ -281,24 +244,9 @@ class BagRecorder(Node):
 
 
 def main(args=None):
-    enable_stack_dump()
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = BagRecorder()
-        rclpy.spin(node, executor=make_executor())
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as exc:
-        # Bad parameters (existing directory, invalid name ...): one line, exit 2.
-        print(f'bag_recorder: error: {exc}', file=sys.stderr, flush=True)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()   # closes the bag
-        rclpy.try_shutdown()
-    end_process(code)
+    # a bad parameter (existing directory, invalid name ...): one line, exit 2;
+    # destroy_node closes the bag on every way out
+    return run_node(BagRecorder, args, name='bag_recorder')
 
 
 if __name__ == '__main__':

@@ -23,11 +23,13 @@ from rclpy.node import Node
 from skintrace_msgs.msg import FrequencyCommand, HeatingPower
 from skintrace_plant.nonlinearity import QuadraticPower
 from skintrace_plant.presets import get_preset
-from skintrace_infra.rosutil import (COMMAND_PUB_QOS, LATEST_QOS, ParameterValidator, declare,
-                                     run_node,
-                                     finite_in, ns_to_time, time_to_ns)
+from skintrace_infra.node_main import run_node
+from skintrace_infra.params import ParameterValidator, declare_all
+from skintrace_infra.qos import COMMAND_PUB_QOS, LATEST_QOS
+from skintrace_infra.stamps import ns_to_time, time_to_ns
 
-from .commander import INVERSES, FrequencyCommander
+from .commander import FrequencyCommander
+from .commander_params import FREQUENCY_COMMANDER
 
 
 class FrequencyCommanderNode(Node):
@@ -35,31 +37,13 @@ class FrequencyCommanderNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('frequency_commander', **kwargs)
-        preset = declare(self, 'plant_preset', 'paper',
-                         'Nonlinearity P = F(f): plant preset name or identified model YAML path '
-                         '(ignored when k0_w_per_hz2 > 0)', read_only=True)
-        k0 = declare(self, 'k0_w_per_hz2', 0.0,
-                     'Use P = k0 f^2 with this k0 instead of the preset model (0: preset)',
-                     'W/Hz^2', 0.0, 1e6, read_only=True)
-        f_max = declare(self, 'f_max_hz', 300.0, 'Converter frequency limit', 'Hz', 1.0, 10000.0,
-                        read_only=True)
-        self.h = declare(self, 'sample_period_s', 10.0, 'Sample period h', 's', 0.001, 3600.0,
-                         read_only=True)
-        inverse = declare(self, 'inverse', 'model',
-                          "Inverse used: 'model' (exact F^-1; 1.2217 sqrt(P) for k0 = 0.67) or "
-                          "'paper_printed' (the paper's 1.49 sqrt(P))", choices=INVERSES,
-                          read_only=True)
-        slew = declare(self, 'slew_rate_hz_per_s', 0.0,
-                       'Largest frequency change (soft start); 0: no limit', 'Hz/s', 0.0, 1e6)
-        self.watchdog_periods = declare(
-            self, 'watchdog_periods', 1.5,
-            'Sample periods without a power request before f = 0 (a timer restarted by '
-            'every request)', 'periods', 1.0, 1000.0)
+        v = declare_all(self, FREQUENCY_COMMANDER)
+        preset, k0, f_max = v['plant_preset'], v['k0_w_per_hz2'], v['f_max_hz']
+        self.h, inverse, slew = v['sample_period_s'], v['inverse'], v['slew_rate_hz_per_s']
+        self.watchdog_periods = v['watchdog_periods']
         nl = (QuadraticPower(k0, f_max) if k0 > 0 else get_preset(preset).nonlinearity(f_max))
         self.commander = FrequencyCommander(nl, slew or None, self.h, inverse=inverse)
-        ParameterValidator(self, checks={'slew_rate_hz_per_s': finite_in(0.0, 1e6),
-                                         'watchdog_periods': finite_in(1.0, 1000.0)},
-                           apply=self._apply)
+        ParameterValidator(self, FREQUENCY_COMMANDER, apply=self._apply)
         self.pub = self.create_publisher(FrequencyCommand, 'heating/frequency', COMMAND_PUB_QOS)
         self.create_subscription(HeatingPower, 'heating/power', self._on_power, LATEST_QOS)
         self.last_stamp_ns = None

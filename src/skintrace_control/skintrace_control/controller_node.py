@@ -27,19 +27,17 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Temperature
 from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower
 from skintrace_msgs.srv import ResetTrip
-from skintrace_infra.rosutil import (COMMAND_PUB_QOS, LATEST_QOS, STATE_QOS, ParameterValidator,
-                                     run_node,
-                                     declare, finite_in, time_to_ns)
+from skintrace_infra.node_main import run_node
+from skintrace_infra.params import ParameterValidator, declare, declare_all
+from skintrace_infra.qos import COMMAND_PUB_QOS, LATEST_QOS, STATE_QOS
+from skintrace_infra.stamps import time_to_ns
 from skintrace_plant.simulator import PlantConfig
 
-from .closed_loop import CONTROLLERS, build
-from .ladrc import DEAD_TIME_HANDLING, TUNINGS, Ladrc
+from .closed_loop import build
+from .controller_params import LADRC_CONTROLLER, LADRC_TUNABLE, LIMITS, PID_TUNABLE
+from .ladrc import Ladrc
 from .pid import Pid
-from .supervision import SAFE_MODES, SupervisionConfig, Supervisor
-
-LADRC_TUNABLE = ('omega_c', 'omega_o', 'b0')
-PID_TUNABLE = ('kp', 'ki', 'kd')
-LIMITS = ('power_min_w', 'power_max_w', 'ramp_limit_w_per_s')
+from .supervision import SupervisionConfig, Supervisor
 
 
 class HeatingController(Node):
@@ -47,127 +45,55 @@ class HeatingController(Node):
 
     def __init__(self, **kwargs):
         super().__init__('ladrc_controller', **kwargs)
-        self.kind = declare(self, 'controller_type', 'ladrc',
-                            'Control law: LADRC with a named tuning, the paper-literal LADRC, '
-                            'or the SIMC PID baseline', choices=CONTROLLERS, read_only=True)
-        tuning = declare(self, 'tuning', 'robust', 'LADRC tuning (controller_type ladrc)',
-                         choices=tuple(TUNINGS), read_only=True)
-        preset = declare(self, 'plant_preset', 'paper',
-                         'Design model: plant preset name or identified model YAML path',
-                         read_only=True)
-        h = declare(self, 'sample_period_s', 10.0, 'Sample period h', 's', 0.001, 3600.0,
-                    read_only=True)
-        f_max = declare(self, 'f_max_hz', 300.0, 'Converter frequency limit (sets the default '
-                        'power_max_w = P(f_max))', 'Hz', 1.0, 10000.0, read_only=True)
-        self.setpoint_c = declare(self, 'setpoint_c', 80.0, 'Temperature setpoint', 'degC',
-                                  -20.0, 200.0)
-        self.applied_timeout_s = declare(
-            self, 'applied_power_timeout_s', 2.0,
-            'Wall time a sample waits for the FrequencyCommand of the previous sample (its '
-            'applied power) before the request is taken as applied', 's', 0.0, 60.0)
+        P = LADRC_CONTROLLER
+        v = declare_all(self, P, ('controller_type', 'tuning', 'plant_preset', 'sample_period_s',
+                                  'f_max_hz', 'setpoint_c', 'applied_power_timeout_s'))
+        self.kind, tuning, h = v['controller_type'], v['tuning'], v['sample_period_s']
+        self.setpoint_c = v['setpoint_c']
+        self.applied_timeout_s = v['applied_power_timeout_s']
 
-        ctl, _ = build(self.kind, tuning, PlantConfig(preset=preset, sample_period_s=h,
-                                                      f_max_hz=f_max))
+        ctl, _ = build(self.kind, tuning, PlantConfig(preset=v['plant_preset'],
+                                                      sample_period_s=h, f_max_hz=v['f_max_hz']))
         base = ctl.config
         self.h = h
         self.is_ladrc = isinstance(ctl, Ladrc)
-        checks = {'setpoint_c': finite_in(-20.0, 200.0), 'stale_wall_s': finite_in(0.0, 3600.0),
-                  'applied_power_timeout_s': finite_in(0.0, 60.0)}
+        self.variant = 'ladrc' if self.is_ladrc else 'pid'   # the schema's variant
+        derived = {n: getattr(base, n) for n in P.names(self.variant)
+                   if P.spec(n, self.variant).default is None}
+        derived['ramp_limit_w_per_s'] = derived['ramp_limit_w_per_s'] or 0.0
         if self.is_ladrc:
-            order = declare(self, 'order', base.order, 'ESO order (1 or 2)', lo=1, hi=2,
-                            read_only=True)
-            dth = declare(self, 'dead_time_handling', base.dead_time_handling,
-                          'Dead-time handling around the observer', choices=DEAD_TIME_HANDLING,
-                          read_only=True)
-            delay = declare(self, 'delay_samples', int(base.delay_samples),
-                            'Known process dead time', 'samples', 0, 1000, read_only=True)
-            vals = {
-                'omega_c': declare(self, 'omega_c', base.omega_c, 'Controller bandwidth',
-                                   'rad/s', 1e-6, 100.0),
-                'omega_o': declare(self, 'omega_o', base.omega_o, 'Observer bandwidth',
-                                   'rad/s', 1e-6, 1000.0),
-                'b0': declare(self, 'b0', base.b0, 'ESO input gain', 'K/(W s^order)', 1e-12, 1e3),
-            }
-            structural = {'order': order, 'dead_time_handling': dth, 'delay_samples': delay}
+            structural = declare_all(self, P, ('order', 'dead_time_handling', 'delay_samples'),
+                                     derived, self.variant)
             changed = {k: v for k, v in structural.items() if v != getattr(base, k)}
             if changed:
                 model = base.model
-                if dth == 'smith' and model is None:
+                if structural['dead_time_handling'] == 'smith' and model is None:
                     raise ValueError("dead_time_handling 'smith' needs a design model")
                 base = replace(base, **changed, model=model)
-            checks.update({'omega_c': finite_in(1e-6, 100.0), 'omega_o': finite_in(1e-6, 1000.0),
-                           'b0': finite_in(1e-12, 1e3)})
             tunable = LADRC_TUNABLE
         else:
-            vals = {
-                'kp': declare(self, 'kp', float(base.kp), 'Proportional gain', 'W/K', 0.0, 1e9),
-                'ki': declare(self, 'ki', float(base.ki), 'Integral gain', 'W/(K s)', 0.0, 1e9),
-                'kd': declare(self, 'kd', float(base.kd), 'Derivative gain (on measurement)',
-                              'W s/K', 0.0, 1e9),
-            }
-            checks.update({k: finite_in(0.0, 1e9) for k in PID_TUNABLE})
             tunable = PID_TUNABLE
-        ramp = base.ramp_limit_w_per_s
-        vals.update({
-            'power_min_w': declare(self, 'power_min_w', float(base.power_min_w),
-                                   'Lowest power request', 'W', 0.0, 1e9),
-            'power_max_w': declare(self, 'power_max_w', float(base.power_max_w),
-                                   'Highest power request', 'W', 0.0, 1e9),
-            'ramp_limit_w_per_s': declare(self, 'ramp_limit_w_per_s', 0.0 if ramp is None else ramp,
-                                          'Largest change of the power request (0: none)',
-                                          'W/s', 0.0, 1e9),
-        })
-        checks.update({'power_min_w': finite_in(0.0, 1e9), 'power_max_w': finite_in(0.0, 1e9),
-                       'ramp_limit_w_per_s': finite_in(0.0, 1e9)})
+        vals = declare_all(self, P, tunable + LIMITS, derived, self.variant)
         self._tunable = tunable + LIMITS
         overrides = self._to_config(vals)
         overrides = {k: v for k, v in overrides.items() if getattr(base, k) != v}
         cfg = replace(base, **overrides) if overrides else base
         self.controller = (Ladrc if self.is_ladrc else Pid)(cfg)
 
-        sup = SupervisionConfig()
-        self.supervisor = Supervisor(SupervisionConfig(
-            sample_period_s=h,
-            valid_min_c=declare(self, 'valid_min_c', sup.valid_min_c,
-                                'Lowest plausible measurement; below: sensor failure', 'degC',
-                                -273.15, 1000.0, read_only=True),
-            valid_max_c=declare(self, 'valid_max_c', sup.valid_max_c,
-                                'Highest plausible measurement; above: sensor failure', 'degC',
-                                -273.15, 1000.0, read_only=True),
-            stale_periods=declare(self, 'stale_periods', sup.stale_periods,
-                                  'Sample periods without a valid sample before sensor failure',
-                                  'periods', 1, 1000, read_only=True),
-            low_alarm_c=declare(self, 'low_alarm_c', sup.low_alarm_c,
-                                'Low-temperature alarm (self-clearing)', 'degC', -273.15, 1000.0,
-                                read_only=True),
-            high_alarm_c=declare(self, 'high_alarm_c', sup.high_alarm_c,
-                                 'High-temperature alarm (self-clearing)', 'degC', -273.15,
-                                 1000.0, read_only=True),
-            hysteresis_c=declare(self, 'alarm_hysteresis_c', sup.hysteresis_c,
-                                 'Hysteresis of alarms and of the trip reset', 'K', 0.0, 100.0,
-                                 read_only=True),
-            trip_c=declare(self, 'trip_c', sup.trip_c,
-                           'Over-temperature trip: power 0, latched until ~/reset_trip', 'degC',
-                           -273.15, 1000.0, read_only=True),
-            safe_mode=declare(self, 'safe_mode', sup.safe_mode,
-                              'Power while the sensor has failed: hold the last good power or 0',
-                              choices=SAFE_MODES, read_only=True),
-            recovery_samples=declare(self, 'recovery_samples', sup.recovery_samples,
-                                     'Good samples before leaving safe mode', 'samples', 1, 1000,
-                                     read_only=True)))
-        self.stale_wall_s = declare(
-            self, 'stale_wall_s', 10.0,
-            'Wall time without any temperature sample after which the sensor counts as '
-            'failed even if sim time stands still (a cut link also stops /clock); 0: off',
-            's', 0.0, 3600.0)
+        sup = declare_all(self, P, ('valid_min_c', 'valid_max_c', 'stale_periods', 'low_alarm_c',
+                                    'high_alarm_c', 'alarm_hysteresis_c', 'trip_c', 'safe_mode',
+                                    'recovery_samples'))
+        sup['hysteresis_c'] = sup.pop('alarm_hysteresis_c')
+        self.supervisor = Supervisor(SupervisionConfig(sample_period_s=h, **sup))
+        self.stale_wall_s = declare(self, P, 'stale_wall_s')
         self.last_sample_wall_ns = None
         self.wall_stale_reported_ns = None
         self.stale_failure = False   # the last sensor failure was stale data
         self.last_good_power_w = 0.0
         self.applied_power_w = 0.0
         self.updated_last = False   # did the last answered sample update the controller?
-        ParameterValidator(self, checks=checks, cross_check=self._cross_check,
-                           apply=self._apply)
+        ParameterValidator(self, P, cross_check=self._cross_check, apply=self._apply,
+                           variant=self.variant)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.power_pub = self.create_publisher(HeatingPower, 'heating/power', COMMAND_PUB_QOS)
         self.state_pub = self.create_publisher(ControllerState, '~/state', STATE_QOS)

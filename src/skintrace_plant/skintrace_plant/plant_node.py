@@ -32,10 +32,14 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Temperature
 from skintrace_msgs.msg import FrequencyCommand, PlantState
 
+from skintrace_infra.node_main import run_node
+from skintrace_infra.params import ParameterValidator, declare, declare_all
+from skintrace_infra.qos import CLOCK_QOS, COMMAND_QOS, STATE_QOS
+from skintrace_infra.stamps import ns_to_time, seconds_to_ns, time_to_ns
+
+from .plant_params import PIPE_PLANT
 from .presets import get_preset
-from skintrace_infra.rosutil import (CLOCK_QOS, COMMAND_QOS, STATE_QOS, ParameterValidator,  # noqa: F401
-                      run_node, declare, finite_in, ns_to_time, seconds_to_ns, time_to_ns)
-from .simulator import DISTURBANCES, PlantConfig, PlantSimulator
+from .simulator import PlantConfig, PlantSimulator
 
 
 class PipePlant(Node):
@@ -43,87 +47,33 @@ class PipePlant(Node):
 
     def __init__(self, **kwargs):
         super().__init__('pipe_plant', **kwargs)
-        self.preset_name = declare(
-            self, 'preset', 'paper',
-            'Plant model: a preset name or the path of an identified model YAML file',
-            read_only=True)
+        P = PIPE_PLANT
+        self.preset_name = declare(self, P, 'preset')
         preset = get_preset(self.preset_name)
-        self.h = declare(self, 'sample_period_s', 10.0, 'Sample period h', 's', 0.001, 3600.0,
-                         read_only=True)
-        v0 = declare(self, 'flow_velocity_m_s', preset.nominal_velocity_m_s,
-                     'Oil flow velocity (changeable at run time; the temperature state is kept)',
-                     'm/s', 0.05, 5.0)
-        step_t = declare(self, 'velocity_step_times_s', [0.0],
-                         'Sim times of scheduled flow steps (with velocity_step_values_m_s; '
-                         'a value <= 0 means no step)', 's', read_only=True)
-        step_v = declare(self, 'velocity_step_values_m_s', [0.0],
-                         'Flow velocities of the scheduled steps (<= 0: unused entry)', 'm/s',
-                         read_only=True)
-        disturbance = declare(self, 'disturbance', 'none',
-                              "Reading of the paper's D(z) = 1 + 0.5 z^-1: 'input' at the plant "
-                              "input, 'output_noise' colouring the measurement noise",
-                              choices=DISTURBANCES, read_only=True)
-        noise = declare(self, 'noise_std_c', 0.0, 'Standard deviation of the white measurement noise',
-                        'K', 0.0, 50.0, read_only=True)
-        seed = declare(self, 'noise_seed', 0, 'Seed of the measurement-noise generator',
-                       lo=0, hi=2**31 - 1, read_only=True)
-        sensor_delay = declare(self, 'sensor_delay_samples', 0,
-                               'Extra sensor dead time on top of the process dead time', 'samples',
-                               0, 1000, read_only=True)
-        ambient = declare(self, 'ambient_c', float(preset.ambient_c),
-                          'Ambient (seawater) temperature; the rise is added to it', 'degC',
-                          -50.0, 200.0, read_only=True)
-        f_max = declare(self, 'f_max_hz', 300.0, 'Converter frequency limit; commands are clipped',
-                        'Hz', 1.0, 10000.0, read_only=True)
-        self.mode = declare(self, 'mode', 'lockstep', 'Time mode', choices=('lockstep', 'realtime'),
-                            read_only=True)
-        self.rtf = declare(self, 'real_time_factor', 1.0,
-                           'Sim seconds per wall second in realtime mode', '-', 0.01, 100000.0)
-        self.timeout_s = declare(self, 'command_timeout_s', 5.0,
-                                 'Lockstep: wall time without the command for the current sample '
-                                 'before a warning is logged (the loop keeps holding)', 's',
-                                 0.01, 3600.0)
-        self.republish_s = declare(self, 'republish_period_s', 0.5,
-                                   'Lockstep: wall period at which a sample still waiting for its '
-                                   'command is published again', 's', 0.01, 60.0)
-        self.duration_s = declare(self, 'duration_s', 0.0,
-                                  'Sim time after which the plant stops stepping and the node '
-                                  'exits with code 0 (0: run until stopped)', 's', 0.0, 1e9,
-                                  read_only=True)
-        self.publish_clock = declare(self, 'publish_clock', True, 'Publish /clock (sim time)',
-                                     read_only=True)
-        self.min_temp_subs = declare(
-            self, 'min_temperature_subscribers', 0,
-            'Start only when this many subscribers have matched the (best-effort) temperature '
-            'publisher, so none misses the first samples (the runner sets it)', lo=0, hi=1000)
-        self.cmd_watchdog = declare(
-            self, 'command_watchdog_periods', 2.0,
-            'Real-time mode: sample periods without a new frequency command after which the '
-            'converter falls back to 0 Hz (its own safe state)', 'periods', 1.0, 1000.0)
-        self.paused = declare(self, 'paused', False,
-                              'Hold the plant: no samples are published and sim time stands '
-                              'still. Start with paused:=true and set it false once the graph '
-                              'is discovered, so that no subscriber misses the first samples')
+        v = declare_all(self, P, defaults={'flow_velocity_m_s': preset.nominal_velocity_m_s,
+                                           'ambient_c': float(preset.ambient_c)},
+                        names=[n for n in P.names() if n != 'preset'])
+        self.h = v['sample_period_s']
+        v0 = v['flow_velocity_m_s']
+        disturbance, noise, seed = v['disturbance'], v['noise_std_c'], v['noise_seed']
+        self.mode = v['mode']
+        self.rtf = v['real_time_factor']
+        self.timeout_s = v['command_timeout_s']
+        self.republish_s = v['republish_period_s']
+        self.duration_s = v['duration_s']
+        self.publish_clock = v['publish_clock']
+        self.min_temp_subs = v['min_temperature_subscribers']
+        self.cmd_watchdog = v['command_watchdog_periods']
+        self.paused = v['paused']
 
-        self.config = PlantConfig.from_node_parameters({
-            'preset': self.preset_name, 'sample_period_s': self.h, 'flow_velocity_m_s': v0,
-            'velocity_step_times_s': step_t, 'velocity_step_values_m_s': step_v,
-            'disturbance': disturbance, 'noise_std_c': noise, 'noise_seed': seed,
-            'sensor_delay_samples': sensor_delay, 'ambient_c': ambient, 'f_max_hz': f_max})
+        self.config = PlantConfig.from_node_parameters(dict(v, preset=self.preset_name))
         self.sim = PlantSimulator(self.config, preset=preset)
         self.h_ns = seconds_to_ns(self.h)
         self.max_steps = int(round(self.duration_s / self.h)) if self.duration_s > 0 else None
         self.finished = False
         self.done = Future()
 
-        ParameterValidator(self, checks={
-            'flow_velocity_m_s': finite_in(0.05, 5.0),
-            'real_time_factor': finite_in(0.01, 100000.0),
-            'command_timeout_s': finite_in(0.01, 3600.0),
-            'republish_period_s': finite_in(0.01, 60.0),
-            'min_temperature_subscribers': finite_in(0, 1000),
-            'command_watchdog_periods': finite_in(1.0, 1000.0),
-        }, apply=self._apply_params)
+        ParameterValidator(self, P, apply=self._apply_params)
 
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS) if self.publish_clock else None
         self.temp_pub = self.create_publisher(Temperature, 'pipe/temperature', qos_profile_sensor_data)

@@ -21,7 +21,7 @@ VERBS = {
     'identify': ('identify', 'Hammerstein identification (auxiliary model + PSO)'),
     'up': ('up', 'run the ROS 2 graph from a launch file (lockstep sim time)'),
     'demo': ('demo', 'the paper scenario end to end through ROS, recorded and plotted'),
-    'param': ('param', 'list/get/set parameters of a running node'),
+    'param': ('param', 'list/get/set parameters of a running node; docs, check a parameter file'),
     'bag': ('bag', 'rosbag2 MCAP bags: info, export, plot'),
 }
 

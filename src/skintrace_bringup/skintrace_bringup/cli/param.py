@@ -2,6 +2,12 @@
 the standard parameter services (the same services ``ros2 param`` uses).
 
 A rejected set prints the node's reason and exits 1; nothing changes on the node.
+
+Offline, from the parameter schemas (no ROS graph):
+``skintrace param docs [--out FILE]`` prints (or writes) ``docs/parameters.md``;
+``skintrace param check FILE`` checks a parameter file (values against their
+specs, loop-wide values agreeing across the nodes): exit 0, or 1 with one line
+per problem.
 """
 
 import sys
@@ -10,16 +16,26 @@ from .output import print_json
 
 
 def add_arguments(parser):
-    parser.add_argument('action', choices=('list', 'get', 'set', 'describe'))
-    parser.add_argument('node', help='fully qualified node name, e.g. /ladrc_controller')
+    parser.add_argument('action', choices=('list', 'get', 'set', 'describe', 'docs', 'check'))
+    parser.add_argument('node', nargs='?',
+                        help='fully qualified node name, e.g. /ladrc_controller (check: the '
+                             'parameter FILE)')
     parser.add_argument('name', nargs='?', help='parameter name')
     parser.add_argument('value', nargs='?', help='new value (YAML syntax, as ros2 param set)')
     parser.add_argument('--timeout-s', type=float, default=10.0,
                         help='deadline for finding the node and its answer [s]')
     parser.add_argument('--json', action='store_true')
+    parser.add_argument('--out', metavar='FILE', default=None,
+                        help='docs: write the Markdown to FILE instead of stdout')
 
 
 def run(args):
+    if args.action == 'docs':
+        return _docs(args)
+    if args.action == 'check':
+        return _check(args)
+    if not args.node:
+        raise ValueError(f'param {args.action} needs a NODE')
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -101,3 +117,30 @@ def _plain(v):
     if isinstance(v, (list, tuple)):
         return list(v)
     return v
+
+
+def _docs(args):
+    from ..parameters import render_docs
+    text = render_docs()
+    if args.out:
+        with open(args.out, 'w', encoding='utf-8') as fh:
+            fh.write(text)
+        print(f'wrote {args.out}')
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def _check(args):
+    from ..parameters import check_param_file
+    if not args.node:
+        raise ValueError('param check needs a parameter FILE')
+    found = check_param_file(args.node)
+    if args.json:
+        print_json({'file': args.node, 'ok': not found, 'problems': found})
+    else:
+        for line in found:
+            print(f'{args.node}: {line}', file=sys.stderr)
+        if not found:
+            print(f'{args.node}: ok')
+    return 1 if found else 0

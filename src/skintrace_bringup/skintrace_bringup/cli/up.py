@@ -18,6 +18,7 @@ import sys
 import time
 
 from ..launch_file import LaunchError, load, resolve_launch_path
+from ..parameters import check_specs
 from ..runner import ProcessGroup
 from .output import print_json, print_table
 
@@ -79,6 +80,7 @@ def build_specs(launch_path, launch_args, circuits, record_dir):
             args['record_dir'] = os.path.abspath(
                 record_dir if not ns else os.path.join(record_dir, ns.strip('/')))
         nodes, resolved = load(launch_path, args)
+        check_specs(nodes)   # loop-wide values agree (one line, before any node starts)
         for spec in nodes:
             if ns:
                 spec.namespace = ns + spec.namespace
@@ -97,7 +99,7 @@ class Monitor:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from skintrace_msgs.msg import ControllerState, FrequencyCommand, PlantState
-        from skintrace_infra.rosutil import COMMAND_QOS, STATE_QOS
+        from skintrace_infra.qos import COMMAND_QOS, STATE_QOS
         self.rclpy = rclpy
         from rclpy.signals import SignalHandlerOptions
         self.ctx = rclpy.Context()

@@ -1,0 +1,127 @@
+"""Parameters of ``ladrc_controller`` (both control laws), declared once.
+
+Pure (no rclpy): the node declares from :data:`LADRC_CONTROLLER`; the docs
+generator and the parameter-file checks read it. The LADRC parameters exist in
+variant ``'ladrc'`` (``controller_type`` ladrc or ladrc-paper), the PID gains in
+variant ``'pid'``. Defaults that depend on the tuning and the design model are
+derived by the node from :func:`skintrace_control.closed_loop.build`;
+:func:`derived_defaults` computes them for the shipped configuration.
+"""
+
+from skintrace_infra.params import NodeSchema, ParamSpec
+from skintrace_plant.plant_params import F_MAX_HZ, PRESET, SAMPLE_PERIOD_S
+
+from .closed_loop import CONTROLLERS
+from .ladrc import DEAD_TIME_HANDLING, TUNINGS
+from .supervision import SAFE_MODES, SupervisionConfig
+
+_SUP = SupervisionConfig()
+_ABS = 'absolute'
+_BUILT = 'from the tuning and the design model'
+
+LADRC_TUNABLE = ('omega_c', 'omega_o', 'b0')
+PID_TUNABLE = ('kp', 'ki', 'kd')
+LIMITS = ('power_min_w', 'power_max_w', 'ramp_limit_w_per_s')
+
+
+def variant_of(controller_type):
+    """The schema variant of a controller type: 'ladrc' or 'pid'."""
+    return 'pid' if controller_type == 'pid' else 'ladrc'
+
+
+def _t(name, lo_temp=-273.15, hi_temp=1000.0, **kw):
+    return ParamSpec(name, 'float', getattr(_SUP, kw.pop('field', name)), kw.pop('doc'), 'degC',
+                     lo_temp, hi_temp, read_only=True, reference=_ABS, **kw)
+
+
+LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
+    ParamSpec('controller_type', 'str', 'ladrc',
+              'Control law: LADRC with a named tuning, the paper-literal LADRC, or the SIMC '
+              'PID baseline', choices=CONTROLLERS, read_only=True),
+    ParamSpec('tuning', 'str', 'robust', 'LADRC tuning (controller_type ladrc)',
+              choices=tuple(TUNINGS), read_only=True),
+    PRESET.but(name='plant_preset',
+               description='Design model: plant preset name or identified model YAML path'),
+    SAMPLE_PERIOD_S,
+    F_MAX_HZ.but(description='Converter frequency limit (sets the default power_max_w = '
+                             'P(f_max))'),
+    ParamSpec('setpoint_c', 'float', 80.0, 'Temperature setpoint', 'degC', -20.0, 200.0),
+    ParamSpec('applied_power_timeout_s', 'float', 2.0,
+              'Wall time a sample waits for the FrequencyCommand of the previous sample (its '
+              'applied power) before the request is taken as applied', 's', 0.0, 60.0),
+    # --- LADRC ---
+    ParamSpec('order', 'int', None, 'ESO order (1 or 2)', '', 1, 2, read_only=True,
+              default_doc='from the tuning', variant='ladrc'),
+    ParamSpec('dead_time_handling', 'str', None, 'Dead-time handling around the observer',
+              choices=DEAD_TIME_HANDLING, read_only=True, default_doc='from the tuning',
+              variant='ladrc'),
+    ParamSpec('delay_samples', 'int', None, 'Known process dead time', 'samples', 0, 1000,
+              read_only=True, default_doc=_BUILT, variant='ladrc'),
+    ParamSpec('omega_c', 'float', None, 'Controller bandwidth', 'rad/s', 1e-6, 100.0,
+              default_doc=_BUILT, variant='ladrc'),
+    ParamSpec('omega_o', 'float', None, 'Observer bandwidth', 'rad/s', 1e-6, 1000.0,
+              default_doc=_BUILT, variant='ladrc'),
+    ParamSpec('b0', 'float', None, 'ESO input gain', 'K/(W s^order)', 1e-12, 1e3,
+              default_doc=_BUILT, variant='ladrc'),
+    # --- PID ---
+    ParamSpec('kp', 'float', None, 'Proportional gain', 'W/K', 0.0, 1e9,
+              default_doc='SIMC on the design model', variant='pid'),
+    ParamSpec('ki', 'float', None, 'Integral gain', 'W/(K s)', 0.0, 1e9,
+              default_doc='SIMC on the design model', variant='pid'),
+    ParamSpec('kd', 'float', None, 'Derivative gain (on measurement)', 'W s/K', 0.0, 1e9,
+              default_doc='SIMC on the design model', variant='pid'),
+    # --- limits (both) ---
+    ParamSpec('power_min_w', 'float', None, 'Lowest power request', 'W', 0.0, 1e9,
+              default_doc='P(0) of the design model'),
+    ParamSpec('power_max_w', 'float', None, 'Highest power request', 'W', 0.0, 1e9,
+              default_doc='P(f_max_hz) of the design model'),
+    ParamSpec('ramp_limit_w_per_s', 'float', None,
+              'Largest change of the power request (0: none)', 'W/s', 0.0, 1e9,
+              default_doc='from the tuning (0: none)'),
+    # --- supervision ---
+    _t('valid_min_c', doc='Lowest plausible measurement; below: sensor failure'),
+    _t('valid_max_c', doc='Highest plausible measurement; above: sensor failure'),
+    ParamSpec('stale_periods', 'int', _SUP.stale_periods,
+              'Sample periods without a valid sample before sensor failure', 'periods',
+              1, 1000, read_only=True),
+    _t('low_alarm_c', doc='Low-temperature alarm (self-clearing)'),
+    _t('high_alarm_c', doc='High-temperature alarm (self-clearing)'),
+    ParamSpec('alarm_hysteresis_c', 'float', _SUP.hysteresis_c,
+              'Hysteresis of alarms and of the trip reset', 'K', 0.0, 100.0, read_only=True),
+    _t('trip_c', doc='Over-temperature trip: power 0, latched until ~/reset_trip'),
+    ParamSpec('safe_mode', 'str', _SUP.safe_mode,
+              'Power while the sensor has failed: hold the last good power or 0',
+              choices=SAFE_MODES, read_only=True),
+    ParamSpec('recovery_samples', 'int', _SUP.recovery_samples,
+              'Good samples before leaving safe mode', 'samples', 1, 1000, read_only=True),
+    ParamSpec('stale_wall_s', 'float', 10.0,
+              'Wall time without any temperature sample after which the sensor counts as '
+              'failed even if sim time stands still (a cut link also stops /clock); 0: off',
+              's', 0.0, 3600.0),
+), summary='The heating controller: /pipe/temperature and /heating/frequency in, '
+           '/heating/power and ~/state out, ~/reset_trip service.',
+   variants={'ladrc': 'LADRC (controller_type ladrc or ladrc-paper)',
+             'pid': 'PID baseline (controller_type pid)'},
+   notes=('The supervision thresholds (valid_*, *_alarm_c, trip_c) are absolute '
+          'temperatures, not offsets from the setpoint; the supervisor requires '
+          'valid_min_c < low_alarm_c < high_alarm_c < trip_c <= valid_max_c.',
+          'power_max_w must stay greater than power_min_w (a set that breaks this is '
+          'rejected).'))
+
+
+def derived_defaults(variant):
+    """The derived defaults of the shipped configuration (paper design model, h = 10 s,
+    f_max = 300 Hz; LADRC tuning ``robust`` or the SIMC PID), for the docs."""
+    from skintrace_plant.simulator import PlantConfig
+
+    from .closed_loop import build
+    kind = 'pid' if variant == 'pid' else 'ladrc'
+    ctl, _ = build(kind, 'robust', PlantConfig(preset=PRESET.default,
+                                               sample_period_s=SAMPLE_PERIOD_S.default,
+                                               f_max_hz=F_MAX_HZ.default))
+    c = ctl.config
+    names = (('order', 'dead_time_handling', 'delay_samples') + LADRC_TUNABLE
+             if kind == 'ladrc' else PID_TUNABLE) + LIMITS
+    out = {n: getattr(c, n) for n in names}
+    out['ramp_limit_w_per_s'] = out['ramp_limit_w_per_s'] or 0.0
+    return out

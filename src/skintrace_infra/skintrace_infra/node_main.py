@@ -1,0 +1,142 @@
+"""The process side of every skintrace node: the Jazzy ``main()`` shape
+(:func:`run_node`), the exit without interpreter teardown (:func:`end_process`),
+the stack dump on SIGUSR1 and the SCHED_FIFO priority every node process can
+take (parameter ``realtime_priority``).
+
+rclpy is imported inside the functions: the parameter spec below is read by the
+documentation generator without ROS.
+"""
+
+from .params import NodeSchema, ParamSpec, declare
+
+#: The parameter every node process has (declared by :func:`run_node`).
+REALTIME_PRIORITY = ParamSpec(
+    'realtime_priority', 'int', 0,
+    'SCHED_FIFO priority of all threads of this node process (0: normal scheduling); '
+    'for real-time mode', 'priority', 0, 99, read_only=True)
+
+#: Parameters of every node that runs through :func:`run_node`.
+NODE_MAIN = NodeSchema('every skintrace node', '', (REALTIME_PRIORITY,),
+                       summary='Declared by the shared node main (run_node) on every node.')
+
+
+def enable_stack_dump():
+    """SIGUSR1 dumps every thread's Python stack to stderr (the node's log).
+
+    The runner sends it to a node that has not stopped within its SIGINT
+    deadline, before escalating to SIGTERM, so a hang says where it hangs.
+    """
+    import faulthandler
+    import signal
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
+
+
+def apply_realtime_priority(node):
+    """Declare ``realtime_priority`` on ``node`` and apply it to every thread of the process.
+
+    0 (the default) keeps the normal scheduler. 1..99 puts all threads of the
+    process (the executor's and the DDS threads that receive and signal data)
+    under SCHED_FIFO with that priority, as a real-time control loop runs; meant
+    for real-time mode (a lockstep loop runs flat out and would starve the rest
+    of the machine up to the kernel's RT throttling). Not permitted (no
+    CAP_SYS_NICE): a warning, and the node runs with normal scheduling.
+
+    Returns
+    -------
+    int
+        The priority in effect (0 when none).
+    """
+    import os
+    prio = declare(node, NODE_MAIN, 'realtime_priority')
+    if not prio:
+        return 0
+    try:
+        for tid in os.listdir('/proc/self/task'):
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(int(prio)))
+    except (PermissionError, OSError, AttributeError) as exc:
+        node.get_logger().warning(f'realtime_priority {prio} not applied ({exc}); running '
+                                  'with normal scheduling')
+        return 0
+    node.get_logger().info(f'SCHED_FIFO priority {prio} for all threads')
+    return int(prio)
+
+
+def end_process(code):
+    """Exit the node process now with ``code``, skipping interpreter teardown.
+
+    Called once every ROS entity is destroyed and rclpy is shut down (the DDS
+    participant goes with the last node, so peers are told). What is skipped is
+    only the teardown of the interpreter and of the C++ libraries' static
+    objects: a node process was seen to hang there (10 s after SIGINT, killed by
+    the SIGUSR1 meant for a stack dump, i.e. after faulthandler had already been
+    finalized). Standard streams are flushed first.
+    """
+    import os
+    import sys
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(int(code))
+
+
+def run_node(node_class, args=None, name=None):
+    """The Jazzy ``main()`` shape, once for every skintrace node.
+
+    init; build the node; call ``node.start()`` if it has one (a node with a worker
+    thread, the bag player); spin it with :func:`skintrace_infra.executor.make_executor`
+    (until ``node.done`` completes, if the node has such a future; then
+    ``node.flush()`` if it has one, and the exit code is ``node.exit_code`` if set); KeyboardInterrupt / ExternalShutdownException end it
+    cleanly; so does a RuntimeError raised by rclpy *after* the context was
+    shut down (SIGINT arriving while a message is being taken); a ValueError
+    or rclpy ParameterException from the node's configuration (e.g. a parameter
+    out of its descriptor's range) is one line on stderr and exit code 2;
+    finally ``node.stop()`` (if it has one), destroy_node and try_shutdown; then the process ends with the exit
+    code (:func:`end_process`: no interpreter teardown).
+    """
+    import sys
+
+    import rclpy
+    from rclpy.exceptions import ParameterException
+    from rclpy.executors import ExternalShutdownException
+
+    from .executor import make_executor
+    enable_stack_dump()
+    rclpy.init(args=args)
+    node = None
+    executor = None
+    code = 0
+    try:
+        executor = make_executor()
+        node = node_class()
+        apply_realtime_priority(node)
+        if hasattr(node, 'start'):
+            node.start()
+        done = getattr(node, 'done', None)
+        if done is not None:
+            rclpy.spin_until_future_complete(node, done, executor=executor)
+            if hasattr(node, 'flush'):
+                node.flush()
+            code = int(getattr(node, 'exit_code', 0) or 0)
+        else:
+            rclpy.spin(node, executor=executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+    except (ValueError, ParameterException) as exc:
+        # a bad configuration (a parameter out of its range, of the wrong type, a
+        # file that does not exist...): one line, exit code 2
+        print(f'{name or node_class.__name__}: error: {exc}', file=sys.stderr, flush=True)
+        code = 2
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            if hasattr(node, 'stop'):
+                node.stop()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    end_process(code)

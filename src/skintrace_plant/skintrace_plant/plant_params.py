@@ -1,0 +1,90 @@
+"""Parameters of ``pipe_plant``, and the loop-wide ones every node of a circuit shares.
+
+Pure (no rclpy): the node declares from :data:`PIPE_PLANT`, the documentation
+generator and the parameter-file checks read it. The loop-wide specs
+(:data:`SAMPLE_PERIOD_S`, :data:`F_MAX_HZ`, :data:`PRESET`) are written here
+once; the controller and the commander take them with their own descriptions.
+"""
+
+from skintrace_infra.params import NodeSchema, ParamSpec
+
+from .simulator import DISTURBANCES
+
+#: Time modes of the plant.
+MODES = ('lockstep', 'realtime')
+
+#: Sample period h: one value for the plant, the controller and the commander.
+SAMPLE_PERIOD_S = ParamSpec(
+    'sample_period_s', 'float', 10.0, 'Sample period h', 's', 0.001, 3600.0, read_only=True,
+    loop_key='sample_period_s')
+#: Converter frequency limit: one value for the circuit.
+F_MAX_HZ = ParamSpec(
+    'f_max_hz', 'float', 300.0, 'Converter frequency limit; commands are clipped', 'Hz',
+    1.0, 10000.0, read_only=True, loop_key='f_max_hz')
+#: The plant model (the plant's ``preset``; the controller's and commander's
+#: ``plant_preset`` name the same model).
+PRESET = ParamSpec(
+    'preset', 'str', 'paper',
+    'Plant model: a preset name or the path of an identified model YAML file',
+    read_only=True, loop_key='plant_preset')
+
+PIPE_PLANT = NodeSchema('pipe_plant', 'pipe_plant', (
+    PRESET,
+    SAMPLE_PERIOD_S,
+    ParamSpec('flow_velocity_m_s', 'float', None,
+              'Oil flow velocity (changeable at run time; the temperature state is kept)',
+              'm/s', 0.05, 5.0, default_doc="the preset's nominal velocity"),
+    ParamSpec('velocity_step_times_s', 'float[]', [0.0],
+              'Sim times of scheduled flow steps (with velocity_step_values_m_s; '
+              'a value <= 0 means no step)', 's', read_only=True),
+    ParamSpec('velocity_step_values_m_s', 'float[]', [0.0],
+              'Flow velocities of the scheduled steps (<= 0: unused entry)', 'm/s',
+              read_only=True),
+    ParamSpec('disturbance', 'str', 'none',
+              "Reading of the paper's D(z) = 1 + 0.5 z^-1: 'input' at the plant input, "
+              "'output_noise' colouring the measurement noise", choices=DISTURBANCES,
+              read_only=True),
+    ParamSpec('noise_std_c', 'float', 0.0, 'Standard deviation of the white measurement noise',
+              'K', 0.0, 50.0, read_only=True),
+    ParamSpec('noise_seed', 'int', 0, 'Seed of the measurement-noise generator', '',
+              0, 2**31 - 1, read_only=True),
+    ParamSpec('sensor_delay_samples', 'int', 0,
+              'Extra sensor dead time on top of the process dead time', 'samples', 0, 1000,
+              read_only=True),
+    ParamSpec('ambient_c', 'float', None,
+              'Ambient (seawater) temperature; the rise is added to it', 'degC', -50.0, 200.0,
+              read_only=True, default_doc="the preset's ambient"),
+    F_MAX_HZ,
+    ParamSpec('mode', 'str', 'lockstep', 'Time mode', choices=MODES, read_only=True),
+    ParamSpec('real_time_factor', 'float', 1.0, 'Sim seconds per wall second in realtime mode',
+              '-', 0.01, 100000.0),
+    ParamSpec('command_timeout_s', 'float', 5.0,
+              'Lockstep: wall time without the command for the current sample before a '
+              'warning is logged (the loop keeps holding)', 's', 0.01, 3600.0),
+    ParamSpec('republish_period_s', 'float', 0.5,
+              'Lockstep: wall period at which a sample still waiting for its command is '
+              'published again', 's', 0.01, 60.0),
+    ParamSpec('duration_s', 'float', 0.0,
+              'Sim time after which the plant stops stepping and the node exits with code 0 '
+              '(0: run until stopped)', 's', 0.0, 1e9, read_only=True),
+    ParamSpec('publish_clock', 'bool', True, 'Publish /clock (sim time)', read_only=True),
+    ParamSpec('min_temperature_subscribers', 'int', 0,
+              'Start only when this many subscribers have matched the (best-effort) '
+              'temperature publisher, so none misses the first samples (the runner sets it)',
+              'subscribers', 0, 1000),
+    ParamSpec('command_watchdog_periods', 'float', 2.0,
+              'Real-time mode: sample periods without a new frequency command after which the '
+              'converter falls back to 0 Hz (its own safe state)', 'periods', 1.0, 1000.0),
+    ParamSpec('paused', 'bool', False,
+              'Hold the plant: no samples are published and sim time stands still. Start '
+              'with paused:=true and set it false once the graph is discovered, so that no '
+              'subscriber misses the first samples'),
+), summary='The simulated pipe: publishes /clock, /pipe/temperature and /pipe/state, '
+           'applies /heating/frequency.')
+
+
+def derived_defaults():
+    """Derived defaults of the shipped configuration (preset ``paper``), for the docs."""
+    from .presets import get_preset
+    p = get_preset(PRESET.default)
+    return {'flow_velocity_m_s': float(p.nominal_velocity_m_s), 'ambient_c': float(p.ambient_c)}
