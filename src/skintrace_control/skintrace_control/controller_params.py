@@ -29,9 +29,10 @@ def variant_of(controller_type):
     return 'pid' if controller_type == 'pid' else 'ladrc'
 
 
-def _t(name, lo_temp=-273.15, hi_temp=1000.0, **kw):
-    return ParamSpec(name, 'float', getattr(_SUP, kw.pop('field', name)), kw.pop('doc'), 'degC',
-                     lo_temp, hi_temp, read_only=True, reference=_ABS, **kw)
+def _t(name, doc):
+    """A supervision threshold: an absolute temperature, default from SupervisionConfig."""
+    return ParamSpec(name, 'float', getattr(_SUP, name), doc, 'degC', -273.15, 1000.0,
+                     read_only=True, reference=_ABS)
 
 
 LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
@@ -79,16 +80,16 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
               'Largest change of the power request (0: none)', 'W/s', 0.0, 1e9,
               default_doc='from the tuning (0: none)'),
     # --- supervision ---
-    _t('valid_min_c', doc='Lowest plausible measurement; below: sensor failure'),
-    _t('valid_max_c', doc='Highest plausible measurement; above: sensor failure'),
+    _t('valid_min_c', 'Lowest plausible measurement; below: sensor failure'),
+    _t('valid_max_c', 'Highest plausible measurement; above: sensor failure'),
     ParamSpec('stale_periods', 'int', _SUP.stale_periods,
               'Sample periods without a valid sample before sensor failure', 'periods',
               1, 1000, read_only=True),
-    _t('low_alarm_c', doc='Low-temperature alarm (self-clearing)'),
-    _t('high_alarm_c', doc='High-temperature alarm (self-clearing)'),
+    _t('low_alarm_c', 'Low-temperature alarm (self-clearing)'),
+    _t('high_alarm_c', 'High-temperature alarm (self-clearing)'),
     ParamSpec('alarm_hysteresis_c', 'float', _SUP.hysteresis_c,
               'Hysteresis of alarms and of the trip reset', 'K', 0.0, 100.0, read_only=True),
-    _t('trip_c', doc='Over-temperature trip: power 0, latched until ~/reset_trip'),
+    _t('trip_c', 'Over-temperature trip: power 0, latched until ~/reset_trip'),
     ParamSpec('safe_mode', 'str', _SUP.safe_mode,
               'Power while the sensor has failed: hold the last good power or 0',
               choices=SAFE_MODES, read_only=True),
