@@ -101,3 +101,23 @@ def test_up_refuses_a_disagreeing_circuit_before_starting_nodes(tmp_path):
         build_specs(launch, {'config': str(bad)}, 1, None)
     specs, _ = build_specs(launch, {'config': str(TOP / 'config' / 'paper.yaml')}, 2, None)
     assert len(specs) == 6
+
+
+def test_param_docs_and_check_verbs(tmp_path, capsys):
+    from skintrace_bringup.cli import main
+    out = tmp_path / 'parameters.md'
+    assert main(['param', 'docs', '--out', str(out)]) == 0
+    assert out.read_text(encoding='utf-8') == render_docs()
+    assert main(['param', 'check', str(TOP / 'config' / 'paper.yaml')]) == 0
+    doc = yaml.safe_load((TOP / 'config' / 'paper.yaml').read_text())
+    doc['/**/ladrc_controller']['ros__parameters']['plant_preset'] = 'long_pipe'
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(yaml.safe_dump(doc))
+    capsys.readouterr()
+    assert main(['param', 'check', str(bad)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"{bad}: plant_preset disagrees: pipe_plant preset='paper', "
+                   "ladrc_controller plant_preset='long_pipe', "
+                   "frequency_commander plant_preset='paper'"]
+    assert main(['param', 'check']) == 2          # no FILE: one line, exit 2
+    assert main(['param', 'get']) == 2            # the graph verbs still want a NODE
