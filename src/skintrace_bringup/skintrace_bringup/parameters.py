@@ -59,11 +59,13 @@ def render_docs():
            'Columns: *type* is the ROS parameter type (no dynamic typing: a double wants '
            '`10.0`, not `10`); *range / choices* is inclusive; *read-only* parameters are '
            'fixed once the node runs (set them in the parameter file or with `-p`).', '',
-           'Loop-wide values (`sample_period_s`, `f_max_hz`, the plant model: the plant\'s '
-           '`preset` and the controller\'s and commander\'s `plant_preset`) must agree across '
-           'the nodes of one circuit; `./skintrace up` and `./skintrace param check FILE` '
-           'refuse a parameter file whose nodes disagree (the commander\'s `plant_preset` '
-           'does not count when `k0_w_per_hz2` > 0).', '']
+           'Loop-wide values (`sample_period_s`, `f_max_hz`, and the design model: the '
+           'controller\'s and the commander\'s `plant_preset`) must agree across the nodes of '
+           'one circuit; `./skintrace up` and `./skintrace param check FILE` refuse a parameter '
+           'file whose nodes disagree (the commander\'s `plant_preset` does not count when '
+           '`k0_w_per_hz2` > 0). The plant\'s `preset` is the simulated truth, the stand-in '
+           'for a real pipe: it may differ from the design model on purpose (commissioning, '
+           'robustness runs).', '']
     out += ['## Every node', '', NODE_MAIN.summary, '', markdown_table(NODE_MAIN), '',
             'rclpy itself declares `use_sim_time` (bool, default false) on every node; the '
             'shipped parameter files set it true for the nodes that follow the plant\'s '

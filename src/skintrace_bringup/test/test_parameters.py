@@ -82,6 +82,22 @@ def test_check_specs_uses_files_then_overrides(tmp_path):
                 'plant_preset': 'something_else', 'k0_w_per_hz2': 0.67}}}))
     check_specs([_spec(e, 'x', [str(other)]) for e in
                  ('pipe_plant', 'ladrc_controller', 'frequency_commander')])
+    # the simulated plant (the truth) may differ from the design model on purpose
+    # (commissioning, robustness runs); controller and commander must agree
+    truth = tmp_path / 'truth.yaml'
+    truth.write_text(yaml.safe_dump({'/**/pipe_plant': {'ros__parameters': {
+        'preset': 'physical'}}, '/**/ladrc_controller': {'ros__parameters': {
+            'plant_preset': 'paper'}}, '/**/frequency_commander': {'ros__parameters': {
+                'plant_preset': 'paper'}}}))
+    check_specs([_spec(e, 'x', [str(truth)]) for e in
+                 ('pipe_plant', 'ladrc_controller', 'frequency_commander')])
+    split = tmp_path / 'split.yaml'
+    split.write_text(yaml.safe_dump({'/**/ladrc_controller': {'ros__parameters': {
+        'plant_preset': 'paper'}}, '/**/frequency_commander': {'ros__parameters': {
+            'plant_preset': 'physical'}}}))
+    with pytest.raises(ValueError, match='design_model disagrees'):
+        check_specs([_spec(e, 'x', [str(split)]) for e in
+                     ('pipe_plant', 'ladrc_controller', 'frequency_commander')])
 
 
 def test_up_refuses_a_disagreeing_circuit_before_starting_nodes(tmp_path):
@@ -116,7 +132,7 @@ def test_param_docs_and_check_verbs(tmp_path, capsys):
     capsys.readouterr()
     assert main(['param', 'check', str(bad)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"{bad}: plant_preset disagrees: pipe_plant preset='paper', "
+    assert err == [f"{bad}: design_model disagrees: "
                    "ladrc_controller plant_preset='long_pipe', "
                    "frequency_commander plant_preset='paper'"]
     assert main(['param', 'check']) == 2          # no FILE: one line, exit 2

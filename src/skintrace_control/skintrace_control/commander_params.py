@@ -17,7 +17,7 @@ def _inactive(values):
 
 
 FREQUENCY_COMMANDER = NodeSchema('frequency_commander', 'frequency_commander', (
-    PRESET.but(name='plant_preset',
+    PRESET.but(name='plant_preset', loop_key='design_model',
                description='Nonlinearity P = F(f): plant preset name or identified model YAML '
                            'path (ignored when k0_w_per_hz2 > 0)'),
     ParamSpec('k0_w_per_hz2', 'float', 0.0,

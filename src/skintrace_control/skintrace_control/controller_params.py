@@ -41,7 +41,7 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
               'PID baseline', choices=CONTROLLERS, read_only=True),
     ParamSpec('tuning', 'str', 'robust', 'LADRC tuning (controller_type ladrc)',
               choices=tuple(TUNINGS), read_only=True),
-    PRESET.but(name='plant_preset',
+    PRESET.but(name='plant_preset', loop_key='design_model',
                description='Design model: plant preset name or identified model YAML path'),
     SAMPLE_PERIOD_S,
     F_MAX_HZ.but(description='Converter frequency limit (sets the default power_max_w = '

@@ -21,12 +21,14 @@ SAMPLE_PERIOD_S = ParamSpec(
 F_MAX_HZ = ParamSpec(
     'f_max_hz', 'float', 300.0, 'Converter frequency limit; commands are clipped', 'Hz',
     1.0, 10000.0, read_only=True, loop_key='f_max_hz')
-#: The plant model (the plant's ``preset``; the controller's and commander's
-#: ``plant_preset`` name the same model).
+#: The plant model. The plant's ``preset`` is the simulated truth (the stand-in
+#: for a real pipe) and may differ on purpose from the design model; the
+#: controller's and the commander's ``plant_preset`` (their design model) must
+#: agree with each other: that is the loop-wide key ``design_model``.
 PRESET = ParamSpec(
     'preset', 'str', 'paper',
     'Plant model: a preset name or the path of an identified model YAML file',
-    read_only=True, loop_key='plant_preset')
+    read_only=True)
 
 PIPE_PLANT = NodeSchema('pipe_plant', 'pipe_plant', (
     PRESET,
