@@ -33,7 +33,7 @@ every connection with a close frame (code 1000) and its thread stops within
 ``shutdown_timeout_s``.
 
 ``websockets`` missing: one line on stderr, exit 2 (the shared
-:func:`skintrace_infra.rosutil.run_node` shape).
+:func:`skintrace_infra.node_main.run_node` shape).
 """
 
 import concurrent.futures
@@ -46,21 +46,18 @@ from rcl_interfaces.msg import ParameterEvent, ParameterValue
 from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_parameter_events)
 from rclpy.serialization import deserialize_message, serialize_message
 
-from skintrace_infra.rosutil import declare_ranged, run_node
+from skintrace_infra.node_main import run_node
+from skintrace_infra.params import declare_all
 
 from .bag.decode import message_class
+from .foxglove_params import DEFAULT_SERVICES, DEFAULT_TOPICS, FOXGLOVE_BRIDGE  # noqa: F401
 from .foxglove_ws import protocol as fp
 from .foxglove_ws.schemas import SchemaNotFoundError, message_definition, service_definitions
 
-DEFAULT_TOPICS = ('pipe/temperature', 'heating/power', 'heating/frequency',
-                  'ladrc_controller/state', 'pipe/state', 'heating/applied', '/clock',
-                  '/diagnostics', '/rosout')
-DEFAULT_SERVICES = ('ladrc_controller/reset_trip',)
 #: First field types whose time sits in the first 8 bytes of the CDR body.
 _STAMPED_FIRST = ('std_msgs/Header', 'builtin_interfaces/Time')
 #: Types logged at the latest /clock instead of their stamp: a log record carries
@@ -140,29 +137,11 @@ class FoxgloveBridge(Node):
 
     def __init__(self, **kwargs):
         super().__init__('foxglove_bridge', **kwargs)
-        host = declare_ranged(self, 'host', '127.0.0.1',
-                              'Address the WebSocket server binds to (loopback by default)',
-                              read_only=True)
-        port = declare_ranged(self, 'port', 8765,
-                              'WebSocket port (0: any free port, logged at start)',
-                              read_only=True, unit='port', int_range=(0, 65535))
-        topics = declare_ranged(self, 'topics', list(DEFAULT_TOPICS),
-                                'Topics to show once they have a publisher (relative names '
-                                'resolve in the namespace)',
-                                read_only=True, ptype=Parameter.Type.STRING_ARRAY)
-        services = declare_ranged(self, 'services', list(DEFAULT_SERVICES),
-                                  'Services the viewer may call once they exist (relative '
-                                  'names resolve in the namespace)',
-                                  read_only=True, ptype=Parameter.Type.STRING_ARRAY)
-        self.discovery_period_s = declare_ranged(
-            self, 'discovery_period_s', 1.0, 'Period of the graph scan for new topics, '
-            'services and nodes', read_only=True, unit='s', float_range=(0.05, 60.0))
-        self.request_timeout_s = declare_ranged(
-            self, 'request_timeout_s', 3.0, 'Deadline of the parameter and service calls made '
-            'for a viewer', read_only=True, unit='s', float_range=(0.1, 60.0))
-        self.shutdown_timeout_s = declare_ranged(
-            self, 'shutdown_timeout_s', 1.5, 'Deadline for closing the connections at exit',
-            read_only=True, unit='s', float_range=(0.1, 10.0))
+        v = declare_all(self, FOXGLOVE_BRIDGE)
+        host, port, topics, services = v['host'], v['port'], v['topics'], v['services']
+        self.discovery_period_s = v['discovery_period_s']
+        self.request_timeout_s = v['request_timeout_s']
+        self.shutdown_timeout_s = v['shutdown_timeout_s']
         try:
             from .foxglove_ws.server import FoxgloveServer
             import websockets  # noqa: F401

@@ -56,7 +56,7 @@ def test_tree_and_configs_match_and_types_are_builtin(layout):
 
 def test_every_message_path_is_a_served_topic_and_an_existing_field(layout):
     from skintrace_bringup.bag.decode import message_class
-    from skintrace_bringup.foxglove_node import DEFAULT_TOPICS
+    from skintrace_bringup.foxglove_params import DEFAULT_TOPICS
     served = {t if t.startswith('/') else '/' + t for t in DEFAULT_TOPICS}
     n = 0
     for pid, config in layout['configById'].items():
@@ -74,7 +74,7 @@ def test_every_message_path_is_a_served_topic_and_an_existing_field(layout):
 
 
 def test_the_asked_for_panels_are_there(layout):
-    from skintrace_bringup.foxglove_node import DEFAULT_SERVICES
+    from skintrace_bringup.foxglove_params import DEFAULT_SERVICES
     cfg = layout['configById']
     all_paths = {p for c in cfg.values() for p in message_paths(c)}
     for need in ('/pipe/temperature.temperature', '/ladrc_controller/state.setpoint_c',
