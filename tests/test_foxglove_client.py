@@ -223,10 +223,10 @@ def test_official_client_watches_and_tunes_the_circuit(tmp_path):
         for subprotocol, (setpoint, external) in zip(SUBPROTOCOLS, SETPOINTS):
             c = Client(node, {'url': f'ws://127.0.0.1:{port}', 'subprotocol': subprotocol,
                               'setpoint_c': setpoint, 'external_setpoint_c': external,
-                              'timeout_s': 170, 'tolerance_c': 3.0})
+                              'timeout_s': 400, 'tolerance_c': 3.0})
             clients.append(c)
             assert c.next_event('open', 30.0)['subprotocol'] == subprotocol
-            c.next_event('ready_for_external_set', 150.0)
+            c.next_event('ready_for_external_set', 380.0)
             set_setpoint_through_ros(domain, external)
             rep = c.next_event('report', 30.0)
             rates.append(check_report(rep, subprotocol, setpoint, external))

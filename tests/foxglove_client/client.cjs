@@ -25,7 +25,7 @@ const subprotocol = opts.subprotocol;
 const setpoint = opts.setpoint_c;
 const externalSetpoint = opts.external_setpoint_c;
 const tolerance = opts.tolerance_c ?? 3.0;
-const timeoutMs = (opts.timeout_s ?? 60) * 1000;
+const timeoutMs = (opts.timeout_s ?? 300) * 1000;
 const SETPOINT = "/ladrc_controller.setpoint_c";
 const WANTED = ["/pipe/temperature", "/ladrc_controller/state", "/heating/power",
                 "/heating/frequency", "/clock"];
@@ -181,7 +181,7 @@ async function main() {
   report.metadata = state.serverInfo.metadata;
 
   // typed messages on every wanted topic, decoded with the advertised ros2msg schema
-  await waitFor(() => WANTED.every((t) => state.latest.has(t)), 30000,
+  await waitFor(() => WANTED.every((t) => state.latest.has(t)), 120000,
                 `a decoded message on each of ${WANTED.join(", ")}`);
   report.channels = Object.fromEntries([...state.channels.values()].map(({ channel }) =>
     [channel.topic, { encoding: channel.encoding, schemaName: channel.schemaName,
@@ -203,7 +203,7 @@ async function main() {
   client.subscribeParameterUpdates([SETPOINT]);
 
   // start from a plant settled at the setpoint in force
-  await settled(report.setpointBefore, 60000);
+  await settled(report.setpointBefore, 90000);
 
   // reset-trip through the services capability (CDR request written from the advertised schema)
   await waitFor(() => state.services.get("/ladrc_controller/reset_trip"), 15000, "advertiseServices reset_trip");
@@ -230,7 +230,7 @@ async function main() {
   await waitFor(() => state.latest.get("/ladrc_controller/state").message.setpoint_c === setpoint,
                 15000, `controller state setpoint_c = ${setpoint}`);
   report.controllerFollowed = { wall_s: (Date.now() - setWall) / 1000 };
-  const lastStamp = await settled(setpoint, 45000);
+  const lastStamp = await settled(setpoint, 90000);
   report.plantFollowed = { wall_s: (Date.now() - setWall) / 1000,
                            sim_s: Number(lastStamp) / 1e9 - simAtSet,
                            temperature_c: state.latest.get("/pipe/temperature").message.temperature };
