@@ -166,3 +166,112 @@ def test_busy_port_is_one_line_and_exit_2(tmp_path):
     bridge.stop()
     assert code == 2, out
     assert 'foxglove_bridge: error:' in out and 'address already in use' in out.lower(), out
+
+
+def test_parameters_through_the_nodes_services_without_npm(tmp_path):
+    """getParameters / setParameters / pushed updates against a node's own parameter
+    services (a probe node in this process, with a range and a validator); the npm
+    client test does the same against the whole circuit."""
+    import threading
+
+    from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    domain = fresh_domain_id()
+    env = ros_env(domain)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node('fox_tuned', context=ctx)
+    node.declare_parameter('gain', 2.0, ParameterDescriptor(floating_point_range=[
+        FloatingPointRange(from_value=0.0, to_value=10.0)]))
+    node.declare_parameter('mode', 'run')
+    node.add_on_set_parameters_callback(lambda ps: SetParametersResult(
+        successful=all(p.name != 'mode' or p.value in ('run', 'hold') for p in ps),
+        reason='mode: must be one of run, hold'))
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    spinner = threading.Thread(target=ex.spin, daemon=True)
+    spinner.start()
+    bridge = NodeProcess('skintrace_bringup', 'foxglove_bridge', env, tmp_path,
+                         params={'port': 0, 'topics': ['pipe/temperature'],
+                                 'discovery_period_s': 0.2})
+    try:
+        port = {}
+
+        def logged_port():
+            m = re.search(r'ws://127\.0\.0\.1:(\d+)', bridge.output())
+            if m:
+                port['p'] = int(m.group(1))
+            return bool(port) or bridge.poll() is not None
+
+        wait_for(logged_port, 30.0, what='the bridge to log its port')
+        assert bridge.poll() is None, bridge.output()
+        with ws_client.connect(f'ws://127.0.0.1:{port["p"]}',
+                               subprotocols=['foxglove.websocket.v1'], open_timeout=10) as ws:
+            def reply(request_id, timeout_s=10.0):
+                statuses = []
+                deadline = time.monotonic() + timeout_s
+                while True:
+                    left = deadline - time.monotonic()
+                    assert left > 0, f'no parameterValues {request_id}'
+                    try:
+                        op = json.loads(ws.recv(timeout=left))
+                    except TimeoutError:
+                        continue
+                    if op.get('op') == 'status':
+                        statuses.append(op)
+                    if op.get('op') == 'parameterValues' and op.get('id') == request_id:
+                        return {p['name']: p.get('value') for p in op['parameters']}, statuses
+
+            # the bridge finds the node once its parameter services are discovered
+            deadline = time.monotonic() + 30.0
+            k = 0
+            while True:
+                ws.send(json.dumps({'op': 'getParameters', 'parameterNames': [],
+                                    'id': f'all{k}'}))
+                values, _ = reply(f'all{k}')
+                if '/fox_tuned.gain' in values:
+                    break
+                assert time.monotonic() < deadline, f'no /fox_tuned.gain in {sorted(values)}'
+                k += 1
+                time.sleep(0.3)
+            assert values['/fox_tuned.gain'] == 2.0 and values['/fox_tuned.mode'] == 'run'
+            ws.send(json.dumps({'op': 'subscribeParameterUpdates',
+                                'parameterNames': ['/fox_tuned.gain']}))
+            # out of the descriptor's range; refused by the node's callback: old values kept
+            ws.send(json.dumps({'op': 'setParameters', 'id': 'bad', 'parameters': [
+                {'name': '/fox_tuned.gain', 'value': 50},
+                {'name': '/fox_tuned.mode', 'value': 'fast'}]}))
+            values, statuses = reply('bad')
+            assert values == {'/fox_tuned.gain': 2.0, '/fox_tuned.mode': 'run'}
+            text = ' | '.join(s['message'] for s in statuses)
+            assert 'rejected by /fox_tuned' in text and 'must be one of run, hold' in text, text
+            assert 'gain = 50.0 rejected' in text, text
+            assert node.get_parameter('gain').value == 2.0
+            # an integer JSON value for a double parameter is set as a double
+            ws.send(json.dumps({'op': 'setParameters', 'id': 'ok', 'parameters': [
+                {'name': '/fox_tuned.gain', 'value': 4}]}))
+            values, statuses = reply('ok')
+            assert values == {'/fox_tuned.gain': 4.0} and not statuses, statuses
+            assert node.get_parameter('gain').value == 4.0
+            # someone else changes it: pushed to the subscribed client
+            node.set_parameters([Parameter('gain', value=6.5)])
+            deadline = time.monotonic() + 10.0
+            while True:
+                left = deadline - time.monotonic()
+                assert left > 0, 'no pushed parameterValues for gain = 6.5'
+                try:
+                    op = json.loads(ws.recv(timeout=left))
+                except TimeoutError:
+                    continue
+                if op.get('op') == 'parameterValues' and 'id' not in op and any(
+                        p['name'] == '/fox_tuned.gain' and p.get('value') == 6.5
+                        for p in op['parameters']):
+                    break
+    finally:
+        code = bridge.stop()
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    assert code == 0, bridge.output()
