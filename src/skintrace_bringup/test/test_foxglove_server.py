@@ -242,3 +242,17 @@ def test_a_busy_port_is_an_os_error():
             FoxgloveServer('b', port=port).start()
     finally:
         first.stop()
+
+
+def test_a_slow_client_loses_the_oldest_data_never_control_messages():
+    from skintrace_bringup.foxglove_ws.server import _Connection
+    conn = _Connection(ws=None, data_limit=4)
+    conn.push_control('advertise')
+    for i in range(10):
+        conn.push_data(fp.time_frame(i))
+    conn.push_control('parameterValues')
+    assert [struct.unpack_from('<Q', f, 1)[0] for f in conn.data] == [6, 7, 8, 9]
+    assert conn.dropped == 6
+    (warning,) = [json.loads(c) for c in conn.control if c.startswith('{')]
+    assert warning['level'] == fp.STATUS_WARNING and 'dropped' in warning['message']
+    assert conn.control[0] == 'advertise' and conn.control[-1] == 'parameterValues'
