@@ -6,43 +6,26 @@ and which discrete thermal model (for a flow velocity and sample period).
 
 - ``paper``: the identified Hammerstein model of Eqs. 28-29 exactly
   (k0 = 0.67 W/Hz^2, a1 = -0.2308, b1 = 0.0023, d = 6 at h = 10 s,
-  v = 0.5 m/s), ambient 0 C so that "200 Hz holds 80 C" (paper_notes, point 7).
+  v = 0.5 m/s), ambient 0 C so that "200 Hz holds 80 C" (docs/paper.md).
   Other flows scale tau in proportion to the velocity at the same DC gain (the
   flow reading of :mod:`skintrace_plant.thermal`).
 - a YAML model file (from identification) with the same fields.
-- ``physical`` (registered by :mod:`skintrace_plant.electromagnetics`): heat
-  balance from the pipe data and ``P = I^2 R_ac(f)``.
+- ``physical`` (:mod:`skintrace_plant.physical_preset`): heat balance from the
+  pipe data and ``P = I^2 R_ac(f)``.
+
+The registry imports the concrete presets; they import only
+:mod:`skintrace_plant.preset_base`, so no module imports this one back.
 """
 
-from abc import ABC, abstractmethod
 import os
 
 import yaml
 
 from .nonlinearity import QuadraticPower
+from .physical_preset import PhysicalPreset
+from .preset_base import PlantPreset
 from .thermal import DiscreteFOPDT, discretize_fopdt
 from .validation import require_finite, require_positive
-
-
-class PlantPreset(ABC):
-    """A named plant model: nonlinearity + flow-dependent discrete thermal link."""
-
-    name = 'abstract'
-    ambient_c = 0.0
-    nominal_velocity_m_s = 0.5
-    nominal_sample_period_s = 10.0
-
-    @abstractmethod
-    def nonlinearity(self, f_max_hz=300.0):
-        """The :class:`~skintrace_plant.nonlinearity.PowerNonlinearity` for ``f_max_hz``."""
-
-    @abstractmethod
-    def discrete_model(self, velocity_m_s=None, sample_period_s=None):
-        """The :class:`~skintrace_plant.thermal.DiscreteFOPDT` at that flow and period."""
-
-    def describe(self):
-        return {'preset': self.name, 'ambient_c': self.ambient_c,
-                'nominal_velocity_m_s': self.nominal_velocity_m_s}
 
 
 class HammersteinPreset(PlantPreset):
@@ -132,7 +115,7 @@ PAPER = HammersteinPreset(
     'paper', k0_w_per_hz2=0.67, a1=-0.2308, b1=0.0023, d=6, sample_period_s=10.0,
     nominal_velocity_m_s=0.5, ambient_c=0.0, source='paper Eqs. 28-29 / Tab. 2')
 
-_REGISTRY = {'paper': lambda: PAPER}
+_REGISTRY = {'paper': lambda: PAPER, 'physical': PhysicalPreset}
 
 
 def register_preset(name, factory):
@@ -141,16 +124,7 @@ def register_preset(name, factory):
 
 
 def preset_names():
-    _load_builtin()
     return sorted(_REGISTRY)
-
-
-def _load_builtin():
-    # The physical preset lives next to the electromagnetics it needs.
-    try:
-        from . import electromagnetics  # noqa: F401  (registers 'physical')
-    except ImportError:  # pragma: no cover - module not present
-        pass
 
 
 def load_model_file(path):
@@ -166,7 +140,6 @@ def load_model_file(path):
 
 def get_preset(name_or_path):
     """The preset called ``name_or_path``, or the model file at that path."""
-    _load_builtin()
     if name_or_path in _REGISTRY:
         return _REGISTRY[name_or_path]()
     if isinstance(name_or_path, str) and (name_or_path.endswith(('.yaml', '.yml'))
