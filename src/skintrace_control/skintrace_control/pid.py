@@ -24,7 +24,7 @@ terms at the last sample.
 from dataclasses import dataclass, fields
 import math
 
-from .ladrc import DEFAULT_POWER_MAX_W, ControlOutput
+from .control_output import DEFAULT_POWER_MAX_W, ControlOutput
 
 RETUNABLE = ('kp', 'ki', 'kd', 'power_min_w', 'power_max_w', 'ramp_limit_w_per_s',
              'back_calculation_gain', 'derivative_filter_n')

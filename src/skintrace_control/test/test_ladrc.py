@@ -335,3 +335,23 @@ def test_paper_literal_linear_loop_is_unstable(input_disturbance):
     out = ctl.update(1.0, 0.0)
     xn = a @ x
     assert out.power_w - 1e6 == pytest.approx(xn[1], rel=1e-9)
+
+
+def test_dead_time_strategies_are_named_types():
+    """Each dead_time_handling name builds its own strategy type; members and names agree."""
+    from skintrace_control.dead_time import (DEAD_TIME_HANDLING, DeadTimeHandling, DelayedInput,
+                                             NoDeadTimeHandling, SmithPredictor)
+    assert DEAD_TIME_HANDLING == ('none', 'delayed_input', 'smith')
+    m = nominal_model()
+    kinds = {'none': NoDeadTimeHandling, 'delayed_input': DelayedInput, 'smith': SmithPredictor}
+    for name, cls in kinds.items():
+        cfg = LadrcConfig(omega_c=0.1, omega_o=0.2, b0=1e-3, dead_time_handling=name,
+                          delay_samples=int(m.d), model=m if name == 'smith' else None)
+        strategy = Ladrc(cfg)._dead_time
+        assert type(strategy) is cls and strategy.handling is DeadTimeHandling(name)
+        # a member is accepted and stored as its plain name (JSON/YAML contract)
+        cfg2 = LadrcConfig(omega_c=0.1, omega_o=0.2, b0=1e-3, dead_time_handling=DeadTimeHandling(name),
+                           delay_samples=int(m.d), model=m if name == 'smith' else None)
+        assert cfg2.dead_time_handling == name and type(cfg2.dead_time_handling) is str
+    with pytest.raises(ValueError, match='dead_time_handling must be one of'):
+        LadrcConfig(omega_c=0.1, omega_o=0.2, b0=1e-3, dead_time_handling='smtih')

@@ -1,0 +1,138 @@
+"""Configuration of one discrete LADRC: :class:`LadrcConfig` and its validation.
+
+Units: temperatures in degC, power in W, time in s; ``b0`` in K/(W s^order)
+(K/(W s) for order 1, K/(W s^2) for order 2), omega_c and omega_o in rad/s.
+"""
+
+from dataclasses import dataclass, fields
+import math
+
+from skintrace_plant.thermal import DiscreteFOPDT
+
+from .control_output import DEFAULT_POWER_MAX_W
+from .dead_time import DEAD_TIME_HANDLING, DeadTimeHandling
+
+#: Fields that :meth:`skintrace_control.ladrc.Ladrc.retune` may change at run time.
+RETUNABLE = ('omega_c', 'omega_o', 'b0', 'power_min_w', 'power_max_w', 'ramp_limit_w_per_s')
+
+
+def finite(name, value, positive=False, allow_zero=True):
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name} must be a number, got {value!r}') from None
+    if not math.isfinite(x):
+        raise ValueError(f'{name} must be finite, got {value!r}')
+    if positive and (x < 0 or (x == 0 and not allow_zero)):
+        raise ValueError(f'{name} must be > 0, got {value!r}' if not allow_zero
+                         else f'{name} must be >= 0, got {value!r}')
+    return x
+
+
+@dataclass(frozen=True, kw_only=True)
+class LadrcConfig:
+    """Everything that defines one LADRC (keyword-only).
+
+    Parameters
+    ----------
+    order : {1, 2}
+        Order of the ESO's integrator chain.
+    omega_c : float > 0
+        Controller bandwidth [rad/s] (order 1: kp = omega_c; order 2:
+        kp = omega_c^2, kd = 2 omega_c).
+    omega_o : float > 0
+        Observer bandwidth [rad/s]; ESO poles at exp(-omega_o h).
+    b0 : float > 0
+        Input gain of the ESO model [K/(W s^order)].
+    sample_period_s : float > 0
+        Sample period h [s].
+    dead_time_handling : DeadTimeHandling or {'none', 'delayed_input', 'smith'}
+        Which :mod:`skintrace_control.dead_time` strategy the controller uses;
+        stored as the name.
+    delay_samples : int >= 0
+        Known dead time d [samples] (not counting the one sample of the hold);
+        used by 'delayed_input' and 'smith'.
+    power_min_w, power_max_w : float
+        Limits of the power request [W].
+    ramp_limit_w_per_s : float > 0 or None
+        Largest change of the power request [W/s], None for no limit.
+    model : DiscreteFOPDT or None
+        Plant model of the Smith predictor (required for 'smith'; its d must
+        equal ``delay_samples`` and its sample period ``sample_period_s``).
+    predictor_filter_s : float >= 0
+        Time constant Tf [s] of a first-order low-pass on the Smith
+        predictor's model error ``y - ym(k-d)`` (a filtered Smith predictor);
+        0 (default) is the plain Smith predictor. Only used by 'smith'.
+    name : str
+        Label for logs and reports.
+    """
+
+    order: int = 1
+    omega_c: float
+    omega_o: float
+    b0: float
+    sample_period_s: float = 10.0
+    dead_time_handling: str = 'none'
+    delay_samples: int = 6
+    power_min_w: float = 0.0
+    power_max_w: float = DEFAULT_POWER_MAX_W
+    ramp_limit_w_per_s: float = None
+    model: DiscreteFOPDT = None
+    predictor_filter_s: float = 0.0
+    name: str = ''
+
+    def __post_init__(self):
+        if self.order not in (1, 2):
+            raise ValueError(f'order must be 1 or 2, got {self.order!r}')
+        for key in ('omega_c', 'omega_o', 'b0', 'sample_period_s'):
+            finite(key, getattr(self, key), positive=True, allow_zero=False)
+        # a DeadTimeHandling member or its name; stored as the plain name (JSON, YAML, logs)
+        object.__setattr__(self, 'dead_time_handling',
+                           DeadTimeHandling.parse(self.dead_time_handling).value)
+        if int(self.delay_samples) != self.delay_samples or self.delay_samples < 0:
+            raise ValueError(f'delay_samples must be an integer >= 0, got {self.delay_samples!r}')
+        lo = finite('power_min_w', self.power_min_w)
+        hi = finite('power_max_w', self.power_max_w)
+        if lo < 0:
+            raise ValueError(f'power_min_w must be >= 0 (a heater cannot cool), got {lo!r}')
+        if hi <= lo:
+            raise ValueError(f'power_max_w ({hi:g}) must be > power_min_w ({lo:g})')
+        if self.ramp_limit_w_per_s is not None:
+            finite('ramp_limit_w_per_s', self.ramp_limit_w_per_s, positive=True, allow_zero=False)
+        finite('predictor_filter_s', self.predictor_filter_s, positive=True)
+        if self.dead_time_handling == 'smith':
+            if not isinstance(self.model, DiscreteFOPDT):
+                raise ValueError("dead_time_handling 'smith' needs model=DiscreteFOPDT(...)")
+            if int(self.model.d) != int(self.delay_samples):
+                raise ValueError(f'model.d ({self.model.d}) must equal delay_samples '
+                                 f'({self.delay_samples})')
+            if abs(self.model.sample_period_s - self.sample_period_s) > 1e-12 * self.sample_period_s:
+                raise ValueError(f'model.sample_period_s ({self.model.sample_period_s:g} s) must equal '
+                                 f'sample_period_s ({self.sample_period_s:g} s)')
+        elif self.model is not None and not isinstance(self.model, DiscreteFOPDT):
+            raise ValueError(f'model must be a DiscreteFOPDT or None, got {type(self.model).__name__}')
+
+    @property
+    def kp(self):
+        """Proportional gain of the law on (r - z1) [1/s^order]."""
+        return self.omega_c if self.order == 1 else self.omega_c ** 2
+
+    @property
+    def kd(self):
+        """Gain on z2 (order 2 only, 2 omega_c) [1/s]."""
+        return 0.0 if self.order == 1 else 2.0 * self.omega_c
+
+    @property
+    def observer_pole(self):
+        """beta = exp(-omega_o h) (Eq. 39)."""
+        return math.exp(-self.omega_o * self.sample_period_s)
+
+    def describe(self):
+        """Plain dict (model flattened) for logs, JSON and reports."""
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != 'model'}
+        out['model'] = None if self.model is None else self.model.describe()
+        out['observer_pole'] = self.observer_pole
+        return out
+
+
+__all__ = ['LadrcConfig', 'RETUNABLE', 'DEAD_TIME_HANDLING', 'DeadTimeHandling', 'finite']
