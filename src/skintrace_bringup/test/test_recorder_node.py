@@ -157,13 +157,8 @@ def sample(cls, k):
 
 
 def rosbags_typestore():
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-    store = get_typestore(Stores.ROS2_JAZZY)
-    add = {}
-    for path in sorted(MSG_DIR.glob('*.msg')):
-        add.update(get_types_from_msg(path.read_text(), f'skintrace_msgs/msg/{path.stem}'))
-    store.register(add)
-    return store
+    from skintrace_bringup.bag.typestore import typestore_for
+    return typestore_for()
 
 
 def start_recorder(graph, tmp_path, topics=tuple(GRAPH), **params):

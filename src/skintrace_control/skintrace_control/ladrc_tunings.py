@@ -2,7 +2,7 @@
 
 :data:`LADRC_PAPER` (Sec. 5 literally), :func:`robust_tuning`,
 :func:`fast_tuning` and :data:`TUNINGS` (name -> factory). The searched numbers
-are constants here, each with the :func:`skintrace_control.tuning.search_ladrc`
+are constants here, each with the :func:`skintrace_control.tuning_search.search_ladrc`
 call that reproduces it; ``src/skintrace_bringup/test/test_control_targets.py``
 fails when one of them no longer meets the control targets.
 """
@@ -32,7 +32,7 @@ def nominal_model():
 #
 # All are order-1 LADRCs with b0 = b0_factor * b1 / h (the delay-free model's
 # first step y(k+1) - y(k) ~ b1 u(k), read as h b0 u(k)). The numbers are the
-# output of skintrace_control.tuning.search_ladrc (differential evolution plus a
+# output of skintrace_control.tuning_search.search_ladrc (differential evolution plus a
 # Nelder-Mead polish over closed-loop simulations on the paper plant, f in
 # 0..300 Hz, 80 C setpoint; objective and bounds in its docstring), copied in
 # full; the call that reproduces each set is given with it.

@@ -1,5 +1,5 @@
 """Identification: excitation, Eq. 27 criterion, PSO, LSQ baseline, scale options,
-model files, bag input and bad inputs.
+model files and bad inputs (bag input: skintrace_bringup/test/test_bag_samples.py).
 
 Reference values are the parameters of the simulated plant (the ``paper``
 preset: k0 = 0.67, a1 = -0.2308, b1 = 0.0023, d = 6). Tolerances: the brief's
@@ -27,7 +27,6 @@ for _pkg in ('skintrace_control', 'skintrace_plant', 'skintrace_bringup'):
 from skintrace_control.identification import (  # noqa: E402
     AuxiliaryModelCriterion, PAPER_PSO, STANDARD_PSO, errors_vs_truth, estimate_k0, identify,
     identify_synthetic, multilevel, prbs, pso_minimise, pso_settings, synthetic_data)
-from skintrace_control.identification import bagdata  # noqa: E402
 from skintrace_plant.presets import PAPER, HammersteinPreset, get_preset  # noqa: E402
 from skintrace_plant.simulator import PlantConfig, PlantSimulator  # noqa: E402
 
@@ -213,83 +212,6 @@ def test_model_file_round_trip_and_simulation(tmp_path):
         res.write_model(str(tmp_path / 'model.txt'))
 
 
-# --- bags -----------------------------------------------------------------------
-def _bag(tmp_path, name='bag', **kw):
-    data = synthetic_data(0.2, 4, 131)
-    t = 500.0 + 10.0 * np.arange(data.temperature_c.size)
-    path = str(tmp_path / name)
-    bagdata.write_bag(path, t, data.temperature_c, data.frequency_hz,
-                      power_w=kw.pop('power_w', data.power_w), **kw)
-    return path, data
-
-
-def test_bag_read_aligns_by_stamp_and_identifies(tmp_path):
-    # the command of sample 51 is missing; the excitation holds each level for 2 samples
-    # (50, 51), so holding the previous command is what the plant did
-    path, data = _bag(tmp_path, skip_commands=[51])
-    assert data.frequency_hz[51] == data.frequency_hz[50]
-    assert os.path.isfile(os.path.join(path, 'metadata.yaml'))
-    bag = bagdata.read_bag(path)
-    n = data.temperature_c.size
-    assert bag.n_samples == n and bag.sample_period_s == pytest.approx(10.0)
-    assert np.array_equal(bag.temperature_c, data.temperature_c)
-    assert np.array_equal(bag.frequency_hz[:n - 1], data.frequency_hz)
-    assert bag.held_commands == 1
-    assert np.allclose(bag.power_w[:n - 1], data.power_w)
-    assert bag.ambient_c == 0.0
-    res = identify(bag.frequency_hz, bag.temperature_c, power_w=bag.power_w,
-                   scale='measured-power', start=30, sample_period_s=bag.sample_period_s)
-    assert res.d == 6
-    assert res.a1 == pytest.approx(TRUE['a1'], rel=0.02)
-    assert res.k0 == pytest.approx(0.67, rel=0.002)
-
-
-def test_bag_written_by_the_project_writer(tmp_path):
-    """A bag in the recorder's layout (skintrace_bringup.bag.BagWriter on the mcap library)."""
-    writer_mod = pytest.importorskip('skintrace_bringup.bag.writer')
-    ts = bagdata.typestore_for()
-    data = synthetic_data(0.2, 5, 101)
-    path = tmp_path / 'recorded'
-    fake_hash = 'RIHS01_' + '0' * 64
-    with writer_mod.BagWriter(path) as w:
-        for topic, typ in ((bagdata.TEMPERATURE_TOPIC, 'sensor_msgs/msg/Temperature'),
-                           (bagdata.FREQUENCY_TOPIC, 'skintrace_msgs/msg/FrequencyCommand')):
-            w.add_topic(topic, typ, type_hash=fake_hash, schema_encoding='ros2msg',
-                        schema_text=ts.generate_msgdef(typ, ros_version=2)[0])
-        H, Time = ts.types['std_msgs/msg/Header'], ts.types['builtin_interfaces/msg/Time']
-        for k, y in enumerate(data.temperature_c):
-            ns = 2_000_000_000_000 + k * 10_000_000_000
-            hdr = H(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id='circuit')
-            msg = bagdata._make(ts, 'sensor_msgs/msg/Temperature', header=hdr, temperature=y)
-            w.write(bagdata.TEMPERATURE_TOPIC, bytes(ts.serialize_cdr(msg, msg.__msgtype__)),
-                    ns + 5_000_000, ns)
-            if k < data.frequency_hz.size:
-                cmd = bagdata._make(ts, 'skintrace_msgs/msg/FrequencyCommand', header=hdr,
-                                    frequency_hz=data.frequency_hz[k])
-                # commands are received later than the sample they answer: align by stamp
-                w.write(bagdata.FREQUENCY_TOPIC, bytes(ts.serialize_cdr(cmd, cmd.__msgtype__)),
-                        ns + 9_000_000, ns + 8_000_000)
-    bag = bagdata.read_bag(str(path))
-    assert bag.n_samples == 101 and bag.held_commands == 0 and bag.power_w is None
-    assert np.array_equal(bag.frequency_hz[:100], data.frequency_hz)
-    res = identify(bag.frequency_hz, bag.temperature_c, sample_period_s=bag.sample_period_s)
-    assert res.d == 6 and res.a1 == pytest.approx(TRUE['a1'], rel=0.02)
-
-
-def test_bag_without_the_needed_topics(tmp_path):
-    from rosbags.rosbag2 import StoragePlugin, Writer
-    path = tmp_path / 'other'
-    ts = bagdata.typestore_for()
-    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
-        w.add_connection('/chatter', 'std_msgs/msg/String', typestore=ts)
-    with pytest.raises(ValueError, match="no topic '/pipe/temperature'"):
-        bagdata.read_bag(str(path))
-    with pytest.raises(ValueError, match='no metadata.yaml'):
-        bagdata.read_bag(str(tmp_path))
-    with pytest.raises(ValueError, match='does not exist'):
-        bagdata.read_bag(str(tmp_path / 'missing'))
-
-
 # --- bad inputs -------------------------------------------------------------------
 def test_bad_inputs_name_the_problem():
     data = synthetic_data(0.2, 0, 101)
@@ -334,23 +256,6 @@ def test_cli_synthetic_json_contract_and_model_file(tmp_path, capsys):
     assert math.isclose(data['product_k0_b1'], data['k0'] * data['b1'])
     assert get_preset(out_path).model.d == 6
     assert err == ''                                      # no progress bar without a terminal
-
-
-def test_cli_bag_and_errors(tmp_path, capsys):
-    path, _ = _bag(tmp_path)
-    rc, out, err = _cli(['--bag', path, '--scale', 'measured-power', '--method', 'lsq',
-                         '--json'], capsys)
-    assert rc == 0, err
-    data = json.loads(out)
-    assert data['scale'] == 'measured-power' and data['d'] == 6 and data['bag']['samples'] == 131
-    rc, out, err = _cli(['--bag', str(tmp_path / 'nope')], capsys)
-    assert rc == 2 and out == ''
-    assert err.count('\n') == 1 and 'does not exist' in err and 'Traceback' not in err
-    nopower, _ = _bag(tmp_path, name='nopower', power_w=None)
-    rc, out, err = _cli(['--bag', nopower, '--scale', 'measured-power'], capsys)
-    assert rc == 2 and 'measured power' in err and err.count('\n') == 1
-    rc, out, err = _cli(['--synthetic', '--window', '5'], capsys)
-    assert rc == 2 and 'too short' in err and err.count('\n') == 1
 
 
 def test_paper_preset_is_the_reference():

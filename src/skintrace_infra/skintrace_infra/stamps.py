@@ -11,11 +11,19 @@ def time_to_ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
+def ns_to_sec_nanosec(t_ns: int):
+    """``(sec, nanosec)`` of integer nanoseconds (floor division for negative times).
+
+    For message classes other than rclpy's (rosbags, mcap) that take the two fields.
+    """
+    return divmod(int(t_ns), 1_000_000_000)
+
+
 def ns_to_time(t_ns: int):
     """builtin_interfaces/Time from integer nanoseconds (floor division for negative times)."""
     from builtin_interfaces.msg import Time
-    t_ns = int(t_ns)
-    return Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+    sec, nanosec = ns_to_sec_nanosec(t_ns)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def seconds_to_ns(t_s: float) -> int:

@@ -118,7 +118,7 @@ def run(args):
                            source=f'synthetic paper plant, noise {args.noise_c:g} K, '
                                   f'seed {args.seed}', **common)
         else:
-            from skintrace_control.identification.bagdata import read_bag
+            from skintrace_bringup.bag.samples import read_bag
             bag = read_bag(args.bag)
             if args.scale == 'measured-power' and bag.power_w is None:
                 raise ValueError(f"--scale measured-power needs a measured power: bag "

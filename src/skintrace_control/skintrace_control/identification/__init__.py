@@ -3,7 +3,8 @@
 Pure numpy/scipy: :mod:`.excitation` (test signals), :mod:`.criterion` (the
 auxiliary-model criterion of Eq. 27, vectorised), :mod:`.pso` (standard PSO),
 :mod:`.least_squares` (scipy baseline), :mod:`.identify` (top-level API,
-results, model files) and :mod:`.bagdata` (rosbag2 MCAP bag -> aligned arrays).
+results, model files). It works on arrays; reading them from a bag is
+:mod:`skintrace_bringup.bag.samples` (control never imports bringup).
 """
 
 from .criterion import AuxiliaryModelCriterion

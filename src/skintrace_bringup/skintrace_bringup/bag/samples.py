@@ -1,6 +1,10 @@
-"""A recorded rosbag2 (MCAP) bag -> aligned identification arrays.
+"""A recorded rosbag2 (MCAP) bag -> the aligned arrays identification works on.
 
-Topics (the project's graph, shared/ARCHITECTURE.md):
+The only place that turns a bag into identification data: ``skintrace identify``
+reads with :func:`read_bag` and hands the arrays of :class:`BagData` to
+:func:`skintrace_control.identification.identify` (which knows nothing of bags).
+
+Topics (the project's graph, docs/architecture.md):
 
 - ``/pipe/temperature`` (sensor_msgs/msg/Temperature): the sample stamped t_k
   is y(k);
@@ -21,16 +25,22 @@ consecutive temperature samples is used. A sample without a command holds
 the previous command (as the lockstep plant does on a timeout) and is
 counted; samples before the first command are dropped.
 
-Reading uses the ``rosbags`` library (no rclpy). Types: the ROS 2 Jazzy
-store for sensor_msgs/std_msgs; skintrace_msgs types from the definitions
-embedded in the bag, else from the .msg files of the skintrace_msgs package.
+Reading uses the project's MCAP reader (:mod:`.reader`) and the one rosbags
+typestore (:func:`.typestore.typestore_for`, no rclpy): the ROS 2 Jazzy store
+for sensor_msgs/std_msgs, skintrace_msgs from the definitions embedded in the
+bag, else from the .msg files. :func:`write_bag` writes small bags in the same
+layout with rosbags (tests and examples).
 """
 
 from dataclasses import dataclass, field
-import os
 from pathlib import Path
 
 import numpy as np
+
+from skintrace_infra.stamps import ns_to_sec_nanosec, seconds_to_ns, time_to_ns
+
+from .reader import BagError, open_bag
+from .typestore import typestore_for
 
 TEMPERATURE_TOPIC = '/pipe/temperature'
 FREQUENCY_TOPIC = '/heating/frequency'
@@ -58,60 +68,6 @@ class BagData:
         return int(self.temperature_c.size)
 
 
-def _msg_dirs():
-    dirs = []
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        dirs.append(os.path.join(get_package_share_directory('skintrace_msgs'), 'msg'))
-    except Exception:  # noqa: BLE001 - not installed / no ament index: try the source tree
-        pass
-    here = Path(__file__).resolve()
-    for up in here.parents:
-        cand = up / 'skintrace_msgs' / 'msg'
-        if cand.is_dir():
-            dirs.append(str(cand))
-            break
-        cand = up / 'src' / 'skintrace_msgs' / 'msg'
-        if cand.is_dir():
-            dirs.append(str(cand))
-            break
-    return [d for d in dirs if os.path.isdir(d)]
-
-
-def typestore_for(connections=()):
-    """A rosbags typestore: Jazzy types + skintrace_msgs (bag definitions, else .msg files)."""
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-    from rosbags.interfaces import MessageDefinitionFormat
-
-    ts = get_typestore(Stores.ROS2_JAZZY)
-    types = {}
-    for conn in connections:
-        if conn.msgtype in ts.fielddefs or conn.msgtype in types:
-            continue
-        msgdef = getattr(conn, 'msgdef', None)
-        if msgdef is not None and msgdef.format == MessageDefinitionFormat.MSG and msgdef.data:
-            parsed = get_types_from_msg(msgdef.data, conn.msgtype)
-            types.update({k: v for k, v in parsed.items() if k not in ts.fielddefs})
-    for d in _msg_dirs():
-        for name in sorted(os.listdir(d)):
-            if not name.endswith('.msg'):
-                continue
-            typename = f'skintrace_msgs/msg/{name[:-4]}'
-            if typename in ts.fielddefs or typename in types:
-                continue
-            with open(os.path.join(d, name), encoding='utf-8') as fh:
-                types.update(get_types_from_msg(fh.read(), typename))
-        break
-    if types:
-        ts.register(types)
-    return ts
-
-
-def _stamp_ns(msg):
-    st = msg.header.stamp
-    return int(st.sec) * 1_000_000_000 + int(st.nanosec)
-
-
 def read_bag(path, temperature_topic=TEMPERATURE_TOPIC, frequency_topic=FREQUENCY_TOPIC,
              state_topic=STATE_TOPIC):
     """Read a rosbag2 bag directory into :class:`BagData`.
@@ -131,8 +87,6 @@ def read_bag(path, temperature_topic=TEMPERATURE_TOPIC, frequency_topic=FREQUENC
         Not a bag, a required topic missing or of the wrong type, too few
         samples, irregular stamps, NaN values.
     """
-    from rosbags.rosbag2 import Reader
-
     p = Path(path)
     if p.is_file() and p.suffix == '.mcap':
         p = p.parent
@@ -141,48 +95,43 @@ def read_bag(path, temperature_topic=TEMPERATURE_TOPIC, frequency_topic=FREQUENC
     if not (p / 'metadata.yaml').is_file():
         raise ValueError(f'{str(path)!r} is not a rosbag2 bag directory (no metadata.yaml)')
     try:
-        reader = Reader(p)
-        reader.open()
-    except Exception as exc:  # noqa: BLE001 - any reader failure is bad input here
+        reader = open_bag(p)
+    except BagError as exc:
         raise ValueError(f'cannot read bag {str(path)!r}: {exc}') from None
+    topics = reader.info.topics
+    present = sorted(topics)
+    expect = {temperature_topic: 'sensor_msgs/msg/Temperature',
+              frequency_topic: 'skintrace_msgs/msg/FrequencyCommand'}
+    for topic, typ in expect.items():
+        if topic not in topics:
+            raise ValueError(f'bag {str(path)!r} has no topic {topic!r} ({typ}); topics: '
+                             f'{", ".join(present) or "none"}')
+        if topics[topic].type != typ:
+            raise ValueError(f'topic {topic!r} in bag {str(path)!r} has type '
+                             f'{topics[topic].type}, expected {typ}')
+    use_state = (bool(state_topic) and state_topic in topics
+                 and topics[state_topic].type == 'skintrace_msgs/msg/PlantState')
+    wanted = [temperature_topic, frequency_topic] + ([state_topic] if use_state else [])
+    ts = typestore_for((topics[t].type, topics[t].schema_text) for t in wanted
+                       if topics[t].schema_encoding in ('', 'ros2msg'))
+    temps, freqs, powers, ambients = {}, {}, {}, []
+    counts = {t: topics[t].count for t in present}
     try:
-        conns = {}
-        for c in reader.connections:
-            conns.setdefault(c.topic, []).append(c)
-        present = sorted(conns)
-        expect = {temperature_topic: 'sensor_msgs/msg/Temperature',
-                  frequency_topic: 'skintrace_msgs/msg/FrequencyCommand'}
-        for topic, typ in expect.items():
-            if topic not in conns:
-                raise ValueError(f'bag {str(path)!r} has no topic {topic!r} ({typ}); topics: '
-                                 f'{", ".join(present) or "none"}')
-            bad = [c.msgtype for c in conns[topic] if c.msgtype != typ]
-            if bad:
-                raise ValueError(f'topic {topic!r} in bag {str(path)!r} has type {bad[0]}, '
-                                 f'expected {typ}')
-        use_state = bool(state_topic) and state_topic in conns and all(
-            c.msgtype == 'skintrace_msgs/msg/PlantState' for c in conns[state_topic])
-        wanted = [c for t in (temperature_topic, frequency_topic) for c in conns[t]]
-        if use_state:
-            wanted += conns[state_topic]
-        ts = typestore_for(wanted)
-        temps, freqs, powers, ambients = {}, {}, {}, []
-        counts = {t: 0 for t in present}
-        for conn, _, raw in reader.messages(connections=wanted):
-            msg = ts.deserialize_cdr(raw, conn.msgtype)
-            counts[conn.topic] += 1
-            stamp = _stamp_ns(msg)
-            if conn.topic == temperature_topic:
+        for rec in reader.messages(wanted):
+            msg = ts.deserialize_cdr(bytes(rec.data), rec.type)
+            stamp = time_to_ns(msg.header.stamp)
+            if rec.topic == temperature_topic:
                 temps[stamp] = float(msg.temperature)
-            elif conn.topic == frequency_topic:
+            elif rec.topic == frequency_topic:
                 freqs[stamp] = float(msg.frequency_hz)
             else:
                 powers[stamp] = float(msg.applied_power_w)
                 ambients.append(float(msg.ambient_c))
+    except (ValueError, KeyError, IndexError, AssertionError) as exc:
+        raise ValueError(f'cannot read bag {str(path)!r}: {exc}') from None
     finally:
         reader.close()
-    return _align(temps, freqs, powers if use_state else None, ambients, str(path),
-                  {t: counts.get(t, 0) for t in present})
+    return _align(temps, freqs, powers if use_state else None, ambients, str(path), counts)
 
 
 def _align(temps, freqs, powers, ambients, path, counts):
@@ -256,7 +205,7 @@ def _align(temps, freqs, powers, ambients, path, counts):
                    topics=counts, path=path)
 
 
-def _make(ts, typename, **values):
+def make_message(ts, typename, **values):
     """Message of ``typename`` with ``values``; other numeric/bool/string fields zero."""
     import dataclasses
 
@@ -296,28 +245,29 @@ def write_bag(path, time_s, temperature_c, frequency_hz, power_w=None, ambient_c
         cs = (w.add_connection(STATE_TOPIC, 'skintrace_msgs/msg/PlantState', typestore=ts)
               if power_w is not None else None)
         for k, t in enumerate(time_s):
-            ns = int(round(float(t) * 1e9))
-            hdr = Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000),
+            ns = seconds_to_ns(t)
+            sec, nanosec = ns_to_sec_nanosec(ns)
+            hdr = Header(stamp=Time(sec=sec, nanosec=nanosec),
                          frame_id='circuit')
             if k < len(temperature_c):
-                msg = _make(ts, 'sensor_msgs/msg/Temperature', header=hdr,
-                            temperature=float(temperature_c[k]))
+                msg = make_message(ts, 'sensor_msgs/msg/Temperature', header=hdr,
+                                   temperature=float(temperature_c[k]))
                 w.write(ct, ns, ts.serialize_cdr(msg, 'sensor_msgs/msg/Temperature'))
             if k < len(frequency_hz) and k not in skip:
-                msg = _make(ts, 'skintrace_msgs/msg/FrequencyCommand', header=hdr,
-                            frequency_hz=float(frequency_hz[k]))
+                msg = make_message(ts, 'skintrace_msgs/msg/FrequencyCommand', header=hdr,
+                                   frequency_hz=float(frequency_hz[k]))
                 w.write(cf, ns + 1000, ts.serialize_cdr(msg, 'skintrace_msgs/msg/FrequencyCommand'))
             if cs is not None and k < len(power_w):
                 f_k = float(frequency_hz[k]) if k < len(frequency_hz) else 0.0
-                msg = _make(ts, 'skintrace_msgs/msg/PlantState', header=hdr, step=k,
-                            true_temperature_c=float(temperature_c[k]),
-                            measured_temperature_c=float(temperature_c[k]), frequency_hz=f_k,
-                            applied_power_w=float(power_w[k]),
-                            effective_power_w=float(power_w[k]), flow_velocity_m_s=0.5,
-                            ambient_c=float(ambient_c))
+                msg = make_message(ts, 'skintrace_msgs/msg/PlantState', header=hdr, step=k,
+                                   true_temperature_c=float(temperature_c[k]),
+                                   measured_temperature_c=float(temperature_c[k]), frequency_hz=f_k,
+                                   applied_power_w=float(power_w[k]),
+                                   effective_power_w=float(power_w[k]), flow_velocity_m_s=0.5,
+                                   ambient_c=float(ambient_c))
                 w.write(cs, ns + 2000, ts.serialize_cdr(msg, 'skintrace_msgs/msg/PlantState'))
     return str(path)
 
 
-__all__ = ['BagData', 'read_bag', 'write_bag', 'typestore_for', 'TEMPERATURE_TOPIC',
-           'FREQUENCY_TOPIC', 'STATE_TOPIC']
+__all__ = ['BagData', 'read_bag', 'write_bag', 'make_message', 'typestore_for',
+           'TEMPERATURE_TOPIC', 'FREQUENCY_TOPIC', 'STATE_TOPIC']
