@@ -146,6 +146,22 @@ def check_targets(res):
     return t
 
 
+#: The scenarios :func:`check_targets` reads (the targets' own and the PID baselines).
+TARGET_SCENARIOS = tuple([f'robust_D_{v}' for v in FLOWS] + [f'pid_D_{v}' for v in FLOWS]
+                         + ['robust_nominal_0.5', 'fast_nominal_0.5'])
+
+
+def collect_targets(duration_s=2000.0):
+    """Only the scenarios of the targets (about 1 s): the CI gate of the tunings.
+
+    Returns the list of :func:`check_targets`; the values are those of
+    :func:`collect` (same scenarios, same code).
+    """
+    res = {sc['id']: run_scenario(sc, duration_s) for sc in scenarios()
+           if sc['id'] in TARGET_SCENARIOS}
+    return check_targets(res)
+
+
 def collect(duration_s=2000.0):
     """Run every scenario; returns (results {id: (traj, metrics) or None}, targets, scenario list)."""
     scs = scenarios()
