@@ -210,6 +210,9 @@ controller + commander computation of one sample takes {step_ms:.3f} ms in-proce
 floor under any latency here: a thread sleeping 2 ms wakes late by p50
 {jitter["p50_ms"]:.2f} ms, p99 {jitter["p99_ms"]:.2f} ms, max {jitter["max_ms"]:.1f} ms on this
 machine (two wake-ups, controller and commander, sit on the measured path).''')
+    targets = {'lockstep_ge_500_steps_per_s': med[default] >= 500.0,
+               'realtime_p99_le_5_ms': lat['p99_ms'] <= 5.0}
+    print('\ntargets: ' + ', '.join(f'{k} {"met" if v else "MISSED"}' for k, v in targets.items()))
     print(json.dumps({'lockstep_steps_per_s': med[default],
                       'lockstep_runs': runs,
                       'lockstep_gate_to_exit_steps_per_s': med_exit[default],
@@ -217,8 +220,11 @@ machine (two wake-ups, controller and commander, sit on the measured path).''')
                       'circuit_step_ms': {str(k): v * 1e3 for k, v in circuits.items()},
                       'latency_ms': lat, 'latency_ms_rclpy_executor': lat_rclpy,
                       'latency_ms_sched_fifo': lat_rt,
-                      'sleep_jitter_ms': jitter, 'compute_per_step_ms': step_ms}))
+                      'sleep_jitter_ms': jitter, 'compute_per_step_ms': step_ms,
+                      'targets': targets}))
+    # every stated target decides the exit code (a missed one is reported, not hidden)
+    return 0 if all(targets.values()) else 1
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -78,8 +78,11 @@ def main(argv=None):
         import pyadrc
     except ImportError:
         print('## LADRC vs pyadrc\n\npyadrc is not installed: nothing to compare.')
-        print(json.dumps({'bench': 'ladrc_vs_pyadrc', 'skipped': 'pyadrc not installed'}))
-        return 0
+        print(json.dumps({'bench': 'ladrc_vs_pyadrc', 'skipped': 'pyadrc not installed',
+                          'pass': False}))
+        print('pyadrc is not installed (requirements/bench.txt): the targets are not checked',
+              file=sys.stderr)
+        return 1
     rows, results = [], []
     for name, order, wc, k_eso, b0 in CASES:
         ys, us, rs = record_inputs(order, wc, k_eso, b0, args.steps)

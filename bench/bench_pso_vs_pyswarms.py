@@ -23,8 +23,9 @@ size, the same number of iterations and the same inertia schedule:
   ``np.random.seed``), and its stop rule is a relative cost tolerance, so it
   runs all iterations (ftol = -inf).
 
-Prints a markdown section and, last, one JSON line; exits 1 only if an accuracy
-target is missed (timing targets are reported, machine load moves them). Run:
+Prints a markdown section and, last, one JSON line; exits 1 if any stated
+target is missed, the timing ones included (a miss under machine load is a
+miss, reported with its numbers). Run:
     bash -c 'source scripts/env.sh; python bench/bench_pso_vs_pyswarms.py'
 """
 
@@ -203,9 +204,9 @@ def main(argv=None):
                       'speedup_same_iterations': ratio, 'speedup_with_stop': ratio_stop,
                       'speedup_vs_pyswarms_ftol': ratio_ftol,
                       'summary': s, 'targets': targets}))
-    # accuracy targets decide the exit code; timings are reported (they depend on the load)
-    accuracy = ('a1_within_2pct', 'd_exact', 'product_within_3pct', 'error_equal_or_better')
-    return 0 if all(targets[k] for k in accuracy) else 1
+    # every stated target decides the exit code, the timing ones too (a miss under machine
+    # load is reported as a miss, with the numbers above)
+    return 0 if all(targets.values()) else 1
 
 
 if __name__ == '__main__':

@@ -46,18 +46,27 @@ def main(argv):
         proc = subprocess.run(cmd, cwd=TOP, env=env, capture_output=True, text=True)
         dt = time.monotonic() - t0
         out = proc.stdout.strip().splitlines()
-        if proc.returncode != 0 or not out:
+        try:
+            measured = json.loads(out[-1]) if out else None
+        except json.JSONDecodeError:
+            measured = None
+        if proc.returncode != 0 and not isinstance(measured, dict):
             failed.append(s)
             sections.append(f'## {s}\n\nFAILED (exit {proc.returncode}).\n\n```\n'
                             + (proc.stderr or proc.stdout)[-2000:] + '\n```\n')
             print(proc.stderr[-2000:], file=sys.stderr)
             continue
-        try:
-            results[s] = json.loads(out[-1])
+        if isinstance(measured, dict):
+            results[s] = measured
             body = '\n'.join(out[:-1])
-        except json.JSONDecodeError:
+        else:
             body = '\n'.join(out)
-        sections.append(f'{body}\n\nCommand: `python bench/{s}` ({dt:.0f} s wall).\n')
+        verdict = ''
+        if proc.returncode != 0:
+            # the script measured and says a stated target was missed: keep its numbers
+            failed.append(s)
+            verdict = f' **A stated target was missed (exit {proc.returncode}).**'
+        sections.append(f'{body}\n\nCommand: `python bench/{s}` ({dt:.0f} s wall).{verdict}\n')
         print(body, flush=True)
     header = (
         '# BENCHMARKS\n\n'
@@ -71,7 +80,7 @@ def main(argv):
     with open(os.path.join(TOP, 'bench', 'results.json'), 'w', encoding='utf-8') as fh:
         json.dump(results, fh, indent=1, sort_keys=True)
     if failed:
-        print('failed: ' + ', '.join(failed), file=sys.stderr)
+        print('failed or targets missed: ' + ', '.join(failed), file=sys.stderr)
         return 1
     return 0
 
