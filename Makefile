@@ -16,7 +16,7 @@ build: bootstrap
 	@$(TOP)/scripts/build.sh
 
 test: build
-	@$(ENV) cd $(TOP) && python -m pytest $(PYTEST_ARGS)
+	@$(ENV) cd $(TOP) && SKINTRACE_REQUIRE_ROS=$${SKINTRACE_REQUIRE_ROS:-1} python -m pytest $(PYTEST_ARGS)
 
 demo: build
 	@$(ENV) cd $(TOP) && ./skintrace demo

@@ -23,7 +23,7 @@ import time
 
 import pytest
 
-from rosgraph import executable, ros_args
+from rosgraph import executable, fresh_domain_id, ros_args
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph, pytest.mark.slow]
 TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..'))
@@ -84,13 +84,15 @@ def netns():
 
 
 PEER = {'a': '198.18.0.2', 'b': '198.18.0.1'}
+#: One domain for the two namespaces, from the harness's one allocator.
+DOMAIN_ID = fresh_domain_id()
 
 
 def ns_env(side):
     env = dict(os.environ)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['ROS_STATIC_PEERS'] = PEER[side]
-    env['ROS_DOMAIN_ID'] = '7'   # alone in its namespaces
+    env['ROS_DOMAIN_ID'] = str(DOMAIN_ID)   # both sides of the veth pair on one domain
     env['PYTHONUNBUFFERED'] = '1'
     return env
 

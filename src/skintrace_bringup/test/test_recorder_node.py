@@ -3,14 +3,14 @@
 The test process publishes the graph topics, the recorder runs as its own
 process and is stopped with SIGINT (complete bag) or SIGKILL (bag readable up
 to its last complete chunk). The bag is read with rosbags (an independent
-reader, skintrace_msgs registered from the sources) and the payloads with
+reader, with the project's one typestore, skintrace_bringup.bag.typestore) and the payloads with
 rclpy.serialization.deserialize_message. Every wait has a deadline; each test
-has its own ROS_DOMAIN_ID (from the pid, 100..199)."""
+has its own ROS_DOMAIN_ID (tests/rosgraph.py's fresh_domain_id, the one allocator)."""
 
-import itertools
 import os
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -30,11 +30,12 @@ from skintrace_msgs.msg import (ControllerState, FrequencyCommand, HeatingPower,
 
 from skintrace_bringup.bag.reader import BagError, open_bag, read_info  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / 'tests'))
+from rosgraph import fresh_domain_id  # noqa: E402  (the one graph-test harness)
+
 pytestmark = [pytest.mark.ros, pytest.mark.graph, pytest.mark.slow]
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 REPO = Path(__file__).resolve().parents[3]
-MSG_DIR = REPO / 'src' / 'skintrace_msgs' / 'msg'
-_ids = itertools.count()
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 GRAPH = {  # topic -> (class, publisher QoS, expected recorded reliability)
@@ -48,7 +49,8 @@ GRAPH = {  # topic -> (class, publisher QoS, expected recorded reliability)
 
 
 def domain_id():
-    return 100 + (os.getpid() * 13 + next(_ids) * 37) % 100
+    """The graph harness's one allocator (tests/rosgraph.py, SKINTRACE_TEST_DOMAINS)."""
+    return fresh_domain_id()
 
 
 def wait_for(predicate, timeout_s, what, spin=None):

@@ -6,6 +6,7 @@ Each test has its own context and ROS domain; waits have deadlines.
 """
 
 import os
+import sys
 import threading
 import time
 
@@ -27,12 +28,13 @@ from std_msgs.msg import Float64  # noqa: E402
 from skintrace_infra.executor import SampleExecutor, make_executor  # noqa: E402
 
 KINDS = ('sample', 'single_threaded')
-_domain = [140 + os.getpid() % 40]
 
 
 def _next_domain():
-    _domain[0] += 1
-    return 100 + _domain[0] % 100
+    """The graph harness's one allocator (tests/rosgraph.py, SKINTRACE_TEST_DOMAINS)."""
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', '..', '..', 'tests'))
+    from rosgraph import fresh_domain_id
+    return fresh_domain_id()
 
 
 @pytest.fixture
