@@ -40,7 +40,7 @@ from skintrace_control.identification import identify, synthetic_data  # noqa: E
 
 LEVELS = (0.1, 0.2, 0.3, 0.4)
 TRUE = {'k0': 0.67, 'a1': -0.2308, 'b1': 0.0023, 'd': 6}
-#: Tab. 2 of the paper (paper_notes.md).
+#: Tab. 2 of the paper (docs/paper.md).
 PAPER = {'k0': (0.6713, 0.6697, 0.6693, 0.6704), 'a1': (-0.2320, -0.2315, -0.2288, -0.2289),
          'b1': (0.00206, 0.0023, 0.0026, 0.0029), 'd': (5.9993, 5.9980, 5.9986, 5.9986)}
 PARAMS = ('k0', 'a1', 'b1', 'd')
@@ -157,7 +157,7 @@ def main(argv=None):
             'Here d is an integer enumerated in the criterion; its mean is 6 exactly when every '
             'run finds 6.',
             '- k0 comes from the power meter alone (P vs f^2), so it does not depend on the '
-            'temperature noise; from f and y alone only k0*b1 is identifiable (paper_notes '
+            'temperature noise; from f and y alone only k0*b1 is identifiable (docs/paper.md '
             'point 4).', '',
             f'Runtime: {elapsed:.1f} s for {2 * len(LEVELS) * args.seeds} identifications.', '']
     with open(args.out, 'w', encoding='utf-8') as fh:

@@ -67,7 +67,7 @@ def test_em_json_matches_module():
             assert out[key] == pytest.approx(value, rel=1e-12), key
         else:
             assert out[key] == value, key
-    # the paper_notes figures, through the CLI
+    # the docs/paper.md figures, through the CLI
     assert out['skin_depth_m'] == pytest.approx(0.515e-3, abs=0.5e-6)
     assert out['M'] == pytest.approx(0.0271, abs=5e-5)
     assert out['N'] == pytest.approx(0.0204, abs=5e-5)

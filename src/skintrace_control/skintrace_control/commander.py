@@ -9,7 +9,7 @@ Per sample, :meth:`FrequencyCommander.command` does, in this order:
 2. invert the nonlinearity: ``inverse='model'`` uses the plant model's own
    inverse ``nonlinearity.frequency_hz(P)`` (1.2217 sqrt(P) for k0 = 0.67);
    ``inverse='paper_printed'`` uses the paper's printed ``f = 1.49 sqrt(P)``
-   (paper_notes point 1: it is the inverse of 0.45 f^2, so it delivers about
+   (docs/paper.md, C1: it is the inverse of 0.45 f^2, so it delivers about
    1.49 times the requested power);
 3. clip into [0, f_max];
 4. slew limit: ``|f(k) - f(k-1)| <= slew_rate_hz_per_s * h`` (soft start; it

@@ -57,7 +57,7 @@ def test_applied_power_is_the_commanded_frequency_power():
 
 
 def test_steady_state_199_8_hz_at_80_c():
-    # paper_notes: 80 C on G(z) needs 26.76 kW = 0.67 f^2 -> f = 199.8 Hz
+    # docs/paper.md: 80 C on G(z) needs 26.76 kW = 0.67 f^2 -> f = 199.8 Hz
     pc = PlantConfig()
     tr = simulate(pc, *build('ladrc', 'robust', pc), 80.0, 2000.0)
     m = tr.metrics()
@@ -67,7 +67,7 @@ def test_steady_state_199_8_hz_at_80_c():
 
 
 def test_paper_printed_inverse_delivers_1_49x_and_the_loop_runs_away():
-    """paper_notes point 1 made concrete: f = 1.49 sqrt(P) delivers 0.67 * 1.49^2 = 1.487 times
+    """docs/paper.md, C1 made concrete: f = 1.49 sqrt(P) delivers 0.67 * 1.49^2 = 1.487 times
     the request. The controller is told the true applied power (the contract), so its
     cancellation of the disturbance estimate over-compensates by 49 %: the loop runs to the
     limit instead of settling (the 'model' inverse settles: test_steady_state_199_8_hz_at_80_c)."""

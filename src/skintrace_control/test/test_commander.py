@@ -16,7 +16,7 @@ def make(slew=None, inverse='model'):
 
 
 def test_model_inverse_gain_is_1_2217():
-    # paper_notes point 1: the inverse of P = 0.67 f^2 is f = (1 / sqrt(0.67)) sqrt(P) = 1.2217 sqrt(P)
+    # docs/paper.md, C1: the inverse of P = 0.67 f^2 is f = (1 / sqrt(0.67)) sqrt(P) = 1.2217 sqrt(P)
     assert 1 / math.sqrt(0.67) == pytest.approx(1.2217, abs=1e-4)
     c = make()
     for p in (100.0, 10000.0, 26754.0):

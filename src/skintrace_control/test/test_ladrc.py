@@ -12,7 +12,7 @@ from skintrace_control.ladrc import (LADRC_PAPER, Ladrc, LadrcConfig, fast_tunin
                                      robust_tuning)
 
 M0 = nominal_model()
-# Steady state of G(z) = 0.0023 z^-6 / (z - 0.2308) at 80 C (paper_notes "What follows"):
+# Steady state of G(z) = 0.0023 z^-6 / (z - 0.2308) at 80 C (docs/paper.md, section 2):
 # P = 80 (1 - 0.2308) / 0.0023 = 26.754 kW, f = sqrt(P / 0.67) = 199.83 Hz.
 P_80_NOMINAL = 80.0 * (1 - 0.2308) / 0.0023
 F_80_NOMINAL = math.sqrt(P_80_NOMINAL / 0.67)
@@ -158,7 +158,7 @@ def test_dead_time_handlings_reach_the_setpoint(handling):
 
 
 def test_paper_literal_controller_does_not_settle():
-    """paper_notes point 3: Eqs. 40-42 with the paper's numbers on the paper's plant
+    """docs/paper.md, C3: Eqs. 40-42 with the paper's numbers on the paper's plant
     run into the frequency limits (a 0/300 Hz limit cycle) and never settle at 80 C."""
     pc = PlantConfig(disturbance='input')
     ctl, cmd = build('ladrc-paper', plant_config=pc)

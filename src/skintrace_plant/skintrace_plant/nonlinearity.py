@@ -21,7 +21,7 @@ from .validation import require_positive
 #: k0 of the paper's identified nonlinearity, Eq. 28 [W/Hz^2].
 PAPER_K0_W_PER_HZ2 = 0.67
 #: The inverse gain the paper prints, F^-1(P) = 1.49 sqrt(P) [Hz/sqrt(W)].
-#: It is the inverse of P = 0.45 f^2, not of k0 = 0.67 (paper_notes, point 1).
+#: It is the inverse of P = 0.45 f^2, not of k0 = 0.67 (docs/paper.md, C1).
 PAPER_PRINTED_INVERSE_GAIN = 1.49
 
 

@@ -324,7 +324,7 @@ def k0_eq16(conductivity_s_per_m, relative_permeability, radius_m, m, n, length_
     -----
     With the paper's numbers (200 Hz, 100 A, 1000 m, paper reading of M, N)
     this is about 18 W/Hz^2, 27 times the identified k0 = 0.67 W/Hz^2
-    (paper_notes, point 2).
+    (docs/paper.md, C2).
     """
     sigma = require_positive('conductivity_s_per_m', conductivity_s_per_m)
     mur = require_positive('relative_permeability', relative_permeability)

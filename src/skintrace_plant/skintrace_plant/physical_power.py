@@ -30,7 +30,7 @@ class PhysicalPower(PowerNonlinearity):
     ``P(0)`` is the DC power ``I^2 R_dc`` (about 7.7 kW for the paper's line
     at 100 A), not 0: at a fixed current the line cannot be switched off by
     the frequency. In the thick-wall regime P grows like ``sqrt(f)``, not
-    like ``f^2`` (paper_notes).
+    like ``f^2`` (docs/paper.md).
 
     Inverse rule: ``frequency_hz(P)`` for ``0 <= P <= P(0)`` returns 0 Hz, the
     frequency of least power (the inverse saturates at the bottom as it does

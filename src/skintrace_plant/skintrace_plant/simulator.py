@@ -15,7 +15,7 @@ to k + 1::
     n(k)    = e(k)                  white, std noise_std_c  ('none' and 'input')
     n(k)    = e(k) + 0.5 e(k-1)     if disturbance == 'output_noise' (D(z) colouring the noise)
 
-Disturbance readings (paper_notes, point 5): ``'input'`` is the paper's
+Disturbance readings (docs/paper.md, C5): ``'input'`` is the paper's
 "D(z) = 1 + 0.5 z^-1 at the input port" (raises the steady gain by 1.5);
 ``'output_noise'`` reads D(z) as the colouring filter of additive output noise.
 """

@@ -5,9 +5,9 @@ Continuous model (paper Eqs. 17-21)::
     P = G C dT/dt + K pi D L T          ->   T(s)/P(s) = k1 e^{-t0 s} / (tau s + 1)
     k1 = 1 / (K pi D L),   tau = G C / (K pi D L)
 
-T is the temperature rise above ambient (paper_notes, point 7).
+T is the temperature rise above ambient (docs/paper.md, C7).
 
-Flow dependence (the reading used here, paper_notes "What follows"): the paper
+Flow dependence (the reading used here, docs/paper.md, C8): the paper
 gives G = 0.94 "kg/s", which is the mass flow rho A v at v = 0.5 m/s, and tau =
 6.82 s from the identified pole only comes out with G read as that mass flow
 (taken over one second). So ``tau(v) = rho A v C / (K pi D L)`` [s], the gain k1

@@ -2,7 +2,7 @@
 
 Reference values and where they come from:
 
-- paper_notes = /work/shared/reference/paper_notes.md ("What follows"),
+- docs/paper.md (section 2),
   numbers recomputed from the paper's data (Tab. 1, Sec. 2).
 - Rac/Rdc of a round wire: the classic skin-effect table (ratio R/R0 versus
   x = r sqrt(omega mu sigma) = sqrt(2) r / delta), F. E. Terman, *Radio
@@ -37,11 +37,11 @@ R_OUT = 0.031
 
 # --- Eq. 3 -------------------------------------------------------------------
 @pytest.mark.parametrize('f_hz, sigma, mur, delta_mm, tol_mm', [
-    (200.0, 6.29e6, 760.0, 0.515, 0.0005),   # paper_notes: steel at 200 Hz, 0.515 mm
-    (50.0, 6.29e6, 760.0, 1.03, 0.005),      # paper_notes: steel at 50 Hz, 1.03 mm
-    (200.0, 58e6, 1.0, 4.67, 0.005),         # paper_notes: copper at 200 Hz, 4.67 mm
+    (200.0, 6.29e6, 760.0, 0.515, 0.0005),   # docs/paper.md: steel at 200 Hz, 0.515 mm
+    (50.0, 6.29e6, 760.0, 1.03, 0.005),      # docs/paper.md: steel at 50 Hz, 1.03 mm
+    (200.0, 58e6, 1.0, 4.67, 0.005),         # docs/paper.md: copper at 200 Hz, 4.67 mm
 ])
-def test_skin_depth_matches_paper_notes(f_hz, sigma, mur, delta_mm, tol_mm):
+def test_skin_depth_matches_the_paper_values(f_hz, sigma, mur, delta_mm, tol_mm):
     assert em.skin_depth_m(f_hz, sigma, mur) * 1e3 == pytest.approx(delta_mm, abs=tol_mm)
 
 
@@ -60,10 +60,10 @@ def test_copper_skin_depth_exceeds_cable_radius():
 def test_kr_and_paper_m_n_at_200_hz():
     delta = em.skin_depth_m(200.0, **STEEL)
     kr = R_IN / delta
-    assert kr == pytest.approx(51.5, abs=0.05)             # paper_notes: k r_d = 51.5
+    assert kr == pytest.approx(51.5, abs=0.05)             # docs/paper.md: k r_d = 51.5
     m, n = em.flux_coefficients(kr)                        # default: the paper's reading
-    assert m == pytest.approx(0.0271, abs=5e-5)            # paper_notes: M = 0.0271
-    assert n == pytest.approx(0.0204, abs=5e-5)            # paper_notes: N = 0.0204
+    assert m == pytest.approx(0.0271, abs=5e-5)            # docs/paper.md: M = 0.0271
+    assert n == pytest.approx(0.0204, abs=5e-5)            # docs/paper.md: N = 0.0204
 
 
 def test_kelvin_argument_readings_differ_by_sqrt2():
@@ -157,7 +157,7 @@ def test_eq13_14_per_metre_reading():
 
 
 def test_k0_eq16_is_about_18_not_0_67():
-    # paper_notes point 2: Eq. 16 with the paper's numbers gives about 18 W/Hz^2
+    # docs/paper.md, C2: Eq. 16 with the paper's numbers gives about 18 W/Hz^2
     delta = em.skin_depth_m(200.0, **STEEL)
     m, n = em.flux_coefficients(R_IN / delta)
     k0 = em.k0_eq16(6.29e6, 760.0, R_IN, m, n, 1000.0, 100.0)
@@ -169,7 +169,7 @@ def test_power_comparison_shows_where_models_part():
     c200 = em.power_comparison(200.0)
     assert c200['paper_k0_power_w'] == pytest.approx(0.67 * 200.0 ** 2, rel=1e-14)
     assert c200['eq16_power_w'] == pytest.approx(c200['k0_eq16'] * 200.0 ** 2, rel=1e-14)
-    assert 23500 < c200['physical_power_w'] < 24500        # paper_notes: ~24 kW per km
+    assert 23500 < c200['physical_power_w'] < 24500        # docs/paper.md: ~24 kW per km
     c50 = em.power_comparison(50.0)
     # paper: P grows like f^2 (x16 from 50 to 200 Hz); physical: much slower (~sqrt f plus DC)
     assert c200['paper_k0_power_w'] / c50['paper_k0_power_w'] == pytest.approx(16.0)
@@ -208,7 +208,7 @@ def test_wire_ac_ratio_from_frequency_uses_x_sqrt2_r_over_delta():
 
 
 def test_copper_cable_resistance_per_km():
-    # paper_notes: copper core about 0.57 ohm/km at 200 Hz
+    # docs/paper.md: copper core about 0.57 ohm/km at 200 Hz
     z = em.solid_conductor_impedance_ohm_per_m(200.0, 0.0031, 58e6) * 1000.0
     assert z.real == pytest.approx(0.57, abs=0.005)
     rdc = em.dc_resistance_ohm_per_m(0.0031, 58e6)
@@ -222,7 +222,7 @@ def test_copper_cable_resistance_per_km():
 
 # --- the pipe wall ------------------------------------------------------------------
 def test_thick_wall_pipe_resistance_per_km():
-    # paper_notes: about 1.86 ohm per km at 200 Hz
+    # docs/paper.md: about 1.86 ohm per km at 200 Hz
     assert em.thick_wall_resistance_ohm(200.0, R_IN, 6.29e6, 760.0, 1000.0) == pytest.approx(1.86, abs=0.01)
 
 
@@ -257,7 +257,7 @@ def test_operating_point_consistency():
     assert op.power_w == pytest.approx(100.0 ** 2 * z.real, rel=1e-14)
     assert op.power_factor == pytest.approx(z.real / abs(z), rel=1e-14)
     assert op.pipe_power_w + op.cable_power_w == pytest.approx(op.power_w, rel=1e-12)
-    assert 23500 < op.power_w < 24500                       # paper_notes: ~24 kW per km
+    assert 23500 < op.power_w < 24500                       # docs/paper.md: ~24 kW per km
     assert 0.5 < op.power_factor < 0.9
     back = c.operating_point(200.0, voltage_v=op.supply_voltage_v)
     assert back.current_a == pytest.approx(100.0, rel=1e-12)
@@ -334,7 +334,7 @@ def test_physical_power_domain_errors(call, name):
 
 
 def test_physical_power_reaches_80c_over_4c_below_300hz():
-    # 76 K of rise needs 76 / k1 = 25.8 kW (k1 = 1/(K pi D L), paper_notes)
+    # 76 K of rise needs 76 / k1 = 25.8 kW (k1 = 1/(K pi D L), docs/paper.md)
     need = 76.0 * PipeThermal().loss_coefficient_w_per_k
     assert need == pytest.approx(25.8e3, rel=0.002)
     nl = em.PhysicalPower(100.0, 300.0)

@@ -1,7 +1,6 @@
 """Static nonlinearity P = F(f) and its inverse, for every implementation.
 
-paper_notes = /work/shared/reference/paper_notes.md (point 1 and "What
-follows"): k0 = 0.67 W/Hz^2, inverse 1.2217 sqrt(P); the printed inverse
+docs/paper.md (C1 and section 2): k0 = 0.67 W/Hz^2, inverse 1.2217 sqrt(P); the printed inverse
 1.49 sqrt(P) belongs to k0 = 0.45; 80 C on G(z) needs 26.76 kW -> 199.8 Hz.
 """
 
@@ -36,20 +35,20 @@ def test_paper_values():
     q = QuadraticPower()
     assert q.k0_w_per_hz2 == PAPER_K0_W_PER_HZ2 == 0.67
     assert q.power_w(200.0) == pytest.approx(26800.0, rel=1e-14)
-    assert q.inverse_gain == pytest.approx(1.2217, abs=5e-5)              # paper_notes point 1
+    assert q.inverse_gain == pytest.approx(1.2217, abs=5e-5)              # docs/paper.md, C1
     assert q.max_power_w == pytest.approx(0.67 * 300.0 ** 2, rel=1e-14)
     assert q.power_w(0.0) == 0.0 and q.frequency_hz(0.0) == 0.0
 
 
 def test_printed_inverse_belongs_to_k0_045():
     q = QuadraticPower.from_inverse_gain(PAPER_PRINTED_INVERSE_GAIN)
-    assert q.k0_w_per_hz2 == pytest.approx(0.45, abs=0.001)              # paper_notes point 1
+    assert q.k0_w_per_hz2 == pytest.approx(0.45, abs=0.001)              # docs/paper.md, C1
     assert q.frequency_hz(10000.0) == pytest.approx(1.49 * 100.0, rel=1e-12)
 
 
 def test_eighty_degrees_needs_199_8_hz():
     p = 80.0 / (0.0023 / (1 - 0.2308))
-    assert p == pytest.approx(26.76e3, abs=10.0)   # paper_notes: 26.76 kW (26754.8 exactly)
+    assert p == pytest.approx(26.76e3, abs=10.0)   # docs/paper.md: 26.76 kW (26754.8 exactly)
     assert QuadraticPower().frequency_hz(p) == pytest.approx(199.8, abs=0.05)
 
 

@@ -1,6 +1,6 @@
 """Plant presets: the paper's printed model, flow scaling, model files, physical.
 
-paper_notes = /work/shared/reference/paper_notes.md: Eqs. 28-29 (k0 = 0.67,
+docs/paper.md: Eqs. 28-29 (k0 = 0.67,
 a1 = -0.2308, b1 = 0.0023, d = 6 at h = 10 s, 0.5 m/s); 80 C on G(z) needs
 26.76 kW, i.e. 199.8 Hz.
 """
@@ -33,12 +33,12 @@ def test_paper_preset_is_eq28_29_bit_for_bit():
     assert p.discrete_model(0.5, 10.0) is m
     nl = p.nonlinearity(300.0)
     assert isinstance(nl, QuadraticPower) and nl.k0_w_per_hz2 == 0.67
-    assert p.ambient_c == 0.0                     # paper_notes point 7: rise read as temperature
+    assert p.ambient_c == 0.0                     # docs/paper.md, C7: rise read as temperature
 
 
 def test_paper_holds_80c_at_199_8_hz():
     p = steady_state_power_w(PAPER, 80.0)
-    assert p == pytest.approx(26.76e3, abs=10.0)  # paper_notes: 26.76 kW (26754.8 exactly)
+    assert p == pytest.approx(26.76e3, abs=10.0)  # docs/paper.md: 26.76 kW (26754.8 exactly)
     assert PAPER.nonlinearity().frequency_hz(p) == pytest.approx(199.8, abs=0.05)
 
 

@@ -1,10 +1,10 @@
 """The plant step function: bit-exact paper model, D(z) readings, noise, flow steps.
 
-paper_notes = /work/shared/reference/paper_notes.md: G(z) = 0.0023 z^-6 /
+docs/paper.md: G(z) = 0.0023 z^-6 /
 (z - 0.2308), i.e. y(k) = 0.2308 y(k-1) + 0.0023 P(k-7), P = 0.67 f^2 (Eqs.
 28-29); D(z) = 1 + 0.5 z^-1 read at the input (steady gain x1.5) or as the
 colouring of white output noise (lag-1 autocorrelation 0.5 / (1 + 0.5^2) = 0.4),
-point 5.
+C5.
 """
 
 import os

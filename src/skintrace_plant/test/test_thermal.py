@@ -1,6 +1,6 @@
 """Heat balance (Eqs. 17-21) and its discrete FOPDT model.
 
-paper_notes = /work/shared/reference/paper_notes.md: the identified
+docs/paper.md: the identified
 G(z) = 0.0023 z^-6 / (z - 0.2308) (Eq. 29, h = 10 s, 0.5 m/s) and what follows
 from the thermal data (K = 1.74 W/(m^2 K), D = 62 mm, L = 1000 m,
 G = 0.94 kg/s).
@@ -26,14 +26,14 @@ PAPER_A1, PAPER_B1, PAPER_D = -0.2308, 0.0023, 6
 
 def test_loss_coefficient_and_gain_from_pipe_data():
     t = PipeThermal()
-    assert t.loss_coefficient_w_per_k == pytest.approx(338.9, abs=0.05)   # paper_notes: 338.9 W/K
-    assert t.gain_k_per_w == pytest.approx(0.00295, abs=5e-6)            # paper_notes: 0.00295 K/W
+    assert t.loss_coefficient_w_per_k == pytest.approx(338.9, abs=0.05)   # docs/paper.md: 338.9 W/K
+    assert t.gain_k_per_w == pytest.approx(0.00295, abs=5e-6)            # docs/paper.md: 0.00295 K/W
 
 
 def test_mass_flow_and_time_constant_at_half_metre_per_second():
     t = PipeThermal()
     assert t.mass_flow_kg_per_s(0.5) == pytest.approx(0.94, rel=0.01)    # paper: G = 0.94 kg/s
-    assert t.time_constant_s(0.5) == pytest.approx(6.82, rel=0.01)       # paper_notes: tau = 6.82 s
+    assert t.time_constant_s(0.5) == pytest.approx(6.82, rel=0.01)       # docs/paper.md: tau = 6.82 s
 
 
 def test_eq29_recovered_from_physical_data_within_2_percent():

@@ -225,7 +225,7 @@ def _paper_literal_text(res):
     tl, th = float(np.min(tr.true_c[-50:])), float(np.max(tr.true_c[-50:]))
     return ("The paper's controller taken literally (order-2 ESO, omega_c 0.35, omega_o 0.7, "
             "b0 0.0023, h 10 s, Eqs. 40-42, no dead-time handling) does not settle on the paper's "
-            "own plant (paper_notes point 3): its linear loop is unstable (the request alternates "
+            "own plant (docs/paper.md, C3): its linear loop is unstable (the request alternates "
             "in sign every sample and grows), so the output runs into both frequency limits and "
             f"stays in a limit cycle between {lo:.0f} and {hi:.0f} Hz, the temperature swinging "
             f"between {tl:.0f} and {th:.0f} C ({m['saturated_samples']} of {len(tr)} samples at a "

@@ -3,7 +3,7 @@
     result = identify(f, T, scale='fixed-k0', k0=0.67, method='pso')
     result.write_model('model.yaml')          # read by presets.get_preset('model.yaml')
 
-Scale (paper_notes, point 4). On f and y alone only the product k0*b1 acts on
+Scale (docs/paper.md, C4). On f and y alone only the product k0*b1 acts on
 the output, so one of three choices fixes the split, and the result says
 which (``scale``):
 
