@@ -6,9 +6,14 @@ built only by :func:`ns_to_time`; :func:`time_to_ns` reads any object with
 """
 
 
+def sec_nanosec_to_ns(sec: int, nanosec: int) -> int:
+    """Integer nanoseconds from the two fields of builtin_interfaces/Time."""
+    return int(sec) * 1_000_000_000 + int(nanosec)
+
+
 def time_to_ns(stamp) -> int:
     """Integer nanoseconds from anything with ``sec`` and ``nanosec`` (builtin_interfaces/Time)."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+    return sec_nanosec_to_ns(stamp.sec, stamp.nanosec)
 
 
 def ns_to_sec_nanosec(t_ns: int):

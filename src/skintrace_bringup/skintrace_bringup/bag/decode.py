@@ -17,6 +17,8 @@ import math
 import numbers
 import struct
 
+from skintrace_infra.stamps import ns_to_seconds, sec_nanosec_to_ns, time_to_ns
+
 _rclpy_classes = {}
 _rosbags_stores = {}
 
@@ -108,7 +110,7 @@ def _flatten_into(value, name, out):
     if fields is not None:
         if _type_name(value) in ('builtin_interfaces/msg/Time',
                                  'builtin_interfaces/msg/Duration'):
-            out[name] = value.sec + value.nanosec * 1e-9
+            out[name] = ns_to_seconds(time_to_ns(value))
             return
         for f in fields:
             _flatten_into(getattr(value, f), f'{name}.{f}' if name else f, out)
@@ -149,4 +151,4 @@ def header_stamp_ns(cdr):
     if data[0] != 0 or kind not in (0, 1):
         raise ValueError(f'unsupported CDR encapsulation 0x{data[0]:02x}{kind:02x}')
     sec, nanosec = struct.unpack_from('<iI' if kind == 1 else '>iI', data, 4)
-    return sec * 1_000_000_000 + nanosec
+    return sec_nanosec_to_ns(sec, nanosec)
