@@ -36,3 +36,12 @@ def test_control_target(targets, index):
     t = targets[index]
     assert t['pass_'], (f"control target not met: {t['target']} = {t['value']!r} "
                         f"{t['unit']} (limit {t['limit']}, scenario {t['scenario']})")
+
+
+def test_fast_tuning_reaches_the_dead_time_floor(targets):
+    """docs/control.md states that the fast tuning settles at the physical floor of the
+    paper plant: nothing of a power step is seen before 7 samples (6 of dead time and
+    the hold), 70 s (docs/paper.md, section 2). Its 160 s target is looser than that
+    claim, so the claim is checked on its own (it catches b0_factor off by 5 %)."""
+    t = next(x for x in targets if x['target'].startswith('fast, nominal plant: settling'))
+    assert t['value'] == pytest.approx(70.0), f"fast tuning settles in {t['value']} s, not 70 s"
