@@ -178,3 +178,36 @@ def test_every_runtime_import_is_declared_in_package_xml(pkg):
                 missing.setdefault(key, f'{os.path.relpath(path, TOP)}:{line}')
     assert not missing, (f'{pkg}/package.xml lacks ' + ', '.join(
         f'{k} (imported at {v})' for k, v in sorted(missing.items())))
+
+
+#: Files allowed to name a path outside the repository: the CI entry point (it may
+#: install test-only tools from there). scripts/bootstrap.sh still cites one in a
+#: comment: its text is hashed into the shared venv's bootstrap stamp, so the edit
+#: is left to the integrator (one re-bootstrap for every checkout at once).
+OUTSIDE_PATHS_ALLOWED = {'.ci/run', 'scripts/bootstrap.sh'}
+
+
+def test_the_repository_cites_only_itself():
+    """Code, tests, scripts and docs cite docs/paper.md and docs/architecture.md, never a
+    file outside the checkout (a clone must be auditable on its own)."""
+    pattern = re.compile(r'\.\./shared|/work/shared|paper_notes|ARCHITECTURE\.md')
+    bad = []
+    for sub in ('src', 'tests', 'bench', 'scripts', 'docs', 'config', 'README.md', 'Makefile',
+                'skintrace', '.ci'):
+        root = os.path.join(TOP, sub)
+        paths = [root] if os.path.isfile(root) else [
+            os.path.join(d, f) for d, dirs, files in os.walk(root)
+            for f in files if '__pycache__' not in d]
+        for path in paths:
+            rel = os.path.relpath(path, TOP)
+            if rel in OUTSIDE_PATHS_ALLOWED or rel == os.path.relpath(__file__, TOP):
+                continue
+            try:
+                with open(path, encoding='utf-8') as fh:
+                    text = fh.read()
+            except (UnicodeDecodeError, OSError):
+                continue
+            for i, line in enumerate(text.splitlines(), 1):
+                if pattern.search(line):
+                    bad.append(f'{rel}:{i}: {line.strip()[:100]}')
+    assert not bad, 'files citing outside the repository:\n' + '\n'.join(bad)
