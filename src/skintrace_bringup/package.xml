@@ -23,7 +23,7 @@
   <!-- pip-only on Jazzy: installed from requirements/python.in by scripts/bootstrap.sh -->
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>
-  <exec_depend>python3-foxglove-sdk</exec_depend>
+  <exec_depend>python3-websockets</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
