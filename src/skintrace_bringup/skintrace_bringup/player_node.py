@@ -35,6 +35,7 @@ from rosgraph_msgs.msg import Clock
 
 from skintrace_infra.node_main import run_node
 from skintrace_infra.params import declare_all
+from skintrace_infra.stamps import ns_to_time
 
 from .bag_params import BAG_PLAYER, PACE_BY  # noqa: F401  (PACE_BY: the choices of pace_by)
 from .bag import qos as qos_mod
@@ -159,8 +160,7 @@ class BagPlayer(Node):
 
     def _publish_clock(self, ns):
         if self.clock_pub is not None:
-            msg = Clock()
-            msg.clock.sec, msg.clock.nanosec = divmod(int(ns), 10**9)
+            msg = Clock(clock=ns_to_time(ns))
             self.clock_pub.publish(msg)
 
     def _play_once(self):
