@@ -123,7 +123,7 @@ def realtime_latency(circuits, wall_s, domain):
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import Temperature
     from skintrace_msgs.msg import FrequencyCommand
-    from skintrace_infra.rosutil import COMMAND_QOS
+    from skintrace_infra.qos import COMMAND_QOS
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
     node = rclpy.create_node('latency_probe', context=ctx)

@@ -15,6 +15,8 @@ setup(
         # the workspace's config/ (parameter files) is installed with the launch files
         ('share/' + package_name + '/config', glob('../../config/*.yaml')
          + glob('../../config/*.xml')),
+        # the saved Foxglove / Lichtblick layout
+        ('share/' + package_name + '/config/foxglove', glob('../../config/foxglove/*.json')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

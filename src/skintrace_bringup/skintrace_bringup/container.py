@@ -180,20 +180,20 @@ class Container:
     def build(self):
         """Construct every node (raises ValueError/ParameterException for a bad
         configuration, like a node process, after destroying what was built)."""
-        from skintrace_infra.rosutil import declare
+        from skintrace_infra.node_main import NODE_MAIN
+        from skintrace_infra.params import declare
         self.executor = _guarded_executor_class()()
         prio = 0
         for m in self.members:
             cls = node_class(m.package, m.executable)
             m.node = cls(cli_args=ros_args_of(m.argv), use_global_arguments=False)
-            # the parameter every node process declares in run_node
-            m.realtime_priority = int(declare(
-                m.node, 'realtime_priority', 0,
-                'SCHED_FIFO priority of all threads of this node process (0: normal '
-                'scheduling); in the node container: of the whole container', 'priority',
-                0, 99, read_only=True))
+            # the parameter every node process declares in run_node (here it applies
+            # to the whole container)
+            m.realtime_priority = int(declare(m.node, NODE_MAIN, 'realtime_priority') or 0)
             prio = max(prio, m.realtime_priority)
             self.executor.add_node(m.node)
+            if hasattr(m.node, 'start'):   # as run_node: a node with a worker thread
+                m.node.start()
         _apply_realtime_priority(prio, self.log)
 
     def _end(self, m, code):
@@ -206,7 +206,11 @@ class Container:
         try:
             self.executor.remove_node(node)
         finally:
-            node.destroy_node()
+            try:
+                if hasattr(node, 'stop'):   # as run_node
+                    node.stop()
+            finally:
+                node.destroy_node()
 
     def _fault(self, node, exc, text):
         m = self._by_node(node)
@@ -224,7 +228,7 @@ class Container:
             if m.is_plant and m.node is not None and m.node.done.done():
                 if hasattr(m.node, 'flush'):
                     m.node.flush()
-                self._end(m, EXIT_OK)
+                self._end(m, int(getattr(m.node, 'exit_code', 0) or 0))
 
     def _spin_once(self, timeout_s):
         ex = self.executor
@@ -268,7 +272,7 @@ def main(argv=None):
     import rclpy
     from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
-    from skintrace_infra.rosutil import enable_stack_dump, end_process
+    from skintrace_infra.node_main import enable_stack_dump, end_process
 
     parser = argparse.ArgumentParser(prog='node_container', description=__doc__.split('\n')[0])
     parser.add_argument('--spec', required=True, help='JSON list of node specs')

@@ -146,6 +146,22 @@ def check_targets(res):
     return t
 
 
+#: The scenarios :func:`check_targets` reads (the targets' own and the PID baselines).
+TARGET_SCENARIOS = tuple([f'robust_D_{v}' for v in FLOWS] + [f'pid_D_{v}' for v in FLOWS]
+                         + ['robust_nominal_0.5', 'fast_nominal_0.5'])
+
+
+def collect_targets(duration_s=2000.0):
+    """Only the scenarios of the targets (about 1 s): the CI gate of the tunings.
+
+    Returns the list of :func:`check_targets`; the values are those of
+    :func:`collect` (same scenarios, same code).
+    """
+    res = {sc['id']: run_scenario(sc, duration_s) for sc in scenarios()
+           if sc['id'] in TARGET_SCENARIOS}
+    return check_targets(res)
+
+
 def collect(duration_s=2000.0):
     """Run every scenario; returns (results {id: (traj, metrics) or None}, targets, scenario list)."""
     scs = scenarios()
@@ -209,7 +225,7 @@ def _paper_literal_text(res):
     tl, th = float(np.min(tr.true_c[-50:])), float(np.max(tr.true_c[-50:]))
     return ("The paper's controller taken literally (order-2 ESO, omega_c 0.35, omega_o 0.7, "
             "b0 0.0023, h 10 s, Eqs. 40-42, no dead-time handling) does not settle on the paper's "
-            "own plant (paper_notes point 3): its linear loop is unstable (the request alternates "
+            "own plant (docs/paper.md, C3): its linear loop is unstable (the request alternates "
             "in sign every sample and grows), so the output runs into both frequency limits and "
             f"stays in a limit cycle between {lo:.0f} and {hi:.0f} Hz, the temperature swinging "
             f"between {tl:.0f} and {th:.0f} C ({m['saturated_samples']} of {len(tr)} samples at a "

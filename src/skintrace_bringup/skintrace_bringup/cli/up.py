@@ -20,6 +20,7 @@ import sys
 import time
 
 from ..launch_file import LaunchError, load, resolve_launch_path
+from ..parameters import check_specs
 from ..runner import ProcessGroup
 from .output import print_json, print_table
 
@@ -46,9 +47,9 @@ def add_arguments(parser):
                         help='wall-clock deadline for graph discovery [s]')
     parser.add_argument('--foxglove', nargs='?', type=int, const=8765, default=None,
                         metavar='PORT',
-                        help='live Foxglove WebSocket view on ws://127.0.0.1:PORT (default '
-                             '8765; circuit i of --circuits N on PORT + i - 1); needs '
-                             'foxglove-sdk')
+                        help='live view and tuning from the Foxglove app or Lichtblick on '
+                             'ws://127.0.0.1:PORT (default 8765; circuit i of --circuits N on '
+                             'PORT + i - 1); needs websockets')
     parser.add_argument('--container', action='store_true',
                         help='run every node of every circuit in one process on one executor '
                              '(node_container; same names, topics, parameters and services; '
@@ -87,6 +88,7 @@ def build_specs(launch_path, launch_args, circuits, record_dir):
             args['record_dir'] = os.path.abspath(
                 record_dir if not ns else os.path.join(record_dir, ns.strip('/')))
         nodes, resolved = load(launch_path, args)
+        check_specs(nodes)   # loop-wide values agree (one line, before any node starts)
         for spec in nodes:
             if ns:
                 spec.namespace = ns + spec.namespace
@@ -104,7 +106,7 @@ class Monitor:
     def __init__(self, circuits_info, watch_commands=False):
         import rclpy
         from skintrace_msgs.msg import ControllerState, FrequencyCommand, PlantState
-        from skintrace_infra.rosutil import COMMAND_QOS, STATE_QOS
+        from skintrace_infra.qos import COMMAND_QOS, STATE_QOS
         self.rclpy = rclpy
         from rclpy.signals import SignalHandlerOptions
         self.ctx = rclpy.Context()
