@@ -22,7 +22,6 @@ import os
 import yaml
 
 from .nonlinearity import QuadraticPower
-from .physical_preset import PhysicalPreset
 from .preset_base import PlantPreset
 from .thermal import DiscreteFOPDT, discretize_fopdt
 from .validation import require_finite, require_positive
@@ -115,7 +114,16 @@ PAPER = HammersteinPreset(
     'paper', k0_w_per_hz2=0.67, a1=-0.2308, b1=0.0023, d=6, sample_period_s=10.0,
     nominal_velocity_m_s=0.5, ambient_c=0.0, source='paper Eqs. 28-29 / Tab. 2')
 
-_REGISTRY = {'paper': lambda: PAPER, 'physical': PhysicalPreset}
+
+
+def _physical(*args, **kwargs):
+    # The physical preset, imported when first asked for: it pulls in the
+    # electromagnetics (scipy.special), which the paper preset and simulate do not need.
+    from .physical_preset import PhysicalPreset
+    return PhysicalPreset(*args, **kwargs)
+
+
+_REGISTRY = {'paper': lambda: PAPER, 'physical': _physical}
 
 
 def register_preset(name, factory):
