@@ -21,6 +21,7 @@ setup(
         'console_scripts': [
             'ladrc_controller = skintrace_control.controller_node:main',
             'frequency_commander = skintrace_control.commander_node:main',
+            'exciter = skintrace_control.exciter_node:main',
         ],
     },
 )

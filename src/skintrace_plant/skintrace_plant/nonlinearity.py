@@ -128,3 +128,50 @@ class QuadraticPower(PowerNonlinearity):
 
     def describe(self):
         return {'type': self.name, 'k0_w_per_hz2': self.k0_w_per_hz2, 'f_max_hz': self.f_max_hz}
+
+
+class OffsetPowerLaw(PowerNonlinearity):
+    """An identified static curve ``P = p0 + c f^alpha`` on [0, f_max].
+
+    The parametric family commissioning fits to measured power when the square
+    law does not fit (e.g. the ``physical`` preset's ``I^2 R_ac(f)``: a DC
+    power at f = 0 and a growth slower than f^2). ``P = k0 f^2`` is the member
+    ``p0 = 0, c = k0, alpha = 2``.
+
+    Parameters
+    ----------
+    p0_w : float >= 0
+        Power at f = 0 [W].
+    c_w : float > 0
+        Coefficient [W / Hz^alpha].
+    alpha : float > 0
+        Exponent [-].
+    f_max_hz : float > 0
+        Highest frequency [Hz].
+
+    Notes
+    -----
+    The inverse saturates at 0 Hz for ``P <= p0`` (the least power the
+    converter can deliver), as :class:`~skintrace_plant.electromagnetics.PhysicalPower` does.
+    """
+
+    name = 'offset_power_law'
+
+    def __init__(self, p0_w, c_w, alpha, f_max_hz=300.0):
+        super().__init__(f_max_hz)
+        self.p0_w = float(p0_w)
+        if not (math.isfinite(self.p0_w) and self.p0_w >= 0):
+            raise ValueError(f'p0_w must be >= 0, got {p0_w!r}')
+        self.c_w = require_positive('c_w', c_w)
+        self.alpha = require_positive('alpha', alpha)
+        self.min_power_w = self.p0_w
+
+    def _power(self, f):
+        return self.p0_w + self.c_w * np.power(f, self.alpha)
+
+    def _inverse(self, p):
+        return np.power(np.maximum(p - self.p0_w, 0.0) / self.c_w, 1.0 / self.alpha)
+
+    def describe(self):
+        return {'type': self.name, 'p0_w': self.p0_w, 'c_w': self.c_w, 'alpha': self.alpha,
+                'f_max_hz': self.f_max_hz}

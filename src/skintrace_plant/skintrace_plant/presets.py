@@ -67,8 +67,19 @@ class HammersteinPreset(PlantPreset):
     """
 
     def __init__(self, name, k0_w_per_hz2, a1, b1, d, sample_period_s=10.0,
-                 nominal_velocity_m_s=0.5, ambient_c=0.0, source=''):
+                 nominal_velocity_m_s=0.5, ambient_c=0.0, source='', power_curve=None):
         self.name = name
+        # optional identified static curve other than k0 f^2 (commissioning):
+        # {'type': 'offset_power_law', 'p0_w': ..., 'c_w': ..., 'alpha': ...}
+        self.power_curve = None
+        if power_curve:
+            if power_curve.get('type') != 'offset_power_law':
+                raise ValueError(f"power_curve type must be 'offset_power_law', got "
+                                 f"{power_curve.get('type')!r}")
+            self.power_curve = {'type': 'offset_power_law', 'p0_w': float(power_curve['p0_w']),
+                                'c_w': float(power_curve['c_w']),
+                                'alpha': float(power_curve['alpha'])}
+            self.nonlinearity(300.0)   # validates
         self.k0_w_per_hz2 = require_positive('k0_w_per_hz2', k0_w_per_hz2)
         self.model = DiscreteFOPDT(float(a1), float(b1), int(d), float(sample_period_s))
         if self.model.a1 == 0.0:
@@ -79,6 +90,10 @@ class HammersteinPreset(PlantPreset):
         self.source = source
 
     def nonlinearity(self, f_max_hz=300.0):
+        if self.power_curve:
+            from .nonlinearity import OffsetPowerLaw
+            pc = self.power_curve
+            return OffsetPowerLaw(pc['p0_w'], pc['c_w'], pc['alpha'], f_max_hz)
         return QuadraticPower(self.k0_w_per_hz2, f_max_hz)
 
     def discrete_model(self, velocity_m_s=None, sample_period_s=None):
@@ -112,6 +127,7 @@ class HammersteinPreset(PlantPreset):
             'nominal_velocity_m_s': self.nominal_velocity_m_s,
             'ambient_c': self.ambient_c,
             'source': self.source,
+            **({'power_curve': dict(self.power_curve)} if self.power_curve else {}),
         }
 
     @classmethod
@@ -122,7 +138,7 @@ class HammersteinPreset(PlantPreset):
             return cls(name or data.get('name', 'identified'), data['k0_w_per_hz2'], data['a1'],
                        data['b1'], data['d'], data.get('sample_period_s', 10.0),
                        data.get('nominal_velocity_m_s', 0.5), data.get('ambient_c', 0.0),
-                       data.get('source', ''))
+                       data.get('source', ''), data.get('power_curve'))
         except KeyError as exc:
             raise ValueError(f'model file lacks the field {exc.args[0]!r}') from None
 

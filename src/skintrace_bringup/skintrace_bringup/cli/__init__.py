@@ -23,6 +23,7 @@ VERBS = {
     'demo': ('demo', 'the paper scenario end to end through ROS, recorded and plotted'),
     'param': ('param', 'list/get/set parameters of a running node'),
     'bag': ('bag', 'rosbag2 MCAP bags: info, export, plot'),
+    'commission': ('commission', 'commission an unknown pipe: excite, record, identify, tune, verify'),
 }
 
 

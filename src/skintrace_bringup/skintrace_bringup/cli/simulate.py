@@ -51,6 +51,13 @@ def add_arguments(parser):
                         help='frequency slew limit (soft start) [Hz/s]; default none')
     parser.add_argument('--f-max-hz', type=float, default=300.0, help='converter limit [Hz] (300)')
     parser.add_argument('--sample-period-s', type=float, default=10.0, help='h [s] (10)')
+    parser.add_argument('--design-model', metavar='FILE|PRESET', default=None,
+                        help='design the controller (and the commander inverse) on this model '
+                             'instead of --plant, and run it on --plant')
+    parser.add_argument('--controller-params', metavar='FILE', default=None,
+                        help='build the controller (and commander) from a ROS 2 parameter file '
+                             '(/**/ladrc_controller: ros__parameters:), e.g. what '
+                             '`skintrace commission` writes')
     parser.add_argument('--json', action='store_true', help='print one JSON object (last line)')
     parser.add_argument('--csv', metavar='FILE', help='write the per-sample trajectory as CSV')
     parser.add_argument('--plot', metavar='FILE.png', help='plot temperature, frequency and power')
@@ -75,9 +82,17 @@ def run_once(args):
                      flow_velocity_m_s=args.velocity_m_s,
                      disturbance=DISTURBANCES[args.disturbance], noise_std_c=args.noise_c,
                      seed=args.seed, f_max_hz=args.f_max_hz)
-    ctl, cmd = build(args.controller, args.tuning, pc, inverse=args.inverse,
-                     slew_rate_hz_per_s=args.slew_hz_per_s,
-                     dead_time_handling=args.dead_time_handling, preset=preset)
+    design = getattr(args, 'design_model', None)
+    params_file = getattr(args, 'controller_params', None)
+    if design and params_file:
+        raise CliError('give --design-model or --controller-params, not both')
+    if params_file:
+        ctl, cmd = controller_from_params(params_file, pc, args)
+    else:
+        dpre = load_plant(design) if design else preset
+        ctl, cmd = build(args.controller, args.tuning, pc, inverse=args.inverse,
+                         slew_rate_hz_per_s=args.slew_hz_per_s,
+                         dead_time_handling=args.dead_time_handling, preset=dpre)
     tr = simulate(pc, ctl, cmd, args.setpoint_c, args.duration_s, preset=preset)
     summary = {
         'controller': args.controller,
@@ -93,9 +108,47 @@ def run_once(args):
         'inverse': args.inverse,
         'slew_hz_per_s': args.slew_hz_per_s,
         'initial_temperature_c': float(tr.true_c[0]),
+        'design_model': design,
+        'controller_params': params_file,
     }
     summary.update(tr.metrics())
+    from skintrace_control.commission_tuning import undershoot_pct
+    summary['undershoot_pct'] = undershoot_pct(tr.true_c, args.setpoint_c, float(tr.true_c[0]))
     return tr, summary
+
+
+def controller_from_params(path, pc, args):
+    """(controller, commander) from a parameter file the way the two nodes build them."""
+    from dataclasses import replace
+    import yaml
+    try:
+        with open(path, encoding='utf-8') as fh:
+            doc = yaml.safe_load(fh)
+    except OSError as exc:
+        raise CliError(f'--controller-params: cannot read {path}: {exc.strerror}') from None
+    sections = {k.split('/')[-1]: (v or {}).get('ros__parameters', {})
+                for k, v in (doc or {}).items() if isinstance(v, dict)}
+    c = sections.get('ladrc_controller')
+    if c is None:
+        raise CliError(f'--controller-params: {path} has no ladrc_controller: ros__parameters: '
+                       'section')
+    cp = sections.get('frequency_commander', {})
+    dpre = load_plant(c.get('plant_preset', 'paper'))
+    cpc = replace(pc, sample_period_s=float(c.get('sample_period_s', pc.sample_period_s)),
+                  f_max_hz=float(c.get('f_max_hz', pc.f_max_hz)))
+    ctl, _ = build(c.get('controller_type', 'ladrc'), c.get('tuning', 'robust'), cpc,
+                   preset=dpre)
+    cfg = ctl.config
+    keys = ('order', 'dead_time_handling', 'delay_samples', 'omega_c', 'omega_o', 'b0', 'kp',
+            'ki', 'kd', 'power_min_w', 'power_max_w')
+    over = {k: c[k] for k in keys if k in c and hasattr(cfg, k)}
+    cfg = replace(cfg, **over)
+    ctl = type(ctl)(cfg)
+    cpre = load_plant(cp.get('plant_preset', c.get('plant_preset', 'paper')))
+    _, cmd = build('ladrc', 'robust', cpc, inverse=cp.get('inverse', args.inverse),
+                   slew_rate_hz_per_s=(cp.get('slew_rate_hz_per_s') or args.slew_hz_per_s),
+                   preset=cpre)
+    return ctl, cmd
 
 
 def plot_trajectory(tr, path, title):

@@ -1,0 +1,402 @@
+"""Tuning from an identified model: the commissioning objective, the LADRC
+search and three baselines from the same model (pure numpy/scipy).
+
+Everything works in the power domain: the commander inverts the identified
+static curve, so between the controller's request P and the temperature rise
+y the identified plant is linear, ``y(k+1) = -a1 y(k) + b1 P(k-d)``, with the
+request limited to ``[power_min_w, power_max_w]``. The real controller classes
+(:class:`~skintrace_control.ladrc.Ladrc`, :class:`~skintrace_control.pid.Pid`,
+:class:`SmithPredictorPi`) run against that plant.
+
+:func:`commissioning_objective` is the one objective every searched
+controller is scored with (LADRC and PID, same budget):
+
+- the setpoint step (rise ``rise_k`` from rest) on the box around the model:
+  static gain x 0.8, 1, 1.25 and d - 1, d, d + 1 (9 plants);
+- a load disturbance on the nominal model: once settled, the power reaching
+  the pipe drops by 25 % of the holding power (more heat carried away).
+
+With ``floor = (d + 1) h`` (the earliest a step can settle), ``ts`` the 2 %
+settling time (interpolated), ``os`` the overshoot and ``dip`` the
+undershoot (largest fall back below the highest temperature reached after
+the temperature first reached 90 % of the step), both in % of the step::
+
+    J = IAE_step / (rise floor) + IAE_load / (dP K floor) + 0.25 max_box ts / floor
+        + 10 max(0, ts_nom / floor - 3) + 3 max(0, max_box ts / floor - 5)
+        + max(0, os_nom - 2) + 0.5 max(0, max_box os - 8)
+        + 5 max(0, dip_nom - 1) + 2 max(0, max_box dip - 2)
+
+Baselines from the same model: :func:`simc_pi` (Skogestad's SIMC PI,
+tau_c = theta), :func:`smith_pi` (a PI around a Smith predictor, IMC-tuned:
+kc = tau / (K lambda), Ti = tau, lambda = theta), and :func:`tune_pid` (a PID
+searched with the same objective and the same differential-evolution budget as
+:func:`tune_ladrc`).
+"""
+
+from dataclasses import dataclass, replace
+import math
+import time
+
+import numpy as np
+
+from skintrace_plant.thermal import DiscreteFOPDT
+
+from .ladrc import Ladrc, LadrcConfig, _output
+from .pid import Pid, PidConfig
+from .tuning import continuous_settling_time_s, simc_pid
+
+GAIN_BOX = (0.8, 1.0, 1.25)
+DELAY_BOX = (-1, 0, 1)
+#: load disturbance of the objective, as a fraction of the holding power
+LOAD_FRACTION = 0.25
+
+
+def floor_s(model):
+    """The earliest a setpoint step can settle, ``(d + 1) h`` [s]."""
+    return (int(model.d) + 1) * model.sample_period_s
+
+
+def undershoot_pct(y, setpoint, initial):
+    """The dip: after the temperature first reached 90 % of the step, the largest
+    fall below the highest value reached so far, in % of the step (0 if none)."""
+    y = np.asarray(y, dtype=float)
+    span = float(setpoint) - float(initial)
+    if span == 0:
+        return 0.0
+    z = (y - initial) / span
+    hit = np.flatnonzero(z >= 0.9)
+    if hit.size == 0:
+        return 0.0
+    z = z[hit[0]:]
+    run_max = np.maximum.accumulate(np.minimum(z, 1.0))
+    return float(max(0.0, np.max(run_max - z)) * 100.0)
+
+
+def simulate_model(controller, model, rise_k, n, power_min_w, power_max_w, gain=1.0, d_shift=0,
+                   load_at=None, load_w=0.0):
+    """Closed loop of ``controller`` on the (perturbed) linear model, from rest.
+
+    Returns (y [K rise], applied power [W]) over n samples; the load (added
+    to the power reaching the pipe) acts from sample ``load_at`` on.
+    """
+    a = -model.a1
+    b = model.b1 * gain
+    d = max(0, int(model.d) + int(d_shift))
+    buf = [0.0] * d
+    y = 0.0
+    ys = np.empty(n)
+    ps = np.empty(n)
+    controller.reset(0.0, 0.0)
+    lo, hi = float(power_min_w), float(power_max_w)
+    for k in range(n):
+        ys[k] = y
+        p = controller.update(y, rise_k).power_w
+        p = lo if p < lo else (hi if p > hi else p)
+        controller.set_applied_power(p)
+        ps[k] = p
+        pe = p + (load_w if load_at is not None and k >= load_at else 0.0)
+        if d:
+            buf.append(pe)
+            pe = buf.pop(0)
+        y = a * y + b * pe
+    return ys, ps
+
+
+def horizon_samples(model):
+    """Samples of one setpoint-step run of the objective."""
+    tau = model.time_constant_s / model.sample_period_s
+    return int(max(40, math.ceil(8 * (model.d + 1) + 8 * tau)))
+
+
+def scenario_metrics(y, rise_k, h, t0=0):
+    t = (np.arange(y.size)) * h
+    ts = continuous_settling_time_s(t, y, rise_k, initial=0.0)
+    os_ = max(0.0, (float(np.max(y)) - rise_k) / rise_k * 100.0)
+    return {'settling_time_s': ts, 'overshoot_pct': os_,
+            'undershoot_pct': undershoot_pct(y, rise_k, 0.0),
+            'iae': float(np.sum(np.abs(rise_k - y)) * h)}
+
+
+def commissioning_objective(make_controller, model, rise_k, power_min_w, power_max_w,
+                            details=False):
+    """The objective (module doc) of the controller ``make_controller()`` builds.
+
+    Parameters
+    ----------
+    make_controller : callable () -> controller
+        A fresh controller per run (Ladrc, Pid, SmithPredictorPi).
+    model : DiscreteFOPDT
+        Identified linear part (power in W, rise in K).
+    rise_k : float > 0
+        Setpoint step above the rest temperature [K].
+    power_min_w, power_max_w : float
+        Request limits [W].
+    details : bool
+        Also return the per-scenario metrics.
+
+    Returns
+    -------
+    float, or (float, dict)
+    """
+    h = model.sample_period_s
+    fl = floor_s(model)
+    n = horizon_samples(model)
+    box = {}
+    for g in GAIN_BOX:
+        for ds in DELAY_BOX:
+            if model.d + ds < 0:
+                continue
+            y, _ = simulate_model(make_controller(), model, rise_k, n, power_min_w, power_max_w,
+                                  gain=g, d_shift=ds)
+            box[(g, ds)] = scenario_metrics(y, rise_k, h)
+    k_gain = model.gain_k_per_w
+    p_hold = rise_k / k_gain
+    dp = LOAD_FRACTION * p_hold
+    y, _ = simulate_model(make_controller(), model, rise_k, 2 * n, power_min_w, power_max_w,
+                          load_at=n, load_w=-dp)
+    load_iae = float(np.sum(np.abs(rise_k - y[n:])) * h)
+    nom = box[(1.0, 0)]
+    ts_box = max(m['settling_time_s'] for m in box.values())
+    os_box = max(m['overshoot_pct'] for m in box.values())
+    dip_box = max(m['undershoot_pct'] for m in box.values())
+    j = (nom['iae'] / (rise_k * fl) + load_iae / (dp * k_gain * fl) + 0.25 * ts_box / fl
+         + 10.0 * max(0.0, nom['settling_time_s'] / fl - 3.0) + 3.0 * max(0.0, ts_box / fl - 5.0)
+         + max(0.0, nom['overshoot_pct'] - 2.0) + 0.5 * max(0.0, os_box - 8.0)
+         + 5.0 * max(0.0, nom['undershoot_pct'] - 1.0) + 2.0 * max(0.0, dip_box - 2.0))
+    if not math.isfinite(j):
+        j = 1e6
+    if not details:
+        return j
+    return j, {'nominal': nom, 'box': {f'gain x{g:g}, d{ds:+d}': m for (g, ds), m in box.items()},
+               'worst_settling_time_s': ts_box, 'worst_overshoot_pct': os_box,
+               'worst_undershoot_pct': dip_box, 'load_iae': load_iae, 'load_power_w': dp,
+               'floor_s': fl, 'objective': j}
+
+
+# --- the Smith-predictor PI --------------------------------------------------------
+@dataclass(frozen=True)
+class SmithPiConfig:
+    """PI around a Smith predictor; ``model`` is the predictor's plant model."""
+
+    kp: float
+    ti_s: float
+    model: DiscreteFOPDT
+    power_min_w: float = 0.0
+    power_max_w: float = 1e9
+    name: str = 'pi-smith-imc'
+
+    @property
+    def sample_period_s(self):
+        return self.model.sample_period_s
+
+    def describe(self):
+        return {'kp': self.kp, 'ti_s': self.ti_s, 'model': self.model.describe(),
+                'power_min_w': self.power_min_w, 'power_max_w': self.power_max_w,
+                'name': self.name}
+
+
+class SmithPredictorPi:
+    """The industrial dead-time compensator: PI on ``y + ym(k) - ym(k-d)``.
+
+    ``ym`` is the delay-free model driven by the applied power; the PI
+    integrator tracks the applied power (back-calculation with gain 1 per
+    sample) so it does not wind up at a limit. Same interface as Ladrc/Pid.
+    """
+
+    def __init__(self, config):
+        self._config = config
+        self.reset(0.0, 0.0)
+        self._initialised = False
+
+    @property
+    def config(self):
+        return self._config
+
+    def reset(self, measurement_c, applied_power_w=0.0, setpoint_c=None):
+        from collections import deque
+        m = self._config.model
+        u = float(applied_power_w)
+        self._ym = m.gain_k_per_w * u
+        self._hist = deque([self._ym] * (int(m.d) + 1), maxlen=int(m.d) + 1)
+        self._i = u
+        self._u = u
+        self._last = None          # (e, v) of the last update
+        self._initialised = True
+
+    def set_applied_power(self, applied_power_w):
+        self._u = float(applied_power_w)
+
+    def update(self, measurement_c, setpoint_c):
+        c = self._config
+        m = c.model
+        y = float(measurement_c)
+        if not self._initialised:
+            self.reset(y, 0.0)
+        if self._last is not None:
+            e_last, v_last = self._last
+            # integrator step of the last sample plus tracking of the applied power
+            self._i += c.kp * m.sample_period_s / c.ti_s * e_last + (self._u - v_last)
+        self._ym = -m.a1 * self._ym + m.b1 * self._u
+        self._hist.append(self._ym)          # ym(k-d) ... ym(k)
+        yp = y - self._hist[0] + self._ym
+        e = float(setpoint_c) - yp
+        v = c.kp * e + self._i
+        p = min(max(v, c.power_min_w), c.power_max_w)
+        self._last = (e, v)
+        self._u = p
+        return _output(p, v, p != v, c.kp * e, self._i, 0.0, 0.0, (), 0.0, yp)
+
+
+# --- baselines -----------------------------------------------------------------------
+def simc_pi(model, power_min_w, power_max_w):
+    """SIMC PI (tau_c = theta) of the model, as a :class:`Pid`-ready PidConfig."""
+    base = simc_pid(model)
+    return replace(base, power_min_w=power_min_w, power_max_w=power_max_w, name='pi-simc')
+
+
+def smith_pi(model, power_min_w, power_max_w, lambda_s=None):
+    """IMC-tuned PI around a Smith predictor on the identified model.
+
+    kc = tau / (K lambda), Ti = max(tau, h / 2), lambda = theta = d h + h / 2 by default.
+    """
+    k = model.gain_k_per_w
+    tau = max(model.time_constant_s, 0.5 * model.sample_period_s)
+    lam = lambda_s if lambda_s else model.dead_time_s + 0.5 * model.sample_period_s
+    return SmithPiConfig(kp=tau / (k * lam), ti_s=tau, model=model, power_min_w=power_min_w,
+                         power_max_w=power_max_w)
+
+
+def controller_from_config(cfg):
+    """Ladrc / Pid / SmithPredictorPi for a config object."""
+    if isinstance(cfg, LadrcConfig):
+        return Ladrc(cfg)
+    if isinstance(cfg, PidConfig):
+        return Pid(cfg)
+    if isinstance(cfg, SmithPiConfig):
+        return SmithPredictorPi(cfg)
+    raise ValueError(f'unknown controller configuration {type(cfg).__name__}')
+
+
+# --- searches ------------------------------------------------------------------------
+#: The differential-evolution budget of both searches (LADRC and PID).
+SEARCH_BUDGET = dict(popsize=6, maxiter=12, polish_evaluations=40)
+
+
+def ladrc_from_vector(x, model, power_min_w, power_max_w):
+    """x = (log10 omega_c h, log10 omega_o / omega_c, log10 b0 h / b1) -> LadrcConfig.
+
+    Order 1 with the Smith predictor on the identified model (the structure the
+    controller node builds from ``tuning: fast`` on a model file). The
+    delayed-input ESO was tried first: on the paper plant its best point in the
+    same budget scored J = 117 against 17 for the Smith structure, because a
+    plant one sample *faster* than the model (d - 1 in the box) sets it
+    oscillating (measured with ``commissioning_objective``).
+    """
+    h = model.sample_period_s
+    wc = 10 ** x[0] / h
+    return LadrcConfig(order=1, omega_c=wc, omega_o=wc * 10 ** x[1],
+                       b0=10 ** x[2] * model.b1 / h, sample_period_s=h,
+                       dead_time_handling='smith', delay_samples=int(model.d), model=model,
+                       power_min_w=power_min_w, power_max_w=power_max_w, name='ladrc-commissioned')
+
+
+LADRC_BOUNDS = [(-2.0, math.log10(30.0)), (math.log10(0.1), math.log10(30.0)),
+                (math.log10(0.3), 2.0)]
+
+
+def pid_from_vector(x, model, power_min_w, power_max_w):
+    """x = (log10 kp K, log10 Ti / h, Td / h) -> PidConfig (D on the measurement)."""
+    h = model.sample_period_s
+    kp = 10 ** x[0] / model.gain_k_per_w
+    return PidConfig(kp=kp, ti_s=10 ** x[1] * h, td_s=max(0.0, x[2]) * h, sample_period_s=h,
+                     power_min_w=power_min_w, power_max_w=power_max_w, name='pid-searched')
+
+
+PID_BOUNDS = [(-2.0, 1.0), (math.log10(0.3), 2.0), (0.0, 3.0)]
+
+
+def _search(from_vector, bounds, model, rise_k, pmin, pmax, seed, budget, seeds_x=()):
+    from scipy.optimize import differential_evolution, minimize
+    b = dict(SEARCH_BUDGET, **(budget or {}))
+    nfev = [0]
+
+    def obj(x):
+        nfev[0] += 1
+        try:
+            cfg = from_vector(x, model, pmin, pmax)
+        except ValueError:
+            return 1e6
+        return commissioning_objective(lambda: controller_from_config(cfg), model, rise_k,
+                                       pmin, pmax)
+
+    init = 'latinhypercube'
+    if seeds_x:
+        rng = np.random.default_rng(seed)
+        n_pop = b['popsize'] * len(bounds)
+        lo = np.array([lo for lo, _ in bounds])
+        hi = np.array([hi for _, hi in bounds])
+        pop = lo + rng.random((n_pop, len(bounds))) * (hi - lo)
+        for i, xs in enumerate(seeds_x[:n_pop]):
+            pop[i] = np.clip(xs, lo, hi)
+        init = pop
+    res = differential_evolution(obj, bounds, seed=seed, maxiter=b['maxiter'],
+                                 popsize=b['popsize'], tol=1e-6, polish=False, init=init)
+    x, fun = res.x, float(res.fun)
+    if b['polish_evaluations']:
+        nm = minimize(obj, x, method='Nelder-Mead',
+                      options=dict(maxfev=b['polish_evaluations'], xatol=1e-4, fatol=1e-4))
+        if nm.fun < fun:
+            x, fun = nm.x, float(nm.fun)
+    return from_vector(x, model, pmin, pmax), {'x': [float(v) for v in x], 'objective': fun,
+                                                'evaluations': nfev[0], 'seed': seed}
+
+
+def tune_ladrc(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
+    """Search an order-1 delayed-input LADRC for ``model`` with the objective.
+
+    Returns (LadrcConfig, info dict with ``objective``, ``evaluations``, ``x``, ``seconds``).
+    """
+    t0 = time.perf_counter()
+    # start points: the named robust and fast tunings applied to this model
+    starts = [(math.log10(4.214), math.log10(37.9 / 4.214), math.log10(4.214)),
+              (-0.034, 1.058, 0.717)]
+    cfg, info = _search(ladrc_from_vector, LADRC_BOUNDS, model, rise_k, power_min_w,
+                        power_max_w, seed, budget, seeds_x=starts)
+    info['seconds'] = time.perf_counter() - t0
+    return cfg, info
+
+
+def tune_pid(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
+    """Search a PID (D on the measurement) with the same objective and budget."""
+    t0 = time.perf_counter()
+    simc = simc_pid(model)
+    h = model.sample_period_s
+    starts = [(math.log10(max(simc.kp * model.gain_k_per_w, 1e-2)),
+               math.log10(max(simc.ti_s or h, 0.3 * h) / h), 0.0)]
+    cfg, info = _search(pid_from_vector, PID_BOUNDS, model, rise_k, power_min_w, power_max_w,
+                        seed, budget, seeds_x=starts)
+    info['seconds'] = time.perf_counter() - t0
+    return cfg, info
+
+
+def compare(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
+    """The commissioned LADRC and the three baselines, each scored with the objective.
+
+    Returns {name: {'config': cfg, 'objective': J, 'details': dict, ...}}.
+    """
+    out = {}
+    lad, li = tune_ladrc(model, rise_k, power_min_w, power_max_w, seed, budget)
+    pid, pi_ = tune_pid(model, rise_k, power_min_w, power_max_w, seed, budget)
+    for name, cfg, info in (('ladrc', lad, li), ('pid_searched', pid, pi_),
+                            ('pi_simc', simc_pi(model, power_min_w, power_max_w), {}),
+                            ('pi_smith_imc', smith_pi(model, power_min_w, power_max_w), {})):
+        j, det = commissioning_objective(lambda: controller_from_config(cfg), model, rise_k,
+                                         power_min_w, power_max_w, details=True)
+        out[name] = {'config': cfg, 'objective': j, 'details': det, 'search': info}
+    return out
+
+
+__all__ = ['GAIN_BOX', 'DELAY_BOX', 'LOAD_FRACTION', 'floor_s', 'undershoot_pct',
+           'simulate_model', 'commissioning_objective', 'SmithPiConfig', 'SmithPredictorPi',
+           'simc_pi', 'smith_pi', 'tune_ladrc', 'tune_pid', 'compare', 'controller_from_config',
+           'ladrc_from_vector', 'pid_from_vector', 'SEARCH_BUDGET']
