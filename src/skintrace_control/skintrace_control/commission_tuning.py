@@ -12,7 +12,8 @@ request limited to ``[power_min_w, power_max_w]``. The real controller classes
 controller is scored with (LADRC and PID, same budget):
 
 - the setpoint step (rise ``rise_k`` from rest) on the box around the model:
-  static gain x 0.8, 1, 1.25 and d - 1, d, d + 1 (9 plants);
+  static gain x 0.8, 1, 1.25 and d - 1, d, d + 1 (9 plants; a box gain at
+  which the setpoint is out of reach even at the largest power is left out);
 - a load disturbance on the nominal model: once settled, the power reaching
   the pipe drops by 25 % of the holding power (more heat carried away).
 
@@ -23,7 +24,7 @@ the temperature first reached 90 % of the step), both in % of the step::
 
     J = IAE_step / (rise floor) + IAE_load / (dP K floor) + 0.25 max_box ts / floor
         + 10 max(0, ts_nom / floor - 3) + 3 max(0, max_box ts / floor - 5)
-        + max(0, os_nom - 2) + 0.5 max(0, max_box os - 8)
+        + max(0, os_nom - 2) + 3 max(0, max_box os - 8)
         + 5 max(0, dip_nom - 1) + 2 max(0, max_box dip - 2)
 
 Baselines from the same model: :func:`simc_pi` (Skogestad's SIMC PI,
@@ -143,6 +144,8 @@ def commissioning_objective(make_controller, model, rise_k, power_min_w, power_m
     n = horizon_samples(model)
     box = {}
     for g in GAIN_BOX:
+        if g * model.gain_k_per_w * power_max_w < 1.02 * rise_k and g != 1.0:
+            continue   # that plant cannot reach the setpoint at all: nothing to tune for
         for ds in DELAY_BOX:
             if model.d + ds < 0:
                 continue
@@ -161,7 +164,7 @@ def commissioning_objective(make_controller, model, rise_k, power_min_w, power_m
     dip_box = max(m['undershoot_pct'] for m in box.values())
     j = (nom['iae'] / (rise_k * fl) + load_iae / (dp * k_gain * fl) + 0.25 * ts_box / fl
          + 10.0 * max(0.0, nom['settling_time_s'] / fl - 3.0) + 3.0 * max(0.0, ts_box / fl - 5.0)
-         + max(0.0, nom['overshoot_pct'] - 2.0) + 0.5 * max(0.0, os_box - 8.0)
+         + max(0.0, nom["overshoot_pct"] - 2.0) + 3.0 * max(0.0, os_box - 8.0)
          + 5.0 * max(0.0, nom['undershoot_pct'] - 1.0) + 2.0 * max(0.0, dip_box - 2.0))
     if not math.isfinite(j):
         j = 1e6

@@ -1,0 +1,272 @@
+"""Commissioning benchmark (issue 11): `skintrace commission` through the graph on
+generated plants, checked against each plant's truth (which only the bench
+knows; the command sees the plant only through the recorded topics).
+
+    bash -c 'source scripts/env.sh; python bench/bench_commission.py [--plants N] [--out DIR]'
+
+Per plant: d exact, static gain error, experiment length and its peak
+temperature against the limit; the commissioned LADRC through the graph
+(settling / floor, overshoot, dip); the same tuning in-process on the
+perturbed truth (gain x0.8 and x1.25, d +-1); the IAE of the setpoint step and
+of the load disturbance against the three baselines (scored with the
+commissioning objective's scenarios on the identified model, i.e. the
+scenario set the LADRC and the PID were searched on); the wall time of the
+command against a bare graph run (`skintrace up`, same sample count) in the
+same script. Writes ``bench/commission_results.json`` and prints a markdown
+section for BENCHMARKS.md. Exit code 1 when a run failed.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PAPER_GAIN = 0.67 * 0.0023 / (1 - 0.2308)   # K/Hz^2, the paper's static gain
+
+#: (name, d, a1, static gain x paper, disturbance, noise K, setpoint C, preset or None, v)
+PLANTS = [
+    ('paper', 6, -0.2308, 1.0, 'none', 0.2, 80.0, None, None),
+    ('d2-fast-low', 2, -0.02, 0.4, 'none', 0.1, 60.0, None, None),
+    ('d10-slow-high', 10, -0.9, 2.5, 'input', 0.5, 80.0, None, None),
+    ('d4-mid', 4, -0.5, 1.5, 'input', 0.3, 80.0, None, None),
+    ('d8-slow', 8, -0.7, 0.7, 'none', 0.4, 80.0, None, None),
+    ('d3-fast-high', 3, -0.1, 2.0, 'input', 0.2, 80.0, None, None),
+    ('d5-slow', 5, -0.8, 1.2, 'none', 0.5, 80.0, None, None),
+    ('d9-input', 9, -0.3, 0.8, 'input', 0.1, 80.0, None, None),
+    ('d7-high', 7, -0.6, 2.5, 'none', 0.3, 80.0, None, None),
+    ('physical-0.3', 6, None, None, 'none', 0.3, 80.0, 'physical', 0.3),
+    ('physical-0.5', 6, None, None, 'none', 0.3, 80.0, 'physical', 0.5),
+    ('physical-0.8', 6, None, None, 'none', 0.3, 80.0, 'physical', 0.8),
+]
+
+
+def env():
+    e = dict(os.environ)
+    e.setdefault('ROS_DOMAIN_ID', '180')
+    return e
+
+
+def write_plant(path, d, a1, gain_x):
+    """A Hammerstein plant with k0 = 0.67 and b1 chosen for the static gain."""
+    import yaml
+    b1 = gain_x * PAPER_GAIN / 0.67 * (1 + a1)
+    doc = {'model': {'type': 'hammerstein', 'name': os.path.basename(path), 'k0_w_per_hz2': 0.67,
+                     'a1': a1, 'b1': b1, 'd': d, 'sample_period_s': 10.0,
+                     'nominal_velocity_m_s': 0.5, 'ambient_c': 0.0, 'source': 'bench'}}
+    with open(path, 'w', encoding='utf-8') as fh:
+        yaml.safe_dump(doc, fh)
+    return path
+
+
+def truth(preset_path, disturbance, v):
+    from skintrace_plant.presets import get_preset
+    pre = get_preset(preset_path)
+    m = pre.discrete_model(v)
+    g = m.gain_k_per_w * (1.5 if disturbance == 'input' else 1.0)
+    return pre, m, g
+
+
+class Perturbed:
+    """A preset whose discrete model has b1 x gain and d + shift (the perturbed truth)."""
+
+    def __init__(self, base, gain, shift):
+        self.base, self.gain, self.shift = base, gain, shift
+        self.name = f'{base.name}-x{gain:g}-d{shift:+d}'
+        self.ambient_c = base.ambient_c
+        self.nominal_velocity_m_s = base.nominal_velocity_m_s
+        self.nominal_sample_period_s = base.nominal_sample_period_s
+
+    def nonlinearity(self, f_max_hz=300.0):
+        return self.base.nonlinearity(f_max_hz)
+
+    def discrete_model(self, velocity_m_s=None, sample_period_s=None):
+        from skintrace_plant.thermal import DiscreteFOPDT
+        m = self.base.discrete_model(velocity_m_s, sample_period_s)
+        return DiscreteFOPDT(m.a1, m.b1 * self.gain, max(0, m.d + self.shift), m.sample_period_s)
+
+
+def perturbed_runs(params_file, base, disturbance, v, setpoint, floor):
+    """The commissioned tuning in-process on the perturbed truth."""
+    import argparse as ap
+    from skintrace_bringup.cli.simulate import controller_from_params
+    from skintrace_control.closed_loop import simulate
+    from skintrace_control.commission_tuning import undershoot_pct
+    from skintrace_control import metrics as M
+    from skintrace_plant.simulator import PlantConfig
+    out = {}
+    for g in (0.8, 1.25):
+        for s in (-1, 1):
+            pre = Perturbed(base, g, s)
+            pc = PlantConfig(preset='paper', flow_velocity_m_s=v, disturbance=disturbance)
+            ctl, cmd = controller_from_params(params_file, pc,
+                                              ap.Namespace(inverse='model', slew_hz_per_s=None))
+            reach = pre.discrete_model(v).gain_k_per_w * (1.5 if disturbance == 'input' else 1.0)
+            tr = simulate(pc, ctl, cmd, setpoint, max(1500.0, 30 * floor), preset=pre)
+            y0 = float(tr.true_c[0])
+            ts = M.settling_time_s(tr.time_s, tr.true_c, setpoint, initial=y0)
+            out[f'x{g:g} d{s:+d}'] = {
+                'settling_floors': None if ts is None else ts / floor,
+                'overshoot_pct': M.overshoot_pct(tr.true_c, setpoint, initial=y0),
+                'undershoot_pct': undershoot_pct(tr.true_c, setpoint, y0),
+                'reachable': bool(reach * cmd.nonlinearity.max_power_w > setpoint - y0)}
+    return out
+
+
+def bare_graph_wall(tmp, samples):
+    """Wall time of a bare `skintrace up` (paper launch, same number of samples)."""
+    t = time.monotonic()
+    r = subprocess.run([os.path.join(ROOT, 'skintrace'), 'up', '--duration-s',
+                        str(samples * 10.0), '--json', '--log-dir', os.path.join(tmp, 'bare_logs')],
+                       env=env(), cwd=ROOT, capture_output=True, text=True)
+    return time.monotonic() - t, r.returncode
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--plants', type=int, default=len(PLANTS))
+    ap.add_argument('--out', default=None)
+    ap.add_argument('--experiment', default='open_loop')
+    args = ap.parse_args(argv)
+    tmp = args.out or tempfile.mkdtemp(prefix='bench_commission_')
+    os.makedirs(tmp, exist_ok=True)
+    rows = []
+    failed = 0
+    for name, d, a1, gx, dist, noise, sp, preset, v in PLANTS[:args.plants]:
+        if preset is None:
+            preset = write_plant(os.path.join(tmp, f'{name}.yaml'), d, a1, gx)
+        v = v or 0.5
+        pre, m, g_true = truth(preset, dist, v)
+        out = os.path.join(tmp, name)
+        cmd = [os.path.join(ROOT, 'skintrace'), 'commission', '--plant-model', preset,
+               '--disturbance', dist, '--noise-c', str(noise), '--seed', '1',
+               '--setpoint-c', str(sp), '--velocity-m-s', str(v), '--experiment',
+               args.experiment, '--out', out, '--json']
+        t0 = time.monotonic()
+        r = subprocess.run(cmd, env=env(), cwd=ROOT, capture_output=True, text=True)
+        wall = time.monotonic() - t0
+        if r.returncode != 0:
+            failed += 1
+            rows.append({'plant': name, 'error': (r.stderr.strip().splitlines() or ['?'])[-1],
+                         'command': ' '.join(cmd)})
+            print(f'{name}: FAILED {rows[-1]["error"]}', file=sys.stderr, flush=True)
+            continue
+        res = json.loads(r.stdout.strip().splitlines()[-1])
+        mod = res['model']
+        floor = (m.d + 1) * 10.0
+        ver = res['verification']
+        b = res['baselines']
+        best_sp = min(b[k]['iae_setpoint'] for k in ('pi_simc', 'pi_smith_imc', 'pid_searched'))
+        best_ld = min(b[k]['iae_load'] for k in ('pi_simc', 'pi_smith_imc', 'pid_searched'))
+        row = {
+            'plant': name, 'd_true': int(m.d), 'd_id': int(mod['d']),
+            'gain_true_k_per_w': g_true, 'gain_id_k_per_w': mod['static_gain_k_per_w'],
+            'gain_error_pct': 100 * (mod['static_gain_k_per_w'] - g_true) / g_true,
+            'static_curve': mod['power_curve']['type'],
+            'experiment_samples': res['experiment_samples'],
+            'experiment_max_c': res['experiment_max_temperature_c'],
+            'limit_c': res['max_temperature_c'],
+            'settling_floors': (None if ver['settling_time_s'] is None
+                                else ver['settling_time_s'] / floor),
+            'predicted_settling_floors': (None if res['predicted']['settling_time_s'] is None
+                                          else res['predicted']['settling_time_s'] / floor),
+            'overshoot_pct': ver['overshoot_pct'], 'undershoot_pct': ver['undershoot_pct'],
+            'load_max_deviation_k': ver['load']['max_deviation_k'],
+            'iae_ratio_setpoint': b['ladrc']['iae_setpoint'] / best_sp,
+            'iae_ratio_load': b['ladrc']['iae_load'] / best_ld,
+            'iae_setpoint': {k: b[k]['iae_setpoint'] for k in b},
+            'iae_load': {k: b[k]['iae_load'] for k in b},
+            'tune_s': res['wall_tune_s'], 'wall_s': wall, 'command': ' '.join(cmd),
+            'perturbed': perturbed_runs(res['params_file'], pre, dist, v, sp, floor),
+        }
+        rows.append(row)
+        print(f"{name}: d {row['d_id']}/{row['d_true']} gain {row['gain_error_pct']:+.2f} % "
+              f"settle {row['settling_floors']} fl os {row['overshoot_pct']:.2f} dip "
+              f"{row['undershoot_pct']:.2f} iae {row['iae_ratio_setpoint']:.2f}/"
+              f"{row['iae_ratio_load']:.2f} wall {wall:.0f} s", file=sys.stderr, flush=True)
+    bare, rc = bare_graph_wall(tmp, 150 + 120)
+    report = {'rows': rows, 'bare_graph_wall_s': bare, 'bare_graph_rc': rc,
+              'load_average': os.getloadavg()}
+    with open(os.path.join(ROOT, 'bench', 'commission_results.json'), 'w') as fh:
+        json.dump(report, fh, indent=1, default=float)
+    print(markdown(report))
+    return 1 if failed else 0
+
+
+def _fmt(x, f='{:.2f}'):
+    return '-' if x is None else f.format(x)
+
+
+def markdown(rep):
+    rows = [r for r in rep['rows'] if 'error' not in r]
+    lines = ['## Commissioning (`bench/bench_commission.py`, issue 11)', '',
+             f"{len(rep['rows'])} plants, {len(rows)} commissioned; machine load average "
+             f"{rep['load_average'][0]:.1f} on 2 cores during the run.", '',
+             '| plant | d id/true | gain err % | curve | exp. samples | exp. max / limit C | '
+             'settle / floor (pred.) | overshoot % | dip % | perturbed worst settle / floor, '
+             'overshoot % | IAE ratio step / load | wall s |',
+             '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
+    for r in rows:
+        pv = [p for p in r['perturbed'].values() if p['reachable']]
+        ws = max((p['settling_floors'] or 99.0) for p in pv) if pv else None
+        wo = max(p['overshoot_pct'] for p in pv) if pv else None
+        lines.append(
+            f"| {r['plant']} | {r['d_id']}/{r['d_true']} | {r['gain_error_pct']:+.2f} | "
+            f"{r['static_curve']} | {r['experiment_samples']} | {r['experiment_max_c']:.1f} / "
+            f"{r['limit_c']:g} | {_fmt(r['settling_floors'])} ({_fmt(r['predicted_settling_floors'])}) | "
+            f"{r['overshoot_pct']:.2f} | {r['undershoot_pct']:.2f} | {_fmt(ws)}, {_fmt(wo)} | "
+            f"{r['iae_ratio_setpoint']:.2f} / {r['iae_ratio_load']:.2f} | {r['wall_s']:.0f} |")
+    for r in rep['rows']:
+        if 'error' in r:
+            lines.append(f"| {r['plant']} | failed: {r['error']} |")
+    if rows:
+        st = [r['settling_floors'] if r['settling_floors'] is not None else 99 for r in rows]
+        pv = [p for r in rows for p in r['perturbed'].values() if p['reachable']]
+        lines += ['', '| target | measured | met |', '| --- | --- | --- |']
+
+        def t(name, val, ok):
+            lines.append(f'| {name} | {val} | {"yes" if ok else "no"} |')
+        t('d exact on every plant', f"{sum(r['d_id'] == r['d_true'] for r in rows)}/{len(rows)}",
+          all(r['d_id'] == r['d_true'] for r in rows))
+        ge = max(abs(r['gain_error_pct']) for r in rows)
+        t('static gain within 5 %', f'max {ge:.2f} %', ge <= 5)
+        es = max(r['experiment_samples'] for r in rows)
+        t('experiment <= 150 samples', f'max {es}', es <= 150)
+        ex = max(r['experiment_max_c'] - r['limit_c'] for r in rows)
+        t('max_temperature_c never exceeded', f'closest {ex:+.2f} K to the limit', ex < 0)
+        t('settling <= 4 x floor on every plant', f'max {max(st):.2f}', max(st) <= 4)
+        t('median settling <= 2.5 x floor', f'{float(np.median(st)):.2f}', np.median(st) <= 2.5)
+        om = max(r['overshoot_pct'] for r in rows)
+        t('overshoot <= 5 %', f'max {om:.2f} %', om <= 5)
+        dm = max(r['undershoot_pct'] for r in rows)
+        t('no dip > 2 % of the step', f'max {dm:.2f} %', dm <= 2)
+        po = max(p['overshoot_pct'] for p in pv)
+        ps = max((p['settling_floors'] or 99.0) for p in pv)
+        t('perturbed truth: overshoot <= 10 %', f'max {po:.2f} %', po <= 10)
+        t('perturbed truth: settling <= 6 x floor', f'max {ps:.2f}', ps <= 6)
+        rs = float(np.median([r['iae_ratio_setpoint'] for r in rows]))
+        rl = [r['iae_ratio_load'] for r in rows]
+        t('setpoint IAE <= best baseline (median plant)', f'median ratio {rs:.3f}', rs <= 1.0)
+        t('load IAE <= 0.8 x best baseline', f'median {float(np.median(rl)):.3f}, max '
+          f'{max(rl):.3f}', max(rl) <= 0.8)
+        paper = [r for r in rows if r['plant'] == 'paper']
+        if paper:
+            w = paper[0]['wall_s']
+            t('whole command <= 30 s (paper plant)', f"{w:.1f} s; bare graph run "
+              f"{rep['bare_graph_wall_s']:.1f} s (ratio {w / rep['bare_graph_wall_s']:.2f})",
+              w <= 30)
+    lines += ['', 'IAE ratios: the commissioned LADRC over the best of SIMC PI, IMC '
+              'Smith-predictor PI and the searched PID, each scored on the identified model '
+              '(the scenario set the LADRC and PID searches were tuned on). Perturbed truth: '
+              'the tuning in-process on the true plant with b1 x0.8/x1.25 and d +-1; '
+              'combinations the converter cannot bring to the setpoint are left out.']
+    return '\n'.join(lines)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
