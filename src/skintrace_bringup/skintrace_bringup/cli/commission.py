@@ -66,6 +66,11 @@ def add_arguments(parser):
     parser.add_argument('--out', default=None, help='output directory (runs/commission-<time>)')
     parser.add_argument('--timeout-s', type=float, default=120.0,
                         help='wall-clock limit of each graph run [s]')
+    parser.add_argument('--apply-live', metavar='NODE', default=None,
+                        help='after verification, set the commissioned omega_c, omega_o, b0 on '
+                             'the running controller NODE (e.g. /ladrc_controller) on this '
+                             'ROS_DOMAIN_ID; its retune is bumpless. Refused (nothing changed) '
+                             'when its dead-time handling or delay differ')
     parser.add_argument('--json', action='store_true', help='summary as a JSON line (last line)')
 
 
@@ -297,6 +302,38 @@ def plant_params(args, h, f_max_hz, extra=None):
     return p, float(v)
 
 
+def apply_live(node_name, params):
+    """Set the commissioned gains on a running controller; returns {name: value} applied."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from ..graph import ParamClient
+    ctx = rclpy.Context()
+    rclpy.init(args=[], context=ctx)
+    node = rclpy.create_node(f'skintrace_commission_{os.getpid()}', context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    try:
+        client = ParamClient(node, ex, node_name, timeout_s=10.0)
+        got = client.get(['controller_type', 'dead_time_handling', 'delay_samples'])
+        for key in ('controller_type', 'dead_time_handling', 'delay_samples'):
+            if got[key] != params[key]:
+                raise CliError(f'--apply-live: {node_name} has {key} = {got[key]!r}, the '
+                               f'commissioned controller {params[key]!r} (read-only): start it '
+                               f'with the parameter file instead; nothing changed')
+        values = {k: params[k] for k in ('b0', 'omega_o', 'omega_c')}
+        res = client.set(values)
+        bad = {k: r for k, (ok, r) in res.items() if not ok}
+        if bad:
+            raise CliError(f'--apply-live: {node_name} refused {bad}')
+        return values
+    except TimeoutError as exc:
+        raise CliError(f'--apply-live: {exc}') from None
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+
+
 # --- metrics -----------------------------------------------------------------------
 def step_report(t, y, setpoint_c, y0):
     from skintrace_control import metrics as M
@@ -452,6 +489,9 @@ def run(args):
     predicted = step_report(t[:n_sp], yp + res.ambient_c, setpoint, res.ambient_c)
 
     _atomic_yaml(params_path, pdoc)
+    applied = None
+    if args.apply_live:
+        applied = apply_live(args.apply_live, pdoc['/**/ladrc_controller']['ros__parameters'])
     baselines = {}
     for name, v in cmp_.items():
         det = v['details']
@@ -489,6 +529,7 @@ def run(args):
         'verify_bag': ver_bag,
         'wall_experiment_s': wall_experiment,
         'wall_tune_s': wall_tune,
+        'applied_live': applied,
         'wall_s': time.monotonic() - t_start,
     }
     with open(os.path.join(out, 'report.json'), 'w', encoding='utf-8') as fh:

@@ -1,0 +1,77 @@
+"""The commissioning experiment, objective and baselines (pure, milliseconds to seconds)."""
+
+import numpy as np
+import pytest
+
+from skintrace_plant.presets import PAPER, HammersteinPreset
+from skintrace_plant.simulator import PlantConfig, PlantSimulator
+from skintrace_plant.thermal import DiscreteFOPDT
+from skintrace_control import commission_tuning as ct
+from skintrace_control.experiment import Experiment, ExperimentConfig
+from skintrace_control.pid import Pid, PidConfig
+
+PMAX = 0.67 * 300.0 ** 2
+
+
+def test_undershoot_against_hand_values():
+    # 0 -> 10: reaches 9.5 (>= 90 %), climbs to 10, falls back to 9.6: a dip of 4 %
+    y = [0, 5, 9.5, 10.0, 9.6, 9.9, 10.0]
+    assert ct.undershoot_pct(y, 10.0, 0.0) == pytest.approx(4.0)
+    assert ct.undershoot_pct([0, 5, 8, 9, 10], 10.0, 0.0) == 0.0
+    # a fall before 90 % is not a dip
+    assert ct.undershoot_pct([0, 8, 7, 9.5, 10], 10.0, 0.0) == 0.0
+
+
+def test_smith_pi_with_a_perfect_model_is_the_delay_free_loop_delayed():
+    """Oracle: with the model equal to the plant, the Smith-predictor loop's output is
+    the delay-free PI loop's output delayed by d samples (unsaturated)."""
+    m = DiscreteFOPDT(-0.5, 0.001, 4, 10.0)
+    cfg = ct.SmithPiConfig(kp=300.0, ti_s=15.0, model=m, power_min_w=-1e9, power_max_w=1e9)
+    y_s, _ = ct.simulate_model(ct.SmithPredictorPi(cfg), m, 10.0, 60, -1e9, 1e9)
+    m0 = DiscreteFOPDT(-0.5, 0.001, 0, 10.0)
+    cfg0 = ct.SmithPiConfig(kp=300.0, ti_s=15.0, model=m0, power_min_w=-1e9, power_max_w=1e9)
+    y_0, _ = ct.simulate_model(ct.SmithPredictorPi(cfg0), m0, 10.0, 60, -1e9, 1e9)
+    np.testing.assert_allclose(y_s[4:], y_0[:-4], atol=1e-9)
+
+
+def test_objective_is_public_and_evaluable_at_a_stored_tuning():
+    # a stored tuning (the vector commissioning found for the paper plant, 2026-12-16)
+    x = [-0.034, 1.058, 0.717]
+    m = PAPER.model
+    cfg = ct.ladrc_from_vector(x, m, 0.0, PMAX)
+    j, det = ct.commissioning_objective(lambda: ct.controller_from_config(cfg), m, 80.0, 0.0,
+                                        PMAX, details=True)
+    assert np.isfinite(j) and j == pytest.approx(det['objective'])
+    assert det['nominal']['overshoot_pct'] < 5.0
+    # a worse controller scores worse: the SIMC PI on the same model
+    pi = ct.simc_pi(m, 0.0, PMAX)
+    j_pi = ct.commissioning_objective(lambda: Pid(pi), m, 80.0, 0.0, PMAX)
+    assert j_pi > j
+
+
+def test_experiment_keeps_the_limit_and_finds_the_step_model():
+    for a1, gx, d, dist in ((-0.2308, 1.0, 6, 'none'), (-0.9, 2.5, 10, 'input'),
+                            (-0.02, 0.4, 2, 'none')):
+        g = PAPER.model.gain_k_per_w * gx
+        pre = HammersteinPreset('t', 0.67, a1, g * (1 + a1), d)
+        sim = PlantSimulator(PlantConfig(noise_std_c=0.5, disturbance=dist, seed=3), preset=pre)
+        e = Experiment(ExperimentConfig())
+        peak = -1e9
+        for _ in range(150):
+            f = e.update(sim.measurement())
+            sim.step(f)
+            peak = max(peak, sim.true_temperature_c())
+        assert e.phase == 'done', e.reason
+        assert peak < 90.0
+        assert abs(e.step_model['d'] - d) <= 1
+
+
+def test_experiment_aborts_without_response_and_at_the_limit():
+    e = Experiment(ExperimentConfig())
+    for _ in range(60):
+        e.update(20.0)
+    assert e.phase == 'aborted' and 'does not respond' in e.reason
+    e = Experiment(ExperimentConfig())
+    e.update(20.0)
+    assert e.update(95.0) == 0.0
+    assert e.phase == 'aborted' and 'limit' in e.reason
