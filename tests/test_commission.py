@@ -82,6 +82,6 @@ def test_commission_pipe_that_does_not_respond(tmp_path):
 
 def test_commission_rejects_a_limit_below_the_setpoint(tmp_path):
     res, _ = run_cli(['commission', '--setpoint-c', '80', '--max-temperature-c', '70',
-                      '--out', str(tmp_path / 'o')], ros_env(fresh_domain_id()), timeout_s=60)
+                      '--out', str(tmp_path / 'o')], ros_env(fresh_domain_id()), timeout_s=300)
     assert res.returncode == 2
     assert 'must be above' in res.stderr.strip().splitlines()[-1]

@@ -235,7 +235,10 @@ def identify_from_bag(data, f_max_hz, d_max=20):
                        'over the experiment (disconnected sensor or heater?)')
     k0, curve, note = fit_static_curve(f, p, f_max_hz)
     d_range = (0, min(d_max, n // 4))
+    # 'standard' PSO settings: the paper's (c1 = c2 = 0.15) stalled on a slow plant with D(z)
+    # (d = 14 at J = 5424 against d = 10 at J = 51 found by 'standard' and by least squares)
     kwargs = dict(power_w=p, scale='measured-power', power_input='measured', method='pso',
+                  pso='standard',
                   window=n - 1, warmup=0, d_range=d_range, sample_period_s=h, seed=0,
                   name='commissioned')
     res = identify(f, y, ambient_c=float(y[0]), **kwargs)
