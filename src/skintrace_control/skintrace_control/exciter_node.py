@@ -21,9 +21,13 @@ from rclpy.qos import qos_profile_sensor_data
 from rclpy.task import Future
 from sensor_msgs.msg import Temperature
 from skintrace_msgs.msg import FrequencyCommand
-from skintrace_infra.rosutil import COMMAND_PUB_QOS, declare, run_node, time_to_ns
+from skintrace_infra.node_main import run_node
+from skintrace_infra.params import declare_all
+from skintrace_infra.qos import COMMAND_PUB_QOS
+from skintrace_infra.stamps import time_to_ns
 
-from .experiment import EXPERIMENTS, Experiment, ExperimentConfig
+from .exciter_params import EXCITER
+from .experiment import Experiment, ExperimentConfig
 
 
 class Exciter(Node):
@@ -31,25 +35,12 @@ class Exciter(Node):
 
     def __init__(self, **kwargs):
         super().__init__('exciter', **kwargs)
-        cfg = ExperimentConfig(
-            kind=declare(self, 'experiment', 'open_loop', 'Open loop (multi-level signal) or '
-                         'closed loop (conservative PI with a PRBS dither)', choices=EXPERIMENTS,
-                         read_only=True),
-            sample_period_s=declare(self, 'sample_period_s', 10.0, 'Sample period h', 's',
-                                    0.001, 3600.0, read_only=True),
-            f_max_hz=declare(self, 'f_max_hz', 300.0, 'Converter frequency limit', 'Hz', 1.0,
-                             10000.0, read_only=True),
-            setpoint_c=declare(self, 'setpoint_c', 80.0, 'Operating temperature', 'degC',
-                               -20.0, 200.0, read_only=True),
-            max_temperature_c=declare(self, 'max_temperature_c', 90.0,
-                                      'Limit: reaching it aborts the experiment (0 Hz)', 'degC',
-                                      -20.0, 250.0, read_only=True),
-            max_samples=declare(self, 'max_samples', 150, 'Length of the experiment',
-                                'samples', 30, 100000, read_only=True),
-            seed=declare(self, 'seed', 0, 'Seed of the level order and the dither', lo=0,
-                         hi=2**31 - 1, read_only=True))
-        self.status_file = declare(self, 'status_file', '', 'Where the status JSON goes at the end',
-                                   read_only=True)
+        v = declare_all(self, EXCITER)
+        cfg = ExperimentConfig(kind=v['experiment'], sample_period_s=v['sample_period_s'],
+                               f_max_hz=v['f_max_hz'], setpoint_c=v['setpoint_c'],
+                               max_temperature_c=v['max_temperature_c'],
+                               max_samples=v['max_samples'], seed=v['seed'])
+        self.status_file = v['status_file']
         self.exp = Experiment(cfg)
         self.done = Future()
         self.last_stamp = None
