@@ -214,7 +214,13 @@ def main(argv=None):
     with open(os.path.join(ROOT, 'bench', 'commission_results.json'), 'w') as fh:
         json.dump(report, fh, indent=1, default=float)
     print(markdown(report))
+    # last line: the measurements as JSON (bench/run_all.py reads it)
+    print(json.dumps({'plants': len(rows), 'failed': failed, 'targets': TARGETS},
+                     default=float))
     return 1 if failed else 0
+
+
+TARGETS = {}
 
 
 def _fmt(x, f='{:.2f}'):
@@ -250,6 +256,7 @@ def markdown(rep):
 
         def t(name, val, ok):
             lines.append(f'| {name} | {val} | {"yes" if ok else "no"} |')
+            TARGETS[name] = {'measured': val, 'met': bool(ok)}
         t('d exact on every plant', f"{sum(r['d_id'] == r['d_true'] for r in rows)}/{len(rows)}",
           all(r['d_id'] == r['d_true'] for r in rows))
         ge = max(abs(r['gain_error_pct']) for r in rows)
