@@ -185,6 +185,25 @@ def read_samples(bag_dir):
             'h': h_ns * 1e-9, 't': np.arange(m) * h_ns * 1e-9}
 
 
+def identification_samples(bag_dir):
+    """The experiment's arrays through the one bag layer (:func:`skintrace_bringup.bag.samples.read_bag`):
+    y from /pipe/temperature, f from /heating/frequency (the exciter's command, which the
+    converter applies unclipped: the exciter stays inside [0, f_max]), P = the delivered
+    power of /pipe/state."""
+    from ..bag.samples import read_bag
+    try:
+        bd = read_bag(bag_dir)
+    except ValueError as exc:
+        raise CliError(f'cannot read the experiment bag {bag_dir}: {exc}') from None
+    if bd.power_w is None:
+        raise CliError(f'the experiment bag {bag_dir} has no delivered power (/pipe/state)')
+    n = bd.n_samples
+    f = np.append(np.asarray(bd.frequency_hz, dtype=float)[:n], np.nan)[:n]
+    p = np.append(np.asarray(bd.power_w, dtype=float)[:n], np.nan)[:n]
+    return {'y': np.asarray(bd.temperature_c, dtype=float), 'f': f, 'p': p,
+            'h': float(bd.sample_period_s), 't': np.asarray(bd.time_s, dtype=float)}
+
+
 # --- identification ----------------------------------------------------------------
 def fit_static_curve(f, p, f_max_hz):
     """Static power curve from measured (f, P): the square law when it fits to 1 % of
@@ -419,7 +438,7 @@ def run(args):
         raise CliError(f'experiment failed: {failure} (bag kept in {exp_bag})')
     if status and status.get('phase') == 'aborted':
         raise CliError(f'experiment aborted: {status["reason"]} (bag kept in {exp_bag})')
-    data = read_samples(exp_bag)
+    data = identification_samples(exp_bag)
     exp_max = float(np.nanmax(data['y']))
 
     # 2. identification from the graph's bag
