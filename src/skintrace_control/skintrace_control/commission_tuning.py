@@ -42,9 +42,11 @@ import numpy as np
 
 from skintrace_plant.thermal import DiscreteFOPDT
 
-from .ladrc import Ladrc, LadrcConfig, _output
+from .control_output import make_output as _output
+from .ladrc import Ladrc, LadrcConfig
 from .pid import Pid, PidConfig
-from .tuning import continuous_settling_time_s, simc_pid
+from .tuning import simc_pid
+from .tuning_search import continuous_settling_time_s
 
 GAIN_BOX = (0.8, 1.0, 1.25)
 DELAY_BOX = (-1, 0, 1)
