@@ -206,36 +206,12 @@ def identification_samples(bag_dir):
 
 # --- identification ----------------------------------------------------------------
 def fit_static_curve(f, p, f_max_hz):
-    """Static power curve from measured (f, P): the square law when it fits to 1 % of
-    the largest power, else ``p0 + c f^alpha``. Returns (k0, curve dict or None, note)."""
-    from scipy.optimize import curve_fit
-    from skintrace_control.identification import estimate_k0
-    ok = np.isfinite(f) & np.isfinite(p)
-    f, p = f[ok], p[ok]
-    if np.unique(np.round(f, 6)).size < 2:
-        raise CliError('the experiment holds fewer than 2 distinct frequencies: constant data')
-    k0, rms = estimate_k0(f, p)
-    pmax = float(np.max(p))
-    if rms <= 0.01 * pmax:
-        return k0, None, (f'square law P = k0 f^2 from the measured power (rms residual '
-                          f'{rms:.4g} W, {100 * rms / pmax:.2f} % of the largest)')
-
-    def law(x, p0, c, alpha):
-        return p0 + c * np.power(np.maximum(x, 0.0), alpha)
-
-    p0_guess = float(np.mean(p[f == f.min()]))
+    """:func:`skintrace_control.identification.static_curve.fit_static_curve`, errors as CliError."""
+    from skintrace_control.identification.static_curve import fit_static_curve as fit
     try:
-        (p0, c, alpha), _ = curve_fit(law, f, p, p0=[max(p0_guess, 0.0), k0, 2.0],
-                                      bounds=([0.0, 1e-12, 0.1], [np.inf, np.inf, 4.0]),
-                                      maxfev=20000)
-    except (RuntimeError, ValueError) as exc:
-        raise CliError(f'the static power curve could not be fitted: {exc}') from None
-    rms2 = float(np.sqrt(np.mean((law(f, p0, c, alpha) - p) ** 2)))
-    curve = {'type': 'offset_power_law', 'p0_w': float(p0), 'c_w': float(c),
-             'alpha': float(alpha)}
-    return k0, curve, (f'parametric family P = p0 + c f^alpha from the measured power: p0 = '
-                       f'{p0:.4g} W, c = {c:.4g} W/Hz^alpha, alpha = {alpha:.4g} (rms residual '
-                       f'{rms2:.4g} W; the square law left {rms:.4g} W)')
+        return fit(f, p, f_max_hz)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
 
 
 def identify_from_bag(data, f_max_hz, d_max=20):
