@@ -30,7 +30,7 @@ def test_docs_cover_every_parameter_of_every_node():
     # both control laws of the controller
     assert '### LADRC' in text and '### PID' in text and '| `kp` |' in text
     assert set(schemas()) == {'pipe_plant', 'ladrc_controller', 'frequency_commander',
-                              'bag_recorder', 'bag_player', 'foxglove_bridge'}
+                              'exciter', 'bag_recorder', 'bag_player', 'foxglove_bridge'}
     rows = text.count('\n| `')   # realtime_priority once, under "Every node"
     assert rows == sum(len(set(s.names())) for s in schemas().values()) + 1
     assert parameter_count() == rows - 1 + len(schemas())
@@ -50,8 +50,9 @@ def test_a_config_whose_nodes_disagree_is_reported(tmp_path):
     bad.write_text(yaml.safe_dump(doc))
     found = check_param_file(bad)
     assert "pipe_plant mode: must be one of lockstep, realtime, got 'lockstp'" in found
-    assert ('sample_period_s disagrees: pipe_plant sample_period_s=10, '
-            'ladrc_controller sample_period_s=5, frequency_commander sample_period_s=10') in found
+    assert any(line.startswith('sample_period_s disagrees: pipe_plant sample_period_s=10, '
+                               'ladrc_controller sample_period_s=5, frequency_commander '
+                               'sample_period_s=10') for line in found)
     assert any(line.startswith('f_max_hz disagrees') and 'frequency_commander f_max_hz=250'
                in line for line in found)
 
