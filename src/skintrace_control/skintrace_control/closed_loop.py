@@ -1,13 +1,23 @@
 """In-process closed loop: plant simulator + controller + frequency commander.
 
 :func:`simulate` is the reference the ROS graph is checked against, so its
-per-sample order is fixed (k = 0 .. N-1, t_k = k h)::
+per-sample order is fixed (k = 0 .. N-1, t_k = k h). The controller runs
+inside a :class:`~skintrace_control.supervised_loop.SupervisedLoop` (the same
+object the ``ladrc_controller`` node drives), so supervision, safe modes,
+trips and bumpless returns act here as in the graph::
 
-    y   = sim.measurement()
-    out = controller.update(y, r(t_k))
-    cmd = commander.command(out.power_w)
-    controller.set_applied_power(cmd.expected_power_w)
+    y   = sim.measurement()                    (faults: what the sensor link delivers)
+    ans = loop.on_sample(t_k, y, r(t_k))       (a cut link: ans = loop.on_tick(t_k))
+    cmd = commander.command(ans.power_w)       ('tripped', 'safe_zero': commander.zero())
+    loop.on_applied(t_k, cmd.expected_power_w)
     sim.step(cmd.frequency_hz)
+
+With no fault and a valid measurement this is ``out = controller.update(y,
+r)``, ``cmd = commander.command(out.power_w)``,
+``controller.set_applied_power(cmd.expected_power_w)``, bit for bit. A sample
+the loop does not answer (a cut link before the data counts as stale) gets no
+command: the converter's own watchdog holds 0 Hz over it
+(``commander.zero()``), as in the graph.
 
 Before sample 0 it calls ``controller.reset(y0, 0.0)`` with ``y0`` the
 measurement at k = 0, and ``commander.reset(0.0)`` (heater off). Both
@@ -28,10 +38,14 @@ import numpy as np
 from skintrace_plant.presets import get_preset
 from skintrace_plant.simulator import PlantConfig, PlantSimulator
 
+from skintrace_plant.faults import FaultInjector
+
 from . import metrics as _metrics
 from .commander import FrequencyCommander
 from .ladrc import LADRC_PAPER, TUNINGS, Ladrc, LadrcConfig
 from .pid import Pid, PidConfig
+from .supervised_loop import SupervisedLoop, Unsupervised
+from .supervision import SupervisionConfig
 from .tuning import simc_pid
 
 CONTROLLERS = ('ladrc', 'ladrc-paper', 'pid')
@@ -48,7 +62,11 @@ class Trajectory:
     """One closed-loop run; every per-sample field is a numpy array of length N.
 
     ``observer_states`` is (N, n) (n = 0 for the PID). ``meta`` holds the
-    plant, controller and commander settings.
+    plant, controller and commander settings. ``mode`` (N strings) is the
+    loop's mode after each sample, ``delivered`` (N bools) whether the sample
+    reached the controller; ``mode_changes`` the loop's list of
+    ``{'t_s', 'mode', 'reason'}``, ``trips`` the number of trips and
+    ``events`` the loop's log lines (:class:`~skintrace_control.supervised_loop.LoopEvent`).
     """
 
     time_s: np.ndarray
@@ -70,6 +88,11 @@ class Trajectory:
     flow_velocity_m_s: np.ndarray
     observer_states: np.ndarray
     meta: dict = field(default_factory=dict)
+    mode: np.ndarray = None
+    delivered: np.ndarray = None
+    mode_changes: list = field(default_factory=list)
+    trips: int = 0
+    events: list = field(default_factory=list)
 
     def __len__(self):
         return int(self.time_s.size)
@@ -129,7 +152,7 @@ def _setpoint_function(setpoint_c, schedule):
 
 
 def simulate(plant_config, controller, commander, setpoint_c, duration_s, setpoint_schedule=None,
-             preset=None):
+             preset=None, faults=(), supervision=None):
     """Run the closed loop for ``duration_s`` seconds (N = round(duration_s / h) samples).
 
     Parameters
@@ -144,6 +167,16 @@ def simulate(plant_config, controller, commander, setpoint_c, duration_s, setpoi
         Setpoint changes, applied at the first sample with ``t_k >= time_s``.
     preset : PlantPreset, optional
         Preset object for the simulator (instead of ``plant_config.preset``).
+    faults : sequence of Fault or 'KIND@START_S[:DURATION_S]' strings, optional
+        Sensor and link faults (:mod:`skintrace_plant.faults`); an
+        ``over_temperature`` fault reads 5 K above the trip limit.
+    supervision : SupervisionConfig or 'node', optional
+        The loop's supervision, as the ``ladrc_controller`` node has it
+        ('node': ``SupervisionConfig(sample_period_s=h)``, the node's
+        defaults). None (the default, unless faults are given): the bare
+        control loop without supervision (no alarms, no trip, every
+        measurement used), as the tuning searches, identification and the
+        paper's figures study it.
 
     Returns
     -------
@@ -151,45 +184,84 @@ def simulate(plant_config, controller, commander, setpoint_c, duration_s, setpoi
     """
     sim = PlantSimulator(plant_config, preset=preset)
     h = plant_config.sample_period_s
+    h_ns = int(round(float(h) * 1e9))
     n = int(round(float(duration_s) / h))
     if n < 1:
         raise ValueError(f'duration_s ({duration_s!r}) must be at least one sample period ({h:g} s)')
     sp = _setpoint_function(setpoint_c, setpoint_schedule)
+    if supervision is None and faults:
+        supervision = 'node'
+    if isinstance(supervision, str):
+        if supervision != 'node':
+            raise ValueError(f"supervision must be a SupervisionConfig, 'node' or None, "
+                             f"got {supervision!r}")
+        supervision = SupervisionConfig(sample_period_s=h)
+    sup = supervision if supervision is not None else Unsupervised()
+    inject = (FaultInjector(faults, over_temperature_c=float(sup.trip_c) + 5.0)
+              if faults else None)
+    loop = SupervisedLoop(controller, sup, setpoint_c=sp(0.0), applied_power_timeout_s=0.0)
     cols = {c: np.zeros(n) for c in COLUMNS}
     lim = np.zeros(n, dtype=bool)
     clim = np.zeros(n, dtype=bool)
+    modes = np.empty(n, dtype=object)
+    delivered = np.ones(n, dtype=bool)
     states = []
+    nan = math.nan
     controller.reset(sim.measurement(), 0.0)
     commander.reset(0.0)
     for k in range(n):
         t = sim.time_s
+        stamp = k * h_ns
         true = sim.true_temperature_c()
         y = sim.measurement()
         r = sp(t)
-        out = controller.update(y, r)
-        cmd = commander.command(out.power_w)
-        controller.set_applied_power(cmd.expected_power_w)
+        ok, seen = inject.sensor(t, y) if inject is not None else (True, y)
+        if ok:
+            ans = loop.on_sample(stamp, seen, setpoint_c=r)[0]
+        else:
+            loop.setpoint_c = r
+            ans = loop.on_tick(stamp)
+        if ans is None:
+            cmd = commander.zero()          # no command for this sample: the converter's 0 Hz
+        elif ans.mode in ('tripped', 'safe_zero'):
+            cmd = commander.zero()          # as the commander node: off at once, no slew
+        else:
+            cmd = commander.command(ans.power_w)
+        if ans is not None:
+            loop.on_applied(ans.stamp_ns, cmd.expected_power_w)
         rec = sim.step(cmd.frequency_hz)
+        out = ans.output if ans is not None else None
         cols['time_s'][k] = t
-        cols['measured_c'][k] = y
+        cols['measured_c'][k] = seen
         cols['true_c'][k] = true
         cols['setpoint_c'][k] = r
-        cols['power_request_w'][k] = out.power_w
+        cols['power_request_w'][k] = ans.power_w if ans is not None else nan
         cols['applied_power_w'][k] = cmd.expected_power_w
         cols['frequency_hz'][k] = cmd.frequency_hz
-        cols['unlimited_power_w'][k] = out.unlimited_power_w
-        cols['proportional_term_w'][k] = out.proportional_term_w
-        cols['integral_term_w'][k] = out.integral_term_w
-        cols['derivative_term_w'][k] = out.derivative_term_w
-        cols['disturbance_term_w'][k] = out.disturbance_term_w
-        cols['total_disturbance'][k] = out.total_disturbance
-        cols['predicted_c'][k] = out.predicted_c
         cols['flow_velocity_m_s'][k] = rec.flow_velocity_m_s
-        lim[k] = out.limited
+        if out is not None:
+            cols['unlimited_power_w'][k] = out.unlimited_power_w
+            cols['proportional_term_w'][k] = out.proportional_term_w
+            cols['integral_term_w'][k] = out.integral_term_w
+            cols['derivative_term_w'][k] = out.derivative_term_w
+            cols['disturbance_term_w'][k] = out.disturbance_term_w
+            cols['total_disturbance'][k] = out.total_disturbance
+            cols['predicted_c'][k] = out.predicted_c
+            lim[k] = out.limited
+            states.append(out.observer_states)
+        else:
+            for c in ('unlimited_power_w', 'proportional_term_w', 'integral_term_w',
+                      'derivative_term_w', 'disturbance_term_w', 'total_disturbance',
+                      'predicted_c'):
+                cols[c][k] = nan
+            lim[k] = True
+            states.append(None)
         clim[k] = cmd.limited
-        states.append(out.observer_states)
-    width = len(states[0])
-    obs = np.array(states, dtype=float).reshape(n, width)
+        modes[k] = loop.mode
+        delivered[k] = ok
+    width = max((len(s) for s in states if s is not None), default=0)
+    obs = np.array([s if s is not None else [nan] * width for s in states],
+                   dtype=float).reshape(n, width)
     cols.pop('limited')
     cols.pop('command_limited')
     meta = {
@@ -200,8 +272,12 @@ def simulate(plant_config, controller, commander, setpoint_c, duration_s, setpoi
                       'f_max_hz': commander.f_max_hz},
         'setpoint_c': float(setpoint_c),
         'duration_s': n * h,
+        'supervision': supervision.describe() if supervision is not None else None,
+        'faults': [f.describe() for f in inject.faults] if inject is not None else [],
     }
-    return Trajectory(limited=lim, command_limited=clim, observer_states=obs, meta=meta, **cols)
+    return Trajectory(limited=lim, command_limited=clim, observer_states=obs, meta=meta,
+                      mode=modes, delivered=delivered, mode_changes=list(loop.mode_changes),
+                      trips=loop.trips, events=loop.take_events(), **cols)
 
 
 def design_model(plant_config, preset=None):

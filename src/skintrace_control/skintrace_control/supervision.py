@@ -53,11 +53,19 @@ neither count nor break the run.
 
 Alarm edges (temperatures T of valid samples; ``hyst`` = ``hysteresis_c``):
 
-* low alarm: set when ``T < low_alarm_c``, cleared when ``T >= low_alarm_c + hyst``;
-* high alarm: set when ``T > high_alarm_c``, cleared when ``T <= high_alarm_c - hyst``;
+* low alarm: set when ``T < low``, cleared when ``T >= low + hyst``;
+* high alarm: set when ``T > high``, cleared when ``T <= high - hyst``;
 * trip: set (latched) when ``T >= trip_c``; :meth:`~Supervisor.reset_trip`
   clears it only when the last valid ``T < trip_c - hyst`` and the sensor has
   not failed.
+
+Alarm limits ``low`` and ``high`` follow the setpoint r when the relative
+limits are set (what a heat-trace engineer means by "low alarm 20 K below
+setpoint"): ``low = r - low_alarm_below_setpoint_k`` and ``high = r +
+high_alarm_above_setpoint_k`` (r from :meth:`Supervisor.set_setpoint`); a
+relative limit of None or 0 selects the absolute ``low_alarm_c`` /
+``high_alarm_c``. The trip and the plausibility range are always absolute
+(the pipe, its coating and the sensor do not care about the setpoint).
 
 So a value exactly at an alarm limit does not raise that alarm, a value
 exactly at the limit of the hysteresis band clears it, and a value exactly at
@@ -80,6 +88,17 @@ The controller is re-initialised (``Verdict.reinit`` True, exactly once) on
 the first sample it is fed after a sensor failure or after a trip, so that it
 restarts bumplessly from the measurement; it is not on the very first sample
 after 'init' (the controller initialises itself on its first update).
+
+Every edge (sensor failure raised and cleared, each alarm set and cleared,
+the trip latched and reset) is also returned once as a :class:`SupervisionEvent`
+in ``Verdict.events`` with its cause and value, for a log line that no
+throttle may swallow. The trip only latches on a valid, finite measurement,
+and the supervisor keeps that value and its cause (:attr:`Supervisor.trip_value_c`,
+:attr:`Supervisor.trip_cause`) until the trip is reset.
+
+Stale data found by other means than sim time (a wall-clock watchdog: a cut
+link also stops ``/clock``) is reported with :meth:`Supervisor.mark_stale`,
+not by faking a tick in the future.
 
 Temperatures in degC, times in s (config) and integer ns (stamps), power in W.
 """
@@ -189,7 +208,14 @@ class SupervisionConfig:
         Data is stale (a sensor failure) after more than
         ``stale_periods * sample_period_s`` without a valid sample.
     low_alarm_c, high_alarm_c : float
-        Self-clearing low and high temperature alarms [degC].
+        Self-clearing low and high temperature alarms [degC], absolute; used
+        when the matching relative limit below is None or 0.
+    low_alarm_below_setpoint_k, high_alarm_above_setpoint_k : float >= 0 or None
+        Relative alarm limits [K]: low alarm at ``setpoint - low_alarm_below_setpoint_k``,
+        high alarm at ``setpoint + high_alarm_above_setpoint_k``; None or 0:
+        the absolute limit applies. The defaults (20 K, 15 K) give the
+        absolute defaults (60 C, 95 C) at the paper's setpoint of 80 C; a
+        Supervisor that is never told a setpoint uses the absolute limits.
     hysteresis_c : float >= 0
         Band the temperature must come back through to clear an alarm, and
         below ``trip_c`` to reset the trip [K].
@@ -221,6 +247,8 @@ class SupervisionConfig:
     trip_c: float = 110.0
     safe_mode: str = 'hold'
     recovery_samples: int = 1
+    low_alarm_below_setpoint_k: float = 20.0
+    high_alarm_above_setpoint_k: float = 15.0
 
     def __post_init__(self):
         h = _real('sample_period_s', self.sample_period_s)
@@ -249,6 +277,20 @@ class SupervisionConfig:
         if not hyst < high - low:
             raise ValueError(f'hysteresis_c ({hyst:g}) must be < high_alarm_c - low_alarm_c '
                              f'({high - low:g}), else low and high alarms overlap')
+        rel = []
+        for name in ('low_alarm_below_setpoint_k', 'high_alarm_above_setpoint_k'):
+            v = getattr(self, name)
+            if v is None:
+                rel.append(None)
+                continue
+            x = _real(name, v)
+            if x < 0.0:
+                raise ValueError(f'{name} must be >= 0 (0: use the absolute limit), got {v!r}')
+            rel.append(x or None)
+        if rel[0] is not None and rel[1] is not None and not hyst < rel[0] + rel[1]:
+            raise ValueError(f'hysteresis_c ({hyst:g}) must be < low_alarm_below_setpoint_k + '
+                             f'high_alarm_above_setpoint_k ({rel[0] + rel[1]:g}), else low and '
+                             'high alarms overlap')
         _count('stale_periods', self.stale_periods)
         _count('recovery_samples', self.recovery_samples)
         if self.safe_mode not in SAFE_MODES:
@@ -273,6 +315,28 @@ class SupervisionConfig:
         """Plain dict for logs and reports."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
+    def alarm_limits_c(self, setpoint_c=None):
+        """(low, high) alarm limits in force at ``setpoint_c`` [degC].
+
+        A relative limit needs a finite setpoint; without one the absolute
+        limit applies.
+        """
+        low, high = float(self.low_alarm_c), float(self.high_alarm_c)
+        r = None
+        if setpoint_c is not None:
+            try:
+                r = float(setpoint_c)
+            except (TypeError, ValueError):
+                r = None
+            if r is not None and not math.isfinite(r):
+                r = None
+        if r is not None:
+            if self.low_alarm_below_setpoint_k:
+                low = r - float(self.low_alarm_below_setpoint_k)
+            if self.high_alarm_above_setpoint_k:
+                high = r + float(self.high_alarm_above_setpoint_k)
+        return low, high
+
 
 @dataclass(frozen=True)
 class Alarms:
@@ -283,6 +347,27 @@ class Alarms:
     high: bool = False
     sensor_failure: bool = False
     trip: bool = False
+
+
+#: Kinds of :class:`SupervisionEvent`.
+EVENT_KINDS = ('sensor_failure', 'sensor_recovered', 'low_alarm', 'low_alarm_cleared',
+               'high_alarm', 'high_alarm_cleared', 'trip', 'trip_reset')
+
+
+@dataclass(frozen=True)
+class SupervisionEvent:
+    """One edge of the supervision, to be logged once (never throttled).
+
+    ``kind`` is one of :data:`EVENT_KINDS`; ``message`` a one-line text with
+    the cause and the value; ``stamp_ns`` the sample or tick time [ns] (None
+    when not known); ``value_c`` the measurement that caused it [degC] (NaN
+    for stale data, a bad sample or a reset without a new sample).
+    """
+
+    kind: str
+    message: str
+    stamp_ns: int = None
+    value_c: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -306,6 +391,7 @@ class Verdict:
     alarms: Alarms
     message: str = ''
     measurement_c: float = math.nan
+    events: tuple = ()
 
 
 class Supervisor:
@@ -315,16 +401,19 @@ class Supervisor:
     ----------
     config : SupervisionConfig, optional
         Defaults to ``SupervisionConfig()``.
+    setpoint_c : float, optional
+        Setpoint the relative alarm limits start from [degC] (see
+        :meth:`set_setpoint`).
     """
 
-    def __init__(self, config=None):
+    def __init__(self, config=None, setpoint_c=None):
         if config is None:
             config = SupervisionConfig()
         if not isinstance(config, SupervisionConfig):
             raise ValueError(f'config must be a SupervisionConfig, got {type(config).__name__}')
         self._config = config
-        self._low_c = float(config.low_alarm_c)
-        self._high_c = float(config.high_alarm_c)
+        self._low_c, self._high_c = config.alarm_limits_c(setpoint_c)
+        self._setpoint_c = setpoint_c
         self._trip_c = float(config.trip_c)
         self._hyst = float(config.hysteresis_c)
         self._vmin = float(config.valid_min_c)
@@ -344,6 +433,10 @@ class Supervisor:
         self._last_valid_stamp = None
         self._last_valid_c = math.nan
         self._ref_ns = None          # first stamp or tick seen (staleness before any valid sample)
+        self._events = []            # SupervisionEvents of the present call
+        self._trip_value_c = math.nan
+        self._trip_cause = ''
+        self._trip_stamp = None
 
     # --- state ----------------------------------------------------------------
     @property
@@ -379,17 +472,47 @@ class Supervisor:
         return self._last_valid_c
 
     @property
+    def alarm_limits_c(self):
+        """(low, high) alarm limits in force now [degC]."""
+        return self._low_c, self._high_c
+
+    @property
+    def trip_value_c(self):
+        """The valid measurement that latched the present trip [degC]; NaN when none."""
+        return self._trip_value_c if self._trip else math.nan
+
+    @property
+    def trip_cause(self):
+        """Why the present trip latched (one line); '' when none is latched."""
+        return self._trip_cause if self._trip else ''
+
+    def set_setpoint(self, setpoint_c):
+        """The setpoint the relative alarm limits follow [degC]; never raises.
+
+        The new limits apply from the next valid sample on (an alarm that is
+        set clears there if the temperature is inside the new band).
+        """
+        self._setpoint_c = setpoint_c
+        self._low_c, self._high_c = self._config.alarm_limits_c(setpoint_c)
+
+    @property
     def last_valid_stamp_ns(self):
         """Stamp of the last valid sample [ns] (None before any)."""
         return self._last_valid_stamp
 
     # --- samples --------------------------------------------------------------
     def _verdict(self, kind, messages, use=False, reinit=False, value=math.nan):
+        events, self._events = tuple(self._events), []
         return Verdict(kind=kind, use_measurement=use, reinit=reinit, mode=self.mode,
                        alarms=self.alarms, message='; '.join(m for m in messages if m),
-                       measurement_c=value)
+                       measurement_c=value, events=events)
 
-    def _fail(self, cause, messages):
+    def _note(self, messages, kind, text, stamp=None, value=math.nan):
+        """An edge: a log message and a SupervisionEvent."""
+        messages.append(text)
+        self._events.append(SupervisionEvent(kind, text, stamp, float(value)))
+
+    def _fail(self, cause, messages, stamp=None):
         """Raise (or keep) the sensor failure; ``cause`` goes to the log."""
         self._good_run = 0
         self._started = True
@@ -399,7 +522,8 @@ class Supervisor:
             what = ('0 W' if self._safe == 'safe_zero' else 'last good power')
             if self._trip:
                 what = 'trip stays latched'
-            messages.append(f'sensor failure ({cause}): mode {self.mode}, {what}')
+            self._note(messages, 'sensor_failure',
+                       f'sensor failure ({cause}): mode {self.mode}, {what}', stamp)
 
     def check_sample(self, stamp_ns, temperature_c):
         """Classify one sample and update alarms, trip and mode; never raises.
@@ -444,7 +568,7 @@ class Supervisor:
                       'out_of_range': f'temperature {shown} outside [{self._vmin:g}, '
                                       f'{self._vmax:g}] degC'}[kind]
             messages.append(f'{kind} sample at {_fmt_stamp(stamp)}: {reason}')
-            self._fail(kind, messages)
+            self._fail(f'{kind}: {reason}', messages, stamp)
             return self._verdict(kind, messages, value=value)
         return self._valid_sample(stamp, value, messages)
 
@@ -452,37 +576,47 @@ class Supervisor:
         ref = self._last_valid_stamp if self._last_valid_stamp is not None else self._ref_ns
         gap = stamp - ref
         if gap > self._stale_ns:
-            self._fail(f'stale: no valid sample for {gap / 1e9:g} s', messages)
+            self._fail(f'stale: no valid sample for {gap / 1e9:g} s', messages, stamp)
         self._last_valid_stamp = stamp
         self._last_valid_c = value
         self._stale = False
         self._started = True
 
+        at = _fmt_stamp(stamp)
         if not self._low and value < self._low_c:
             self._low = True
-            messages.append(f'low temperature alarm: {value:g} < {self._low_c:g} degC')
+            self._note(messages, 'low_alarm', f'low temperature alarm: {value:g} < '
+                       f'{self._low_c:g} degC at {at}', stamp, value)
         elif self._low and value >= self._low_c + self._hyst:
             self._low = False
-            messages.append(f'low temperature alarm cleared at {value:g} degC')
+            self._note(messages, 'low_alarm_cleared', f'low temperature alarm cleared at '
+                       f'{value:g} degC (>= {self._low_c + self._hyst:g}) at {at}', stamp, value)
         if not self._high and value > self._high_c:
             self._high = True
-            messages.append(f'high temperature alarm: {value:g} > {self._high_c:g} degC')
+            self._note(messages, 'high_alarm', f'high temperature alarm: {value:g} > '
+                       f'{self._high_c:g} degC at {at}', stamp, value)
         elif self._high and value <= self._high_c - self._hyst:
             self._high = False
-            messages.append(f'high temperature alarm cleared at {value:g} degC')
-        if not self._trip and value >= self._trip_c:
+            self._note(messages, 'high_alarm_cleared', f'high temperature alarm cleared at '
+                       f'{value:g} degC (<= {self._high_c - self._hyst:g}) at {at}', stamp, value)
+        if not self._trip and value >= self._trip_c and math.isfinite(value):
             self._trip = True
             self._pending_reinit = True
             self._hold_ok = False
-            messages.append(f'over-temperature TRIP: {value:g} >= {self._trip_c:g} degC, 0 W '
-                            'until reset')
+            self._trip_value_c = value
+            self._trip_stamp = stamp
+            self._trip_cause = f'over-temperature {value:g} >= {self._trip_c:g} degC at {at}'
+            self._note(messages, 'trip', f'over-temperature TRIP: {value:g} >= {self._trip_c:g} '
+                       f'degC at {at}, 0 W until reset', stamp, value)
 
         if self._failure:
             self._good_run += 1
             if self._good_run >= int(self._config.recovery_samples):
                 self._failure = False
                 self._good_run = 0
-                messages.append(f'sensor recovered at {_fmt_stamp(stamp)}: mode {self.mode}')
+                self._note(messages, 'sensor_recovered',
+                           f'sensor recovered at {_fmt_stamp(stamp)} ({value:g} degC): mode '
+                           f'{self.mode}', stamp, value)
 
         use = self.mode == 'run'
         reinit = use and self._pending_reinit
@@ -516,7 +650,38 @@ class Supervisor:
             self._stale = True
             messages.append(f'stale data at {_fmt_stamp(now)}: no valid sample for '
                             f'{gap / 1e9:g} s (> {self._stale_ns / 1e9:g} s)')
-            self._fail('stale', messages)
+            self._fail(f'stale: no valid sample for {gap / 1e9:g} s', messages, now)
+        return self._verdict('stale', messages)
+
+    def mark_stale(self, cause, now_ns=None):
+        """Data went stale by a measure other than sim time; never raises.
+
+        For a wall-clock watchdog (no sample for so many seconds of wall time:
+        a cut link also stops ``/clock``, so sim time cannot tell). Raises the
+        sensor failure like stale data found by :meth:`tick`; the next valid
+        sample counts towards the recovery.
+
+        Parameters
+        ----------
+        cause : str
+            One line for the log and the event, e.g. 'no sample for 10 s of wall time'.
+        now_ns : int, optional
+            Time the event is filed under [ns] (default: the last stamp seen).
+
+        Returns
+        -------
+        Verdict
+            Kind 'stale'; ``message`` and ``events`` set only when this call
+            raised the failure.
+        """
+        now = _as_stamp(now_ns)
+        if now is None:
+            now = self._last_stamp if self._last_stamp is not None else self._ref_ns
+        why = cause if isinstance(cause, str) and cause.strip() else 'stale data'
+        messages = []
+        if not self._stale or not self._failure:
+            self._stale = True
+            self._fail(f'stale: {" ".join(why.split())}', messages, now)
         return self._verdict('stale', messages)
 
     # --- trip and power -------------------------------------------------------
@@ -550,10 +715,19 @@ class Supervisor:
         if not t < limit:
             return False, (f'reset refused: temperature {t:g} degC is not below {limit:g} degC '
                            f'(trip_c {self._trip_c:g} - hysteresis_c {self._hyst:g})')
+        cause = self._trip_cause
         self._trip = False
         self._pending_reinit = True
         self._hold_ok = False
-        return True, f'trip cleared at {t:g} degC ({why}): mode {self.mode}'
+        text = (f'trip cleared at {t:g} degC ({why}); it had latched on {cause}: mode '
+                f'{self.mode}')
+        self._events.append(SupervisionEvent('trip_reset', text, self._last_valid_stamp, t))
+        return True, text
+
+    def take_events(self):
+        """Events filed outside a Verdict (by :meth:`reset_trip`), once each."""
+        events, self._events = tuple(self._events), []
+        return events
 
     def power_override(self, requested_power_w, last_good_power_w):
         """The power to send in the present mode; never raises.

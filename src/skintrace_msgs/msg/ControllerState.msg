@@ -26,3 +26,10 @@ bool alarm_low_temperature    # measurement below the low alarm limit [-]
 bool alarm_high_temperature   # measurement above the high alarm limit [-]
 bool alarm_sensor_failure     # NaN/inf, out-of-range, stale or out-of-order samples [-]
 bool trip_over_temperature   # latched: frequency held at 0 until ResetTrip is called
+
+# Why the controller is in its present mode, and the latched trip (added fields)
+string mode_reason            # cause of the last mode change, e.g. "stale: no valid sample for 40 s" [-]
+float64 trip_temperature_c    # the valid measurement that latched the trip [degC]; NaN while no trip is latched
+string trip_cause             # what latched the trip, e.g. "over-temperature 112.5 >= 110 degC"; "" while none
+float64 low_alarm_limit_c     # low alarm limit in force (setpoint-relative or absolute) [degC]
+float64 high_alarm_limit_c    # high alarm limit in force (setpoint-relative or absolute) [degC]

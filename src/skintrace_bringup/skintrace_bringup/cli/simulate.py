@@ -8,12 +8,22 @@ last line; its keys are a contract: ``settling_time_s`` (null if the run never
 stays in the 2 % band), ``overshoot_pct``, ``iae``, ``itae``,
 ``final_temperature_c``, ``final_frequency_hz``, ``steady_state_frequency_hz``,
 ``energy_kwh``, ``total_variation``, ``peak_power_w``, ``saturated_samples``,
-plus the run's settings.
+``mode_changes`` (list of ``{t_s, mode, reason}``), ``trips`` (count),
+``max_temperature_c`` (highest true pipe temperature), ``faults``, plus the
+run's settings.
+
+The loop runs supervised, as the ``ladrc_controller`` node does (validity,
+stale data, alarms relative to the setpoint, latched trip at 110 C, safe mode
+'hold'): ``--fault KIND@START_S[:DURATION_S]`` (repeatable) injects
+``sensor_nan``, ``sensor_stuck``, ``link_cut`` or ``over_temperature``
+(:mod:`skintrace_plant.faults`) and the summary says what the supervision did.
 """
 
 from skintrace_control.closed_loop import CONTROLLERS, build, simulate
 from skintrace_control.commander import INVERSES
 from skintrace_control.ladrc import DEAD_TIME_HANDLING, TUNINGS
+from skintrace_control.supervision import SupervisionConfig
+from skintrace_plant.faults import FAULT_KINDS, parse_fault
 from skintrace_plant.presets import get_preset
 from skintrace_plant.simulator import PlantConfig
 
@@ -51,6 +61,14 @@ def add_arguments(parser):
                         help='frequency slew limit (soft start) [Hz/s]; default none')
     parser.add_argument('--f-max-hz', type=float, default=300.0, help='converter limit [Hz] (300)')
     parser.add_argument('--sample-period-s', type=float, default=10.0, help='h [s] (10)')
+    parser.add_argument('--fault', action='append', default=[], metavar='KIND@START_S[:DURATION_S]',
+                        help='inject a fault (repeatable): KIND one of ' + ', '.join(FAULT_KINDS)
+                             + '; without DURATION_S it lasts to the end, e.g. '
+                               'link_cut@600:100')
+    parser.add_argument('--supervision', choices=('node', 'none'), default='node',
+                        help="'node' (default): supervised as the ladrc_controller node is "
+                             "(alarms, trip at 110 C, safe modes); 'none': the bare control "
+                             "loop (no trip; not allowed with --fault)")
     parser.add_argument('--json', action='store_true', help='print one JSON object (last line)')
     parser.add_argument('--csv', metavar='FILE', help='write the per-sample trajectory as CSV')
     parser.add_argument('--plot', metavar='FILE.png', help='plot temperature, frequency and power')
@@ -75,10 +93,20 @@ def run_once(args):
                      flow_velocity_m_s=args.velocity_m_s,
                      disturbance=DISTURBANCES[args.disturbance], noise_std_c=args.noise_c,
                      seed=args.seed, f_max_hz=args.f_max_hz)
+    try:
+        faults = [parse_fault(f) for f in getattr(args, 'fault', None) or []]
+    except ValueError as exc:
+        raise CliError(f'--fault: {exc}') from None
+    supervised = getattr(args, 'supervision', 'node') != 'none'
+    if faults and not supervised:
+        raise CliError('--fault needs the supervision (--supervision node): faults are what '
+                       'it is there for')
     ctl, cmd = build(args.controller, args.tuning, pc, inverse=args.inverse,
                      slew_rate_hz_per_s=args.slew_hz_per_s,
                      dead_time_handling=args.dead_time_handling, preset=preset)
-    tr = simulate(pc, ctl, cmd, args.setpoint_c, args.duration_s, preset=preset)
+    sup = SupervisionConfig(sample_period_s=pc.sample_period_s) if supervised else None
+    tr = simulate(pc, ctl, cmd, args.setpoint_c, args.duration_s, preset=preset,
+                  faults=faults, supervision=sup)
     summary = {
         'controller': args.controller,
         'tuning': args.tuning if args.controller == 'ladrc' else None,
@@ -95,6 +123,13 @@ def run_once(args):
         'initial_temperature_c': float(tr.true_c[0]),
     }
     summary.update(tr.metrics())
+    summary.update({
+        'supervision': 'node' if supervised else 'none',
+        'faults': [f.describe() for f in faults],
+        'mode_changes': tr.mode_changes,
+        'trips': tr.trips,
+        'max_temperature_c': float(tr.true_c.max()),
+    })
     return tr, summary
 
 
@@ -147,5 +182,9 @@ def run(args):
         ('energy', summary['energy_kwh'], 'kWh'),
         ('power total variation', summary['total_variation'], 'W'),
         ('samples at a limit', summary['saturated_samples'], ''),
+        ('highest temperature', summary['max_temperature_c'], 'degC'),
+        ('trips', summary['trips'], ''),
     ])
+    for ch in summary['mode_changes']:
+        print(f"t = {ch['t_s']:8.1f} s  mode {ch['mode']:<10} {ch['reason']}")
     return 0
