@@ -1,0 +1,519 @@
+"""The supervised control loop: controller + supervisor + applied-power bookkeeping.
+
+One pure object (no rclpy, no clock of its own) that the ``ladrc_controller``
+node, the in-process simulator (:func:`skintrace_control.closed_loop.simulate`)
+and the tests drive with the same calls. Time enters only as arguments:
+sample stamps and tick times in ns of sim time, ``wall_ns`` in ns of a
+monotonic wall clock (for the applied-power timeout only).
+
+Protocol per sample k (stamp t_k)::
+
+    answers = loop.on_sample(t_k, y_k, wall_ns)   # [] while it waits, else [Answer...]
+    ... send answer.power_w (HeatingPower stamped answer.stamp_ns) ...
+    answers = loop.on_applied(t_k, p_applied)     # the power applied over t_k's sample
+
+1. :meth:`SupervisedLoop.on_sample` hands the sample to the
+   :class:`~skintrace_control.supervision.Supervisor`; a valid sample in mode
+   'run' updates the controller (after a bumpless re-initialisation when the
+   supervisor asks for one); the supervisor's mode decides the power sent.
+   While the applied power of the previous answer has not come back, a new
+   sample waits in a buffer (at most ``applied_power_timeout_s`` of wall time),
+   so the controller sees its inputs in the same order as in-process whatever
+   the delivery order between topics. ``applied_power_timeout_s`` 0: no wait.
+   A repeated stamp gets the cached answer (``Answer.repeated``); an older
+   stamp is ignored.
+2. :meth:`SupervisedLoop.on_applied` reports the power applied over the
+   sample stamped ``stamp_ns``; ``source`` says who knows it: ``'echo'`` (the
+   commander's ``expected_power_w``), ``'converter'`` (the converter's own
+   measurement, the authority: it is used whenever it is known) or
+   ``'assumed'``. It releases buffered samples.
+3. :meth:`SupervisedLoop.poll` (the node's wall timer): when the oldest
+   buffered sample has waited ``applied_power_timeout_s``, the request is taken
+   as applied (an ``'applied_timeout'`` event) and the buffer is processed.
+4. :meth:`SupervisedLoop.on_tick` (sim time passes without a sample: the
+   node's stale timer, or a sample that never reached the controller in
+   :func:`simulate`) and :meth:`SupervisedLoop.on_data_stale` (a wall-clock
+   watchdog says the data is stale while sim time stands still) put the loop
+   in its safe mode; each returns a *notice* (``Answer.notice``: power in the
+   safe mode, stamped with the tick time, not the answer to a sample) or None.
+5. :meth:`SupervisedLoop.reset_trip` clears a latched trip when it is safe.
+
+Restart policy (``Answer.restart_power_w``: the power the controller is
+re-initialised from on its bumpless return after a sensor failure or a trip):
+
+* the newest power the *converter* reported (``source='converter'``), if any
+  report has come since the failure began: it is measured;
+* else, after stale data, the newest echo of a command sent since the data
+  went stale (safe-mode notices are answered too), or 0 W when none came: the
+  far side's watchdog has switched the heater off (assumed, and said so in
+  the event);
+* else the power of the newest applied-power report (echo or assumed).
+
+Events (:attr:`SupervisedLoop.events`, emptied by :meth:`take_events`): every
+supervision edge (alarm set/cleared, sensor failure/recovery, trip latched and
+reset, with cause and value), every mode change and every restart and
+applied-power timeout, each once: the node logs each one, unthrottled.
+:attr:`SupervisedLoop.mode_changes` keeps ``{'t_s', 'mode', 'reason'}`` of
+every mode change; :attr:`SupervisedLoop.trips` counts trips.
+
+Units: temperatures degC, power W, stamps and wall times integer ns.
+"""
+
+from collections import deque
+from dataclasses import dataclass, field
+import math
+
+from .supervision import SupervisionConfig, Supervisor
+
+#: ``on_applied`` sources, from the least to the most authoritative.
+APPLIED_SOURCES = ('assumed', 'echo', 'converter')
+
+
+@dataclass(frozen=True)
+class LoopEvent:
+    """One line for the log, never throttled.
+
+    ``kind``: a supervision event kind (:data:`~skintrace_control.supervision.EVENT_KINDS`)
+    or 'mode', 'restart', 'applied_timeout'. ``level``: 'info', 'warn' or
+    'error'. ``stamp_ns``: sample or tick time [ns] (None if unknown).
+    ``value``: the measurement [degC] or power [W] it is about (NaN if none).
+    """
+
+    kind: str
+    level: str
+    message: str
+    stamp_ns: int = None
+    value: float = math.nan
+
+
+@dataclass(frozen=True)
+class Answer:
+    """What the loop sends for one sample (or, ``notice`` True, for one tick).
+
+    ``power_w`` is finite and >= 0. ``output`` is the controller's
+    ControlOutput when it ran for this sample, else None. ``verdict`` the
+    supervisor's Verdict. ``applied_power_w`` the newest applied power known
+    when the answer was made [W]. ``restart_power_w`` the power the controller
+    was re-initialised from before this update (None when it was not).
+    ``repeated``: the cached answer to a repeated sample (send it again, change
+    nothing).
+    """
+
+    stamp_ns: int
+    power_w: float
+    mode: str
+    output: object
+    verdict: object
+    setpoint_c: float
+    applied_power_w: float
+    notice: bool = False
+    restart_power_w: float = None
+    repeated: bool = False
+    mode_reason: str = ''
+    trip_value_c: float = math.nan
+    trip_cause: str = ''
+    low_alarm_limit_c: float = math.nan
+    high_alarm_limit_c: float = math.nan
+
+
+@dataclass
+class _Applied:
+    stamp_ns: int = None
+    power_w: float = 0.0
+    source: str = 'assumed'
+
+
+@dataclass
+class _Waiting:
+    stamp_ns: int
+    temperature_c: object
+    wall_ns: int
+    setpoint_c: float = None
+
+
+class Unsupervised:
+    """The bare loop: every sample goes to the controller, its request is sent.
+
+    A stand-in for :class:`~skintrace_control.supervision.Supervisor` with the
+    same interface, for studies of the control law alone (tuning searches,
+    identification, the paper's figures), where a trip or an alarm is not part
+    of the question. Mode is always 'run'; a non-finite measurement reaches the
+    controller, which raises ValueError. Never used by a node.
+    """
+
+    mode = 'run'
+    alarm_limits_c = (math.nan, math.nan)
+    trip_value_c = math.nan
+    trip_cause = ''
+    last_valid_stamp_ns = None
+
+    def __init__(self):
+        from .supervision import Alarms
+        self.alarms = Alarms()
+        self._last = None
+
+    def set_setpoint(self, setpoint_c):
+        pass
+
+    def check_sample(self, stamp_ns, temperature_c):
+        from .supervision import Verdict
+        self.last_valid_stamp_ns = stamp_ns
+        return Verdict(kind='ok', use_measurement=True, reinit=False, mode='run',
+                       alarms=self.alarms, measurement_c=temperature_c)
+
+    def power_override(self, requested_power_w, last_good_power_w):
+        return requested_power_w, 'run'
+
+    def tick(self, now_ns):
+        return None
+
+    def mark_stale(self, cause, now_ns=None):
+        return None
+
+    def take_events(self):
+        return ()
+
+    def reset_trip(self, reason=''):
+        return True, 'no supervision: no trip'
+
+
+class SupervisedLoop:
+    """Controller, supervisor and the applied-power protocol; see the module doc.
+
+    Parameters
+    ----------
+    controller : Ladrc or Pid
+        Anything with ``reset(y, applied_power_w, setpoint_c=)``,
+        ``update(y, r)`` and ``set_applied_power(p)``.
+    supervision : SupervisionConfig, Supervisor or Unsupervised, optional
+        Default ``SupervisionConfig()``.
+    setpoint_c : float
+        Setpoint [degC] (changeable: :attr:`setpoint_c`).
+    applied_power_timeout_s : float >= 0
+        Wall time a sample waits for the previous sample's applied power [s];
+        0: never wait (the request is taken as applied).
+    """
+
+    def __init__(self, controller, supervision=None, setpoint_c=80.0,
+                 applied_power_timeout_s=2.0):
+        self.controller = controller
+        if isinstance(supervision, (Supervisor, Unsupervised)):
+            self.supervisor = supervision
+        else:
+            self.supervisor = Supervisor(supervision if supervision is not None
+                                         else SupervisionConfig())
+        self._setpoint_c = None
+        self.setpoint_c = setpoint_c
+        self.applied_power_timeout_s = applied_power_timeout_s
+        self.last_good_power_w = 0.0
+        self._applied = _Applied()
+        self._awaiting = None           # stamp whose applied power is outstanding
+        self._buffer = deque()          # _Waiting samples
+        self._last_stamp = None         # last answered sample
+        self._last_answer = None
+        self._updated_last = False      # did the last answer update the controller?
+        self._notice_stamp = None       # stamp of the last notice (its echo is accepted)
+        self._stale_since = None        # stamp at which stale data was detected (restart policy)
+        self._failure_since = None      # stamp at which the present failure/trip began
+        self._mode = self.supervisor.mode
+        self.mode_reason = ''
+        self.mode_changes = []
+        self.trips = 0
+        self.events = []
+
+    # --- settings ------------------------------------------------------------
+    @property
+    def setpoint_c(self):
+        """The setpoint [degC]; the relative alarm limits follow it."""
+        return self._setpoint_c
+
+    @setpoint_c.setter
+    def setpoint_c(self, value):
+        r = float(value)
+        if not math.isfinite(r):
+            raise ValueError(f'setpoint_c must be finite, got {value!r}')
+        if r != self._setpoint_c:
+            self._setpoint_c = r
+            self.supervisor.set_setpoint(r)
+
+    @property
+    def applied_power_timeout_s(self):
+        return self._timeout_s
+
+    @applied_power_timeout_s.setter
+    def applied_power_timeout_s(self, value):
+        t = float(value)
+        if not (math.isfinite(t) and t >= 0.0):
+            raise ValueError(f'applied_power_timeout_s must be >= 0, got {value!r}')
+        self._timeout_s = t
+
+    # --- read-outs -------------------------------------------------------------
+    @property
+    def mode(self):
+        return self.supervisor.mode
+
+    @property
+    def alarms(self):
+        return self.supervisor.alarms
+
+    @property
+    def applied_power_w(self):
+        """Newest applied power known [W]."""
+        return self._applied.power_w
+
+    @property
+    def applied_source(self):
+        """Who reported :attr:`applied_power_w`: 'assumed', 'echo' or 'converter'."""
+        return self._applied.source
+
+    @property
+    def awaiting_applied_ns(self):
+        """Stamp whose applied power is outstanding, or None."""
+        return self._awaiting
+
+    @property
+    def buffered(self):
+        """Number of samples waiting for an applied power."""
+        return len(self._buffer)
+
+    def take_events(self):
+        """The events since the last call (each returned once)."""
+        out, self.events = self.events, []
+        return out
+
+    # --- events ----------------------------------------------------------------
+    def _event(self, kind, level, message, stamp=None, value=math.nan):
+        self.events.append(LoopEvent(kind, level, message, stamp, float(value)))
+
+    _LEVEL = {'trip': 'error', 'sensor_failure': 'warn', 'low_alarm': 'warn',
+              'high_alarm': 'warn'}
+
+    def _absorb(self, verdict, stamp):
+        """Log the supervisor's edges and note a mode change."""
+        reason = ''
+        for ev in verdict.events + self.supervisor.take_events():
+            self._event(ev.kind, self._LEVEL.get(ev.kind, 'info'), ev.message,
+                        ev.stamp_ns if ev.stamp_ns is not None else stamp, ev.value_c)
+            if ev.kind == 'trip':
+                self.trips += 1
+            if ev.kind in ('sensor_failure', 'trip', 'sensor_recovered', 'trip_reset') and not reason:
+                reason = ev.message
+        self._note_mode(stamp, reason or verdict.message)
+
+    def _note_mode(self, stamp, reason):
+        mode = self.supervisor.mode
+        if mode == self._mode:
+            return
+        old, self._mode = self._mode, mode
+        if old == 'init' and mode == 'run':
+            reason = 'first valid sample'
+        if mode != 'run' and self._failure_since is None:
+            self._failure_since = stamp
+        if mode == 'run':
+            self._failure_since = None
+        self.mode_reason = reason
+        t_s = None if stamp is None else stamp * 1e-9
+        self.mode_changes.append({'t_s': t_s, 'mode': mode, 'reason': reason})
+        level = 'info' if mode == 'run' else ('error' if mode == 'tripped' else 'warn')
+        at = '' if t_s is None else f' at t = {t_s:g} s'
+        self._event('mode', level, f'mode {old} -> {mode}{at}: {reason}', stamp)
+
+    # --- samples -----------------------------------------------------------------
+    def on_sample(self, stamp_ns, temperature_c, wall_ns=0, setpoint_c=None):
+        """A temperature sample arrived; returns the answers to send now (list).
+
+        Parameters
+        ----------
+        stamp_ns : int
+            Sample stamp [ns of sim time].
+        temperature_c : float
+            The measurement, anything (NaN, inf, non-numbers are classified).
+        wall_ns : int
+            Monotonic wall time of arrival [ns] (for the applied-power timeout).
+        setpoint_c : float, optional
+            Set :attr:`setpoint_c` before this sample is processed (a schedule).
+        """
+        if self._last_stamp is not None:
+            if stamp_ns == self._last_stamp:
+                return [self._repeat()]
+            if stamp_ns < self._last_stamp:
+                return []
+        if self._buffer and stamp_ns <= self._buffer[-1].stamp_ns:
+            return []
+        if self._awaiting is not None:
+            if self._timeout_s > 0:
+                self._buffer.append(_Waiting(stamp_ns, temperature_c, wall_ns, setpoint_c))
+                return []
+            self._awaiting = None
+        if setpoint_c is not None:
+            self.setpoint_c = setpoint_c
+        return [self._process(stamp_ns, temperature_c)]
+
+    def _repeat(self):
+        a = self._last_answer
+        return Answer(**{**a.__dict__, 'repeated': True})
+
+    def _process(self, stamp, temperature_c):
+        verdict = self.supervisor.check_sample(stamp, temperature_c)
+        self._mark_stale_from(verdict, stamp)
+        out = None
+        restart = None
+        if verdict.use_measurement and self.supervisor.mode == 'run':
+            if verdict.reinit:
+                restart, why = self._restart_power()
+                self.controller.reset(verdict.measurement_c, restart, setpoint_c=self._setpoint_c)
+                self._event('restart', 'info', f'bumpless restart at t = {stamp * 1e-9:g} s from '
+                            f'{verdict.measurement_c:g} degC and {restart:g} W ({why})', stamp,
+                            restart)
+                self._stale_since = None
+            out = self.controller.update(verdict.measurement_c, self._setpoint_c)
+            requested = out.power_w
+        else:
+            requested = self.last_good_power_w
+        power, mode = self.supervisor.power_override(requested, self.last_good_power_w)
+        if mode == 'run':
+            self.last_good_power_w = power
+        self._updated_last = out is not None
+        self._absorb(verdict, stamp)
+        ans = self._answer(stamp, power, mode, out, verdict, restart=restart)
+        self._last_stamp = stamp
+        self._last_answer = ans
+        self._awaiting = stamp
+        return ans
+
+    def _answer(self, stamp, power, mode, out, verdict, notice=False, restart=None):
+        sup = self.supervisor
+        low, high = sup.alarm_limits_c
+        return Answer(stamp_ns=stamp, power_w=float(power), mode=mode, output=out,
+                      verdict=verdict, setpoint_c=self._setpoint_c,
+                      applied_power_w=self._applied.power_w, notice=notice,
+                      restart_power_w=restart, mode_reason=self.mode_reason,
+                      trip_value_c=sup.trip_value_c, trip_cause=sup.trip_cause,
+                      low_alarm_limit_c=low, high_alarm_limit_c=high)
+
+    def _restart_power(self):
+        """(power [W], why) the controller restarts from (module doc)."""
+        a = self._applied
+        since = self._failure_since
+        fresh = a.stamp_ns is not None and (since is None or a.stamp_ns >= since)
+        if a.source == 'converter' and fresh:
+            return a.power_w, f'measured by the converter for t = {a.stamp_ns * 1e-9:g} s'
+        if self._stale_since is not None:
+            if a.stamp_ns is not None and a.stamp_ns >= self._stale_since:
+                return a.power_w, (f'{a.source} of the command for t = {a.stamp_ns * 1e-9:g} s, '
+                                   'sent during the stale data')
+            return 0.0, ('assumed: after stale data the far side\'s watchdog has switched the '
+                         'heater off')
+        if a.stamp_ns is None:
+            return 0.0, 'assumed: no applied power reported yet'
+        return a.power_w, f'{a.source} of the command for t = {a.stamp_ns * 1e-9:g} s'
+
+    # --- applied power -------------------------------------------------------------
+    def on_applied(self, stamp_ns, power_w, source='echo'):
+        """The power applied over the sample stamped ``stamp_ns`` [W]; returns the
+        answers to buffered samples it released (list).
+
+        A report for the awaited stamp (or, from the converter, for the last
+        answered sample) reaches the controller when it ran for that sample;
+        the echo of a safe-mode notice only feeds the restart policy; older
+        reports are ignored. A non-finite power is not used, but it still ends
+        the wait.
+        """
+        if source not in APPLIED_SOURCES:
+            raise ValueError(f'source must be one of {APPLIED_SOURCES}, got {source!r}')
+        try:
+            p = float(power_w)
+        except (TypeError, ValueError):
+            p = math.nan
+        awaited = self._awaiting is not None and stamp_ns == self._awaiting
+        known = awaited or stamp_ns in (self._last_stamp, self._notice_stamp)
+        if math.isfinite(p) and known:
+            a = self._applied
+            newer = a.stamp_ns is None or stamp_ns > a.stamp_ns or (
+                stamp_ns == a.stamp_ns
+                and APPLIED_SOURCES.index(source) >= APPLIED_SOURCES.index(a.source))
+            if newer:
+                self._applied = _Applied(stamp_ns, p, source)
+                if self._updated_last and stamp_ns == self._last_stamp and (
+                        awaited or source == 'converter'):
+                    self.controller.set_applied_power(p)
+        if awaited:
+            self._awaiting = None
+            return self._release()
+        return []
+
+    def _release(self):
+        out = []
+        while self._buffer and self._awaiting is None:
+            w = self._buffer.popleft()
+            if w.setpoint_c is not None:
+                self.setpoint_c = w.setpoint_c
+            out.append(self._process(w.stamp_ns, w.temperature_c))
+        return out
+
+    def poll(self, wall_ns):
+        """Wall timer: the applied-power timeout; returns released answers (list)."""
+        if not self._buffer or self._awaiting is None:
+            return []
+        waited_s = (wall_ns - self._buffer[0].wall_ns) * 1e-9
+        if waited_s < self._timeout_s:
+            return []
+        stamp = self._awaiting
+        self._event('applied_timeout', 'warn',
+                    f'no applied power for t = {stamp * 1e-9:g} s within {self._timeout_s:g} s; '
+                    'taking the requested power as applied', stamp)
+        self._awaiting = None
+        if self._last_answer is not None and self._last_answer.stamp_ns == stamp:
+            a = self._applied
+            if a.stamp_ns is None or stamp > a.stamp_ns:
+                self._applied = _Applied(stamp, self._last_answer.power_w, 'assumed')
+        return self._release()
+
+    # --- stale data ------------------------------------------------------------------
+    def on_tick(self, now_ns):
+        """Sim time ``now_ns`` has come without a (valid) sample: the stale check.
+
+        Returns a notice Answer (stamped ``now_ns``) while the data is stale,
+        else None.
+        """
+        return self._stale_notice(self.supervisor.tick(now_ns), now_ns)
+
+    def on_data_stale(self, reason, now_ns=None):
+        """The data is stale by a wall-clock watchdog (sim time may stand still).
+
+        Returns a notice Answer, stamped ``now_ns`` (default: the last stamp
+        answered), or None when the data was already known to be stale.
+        """
+        stamp = now_ns if now_ns is not None else (self._last_stamp or 0)
+        return self._stale_notice(self.supervisor.mark_stale(reason, stamp), stamp,
+                                  only_new=True)
+
+    def _mark_stale_from(self, verdict, stamp):
+        """Remember when stale data raised the sensor failure (restart policy)."""
+        if self._stale_since is None and any(
+                ev.kind == 'sensor_failure' and 'stale' in ev.message for ev in verdict.events):
+            self._stale_since = stamp
+
+    def _stale_notice(self, verdict, stamp, only_new=False):
+        if verdict is None or verdict.kind != 'stale':
+            return None
+        self._mark_stale_from(verdict, stamp)
+        self._absorb(verdict, stamp)
+        if only_new and not verdict.events:
+            return None
+        power, mode = self.supervisor.power_override(self.last_good_power_w,
+                                                     self.last_good_power_w)
+        self._notice_stamp = stamp
+        return self._answer(stamp, power, mode, None, verdict, notice=True)
+
+    # --- trip ---------------------------------------------------------------------------
+    def reset_trip(self, reason=''):
+        """:meth:`Supervisor.reset_trip`; the event and mode change are filed."""
+        ok, message = self.supervisor.reset_trip(reason)
+        for ev in self.supervisor.take_events():
+            self._event(ev.kind, 'info', ev.message, ev.stamp_ns, ev.value_c)
+        self._note_mode(self.supervisor.last_valid_stamp_ns, message)
+        return ok, message
+
+
+__all__ = ['SupervisedLoop', 'Unsupervised', 'Answer', 'LoopEvent', 'APPLIED_SOURCES']
