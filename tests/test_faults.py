@@ -6,6 +6,7 @@ nothing crashes; the commander's watchdog sets f = 0 when requests stop."""
 import math
 import signal
 
+import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
@@ -209,3 +210,127 @@ def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
         rclpy.try_shutdown(context=ctx)
         code = ctl.stop()
     assert code == 0, ctl.output()[-2000:]
+
+
+FAULTS = ['sensor_nan@100:30', 'link_cut@200:60', 'over_temperature@330:10']
+
+
+def test_fault_scenario_graph_gives_the_in_process_mode_sequence(tmp_path):
+    """`simulate --fault` and the graph agree: the same faults, played to live
+    controller and commander nodes, give the same mode changes (mode, sample time)
+    and the same trip count as `closed_loop.simulate` with those faults, and the
+    same temperatures and frequencies to 1e-9.
+
+    What is real and what is played: ladrc_controller and frequency_commander are
+    node processes (use_sim_time); the test is the plant and the sensor link. It
+    steps the one plant model (PlantSimulator) lockstep, publishes /clock = t_k,
+    passes each reading through the same FaultInjector as `simulate` and, unless
+    the link is cut, publishes it. It applies the command stamped t_k that answers
+    the sample (frame_id 'pipe'); during a cut it applies the command answering the
+    controller's safe-mode notice stamped t_k when the in-process run has one there,
+    else 0 Hz (no command: the converter's own safe state), as `simulate` does. The
+    wall-clock stale check is off (stale_wall_s 0): it has no in-process twin.
+    """
+    from skintrace_control.closed_loop import build, simulate
+    from skintrace_plant.faults import FaultInjector
+    from skintrace_plant.simulator import PlantConfig, PlantSimulator
+    from rosgraph_msgs.msg import Clock as ClockMsg
+    from skintrace_infra.rosutil import CLOCK_QOS
+
+    pc = PlantConfig()
+    duration_s = 400.0
+    ref = simulate(pc, *build('ladrc', 'robust', pc), 80.0, duration_s, faults=FAULTS,
+                   supervision='node')
+    assert [c['mode'] for c in ref.mode_changes] == ['run', 'safe_hold', 'run', 'safe_hold',
+                                                     'run', 'tripped']
+    did = fresh_domain_id()
+    env = ros_env(did)
+    ctl = NodeProcess('skintrace_control', 'ladrc_controller', env, tmp_path,
+                      params={'use_sim_time': True, 'stale_wall_s': 0.0})
+    cmd = NodeProcess('skintrace_control', 'frequency_commander', env, tmp_path,
+                      params={'use_sim_time': True})
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=did)
+    node = rclpy.create_node('fault_plant', context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    states, freqs = [], []     # in arrival order
+    node.create_subscription(ControllerState, '/ladrc_controller/state', states.append,
+                             STATE_QOS)
+    node.create_subscription(FrequencyCommand, '/heating/frequency', freqs.append, STATE_QOS)
+    clock_pub = node.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
+    temp_pub = node.create_publisher(Temperature, '/pipe/temperature', qos_profile_sensor_data)
+    spin = lambda: ex.spin_once(0.01)  # noqa: E731
+
+    def command_for(stamp, answer):
+        """The non-watchdog command stamped ``stamp`` answering a sample (answer) or
+        a notice (not answer)."""
+        for f in freqs:
+            if (time_to_ns(f.header.stamp) == stamp and not f.watchdog
+                    and (f.header.frame_id == 'pipe') == answer):
+                return f
+        return None
+
+    try:
+        wait_for(lambda: (temp_pub.get_subscription_count() >= 1
+                          and clock_pub.get_subscription_count() >= 2
+                          and node.count_publishers('/heating/frequency') >= 1
+                          and node.count_publishers('/ladrc_controller/state') >= 1),
+                 30.0, spin=spin, what='controller and commander to be discovered')
+        sim = PlantSimulator(pc)
+        inject = FaultInjector(FAULTS, over_temperature_c=110.0 + 5.0)
+        true_c, freq_hz = [], []
+        for k in range(len(ref)):
+            stamp = k * H_NS
+            clock_pub.publish(ClockMsg(clock=ns_to_time(stamp)))
+            true_c.append(sim.true_temperature_c())
+            delivered, value = inject.sensor(sim.time_s, sim.measurement())
+            assert delivered == bool(ref.delivered[k])
+            if delivered:
+                msg = Temperature()
+                msg.header.stamp = ns_to_time(stamp)
+                msg.header.frame_id = 'pipe'
+                msg.temperature = float(value)
+                sent = [0]
+
+                def answered():
+                    if command_for(stamp, True) is not None:
+                        return True
+                    sent[0] += 1
+                    if sent[0] % 25 == 1:    # best effort: re-sent until answered
+                        temp_pub.publish(msg)
+                    return False
+                wait_for(answered, 30.0, spin=spin, what=f'the answer to sample {k}')
+                f = command_for(stamp, True).frequency_hz
+            elif math.isfinite(ref.power_request_w[k]):
+                # the in-process loop sent a safe-mode notice here: so must the node
+                wait_for(lambda: command_for(stamp, False) is not None, 30.0, spin=spin,
+                         what=f'the safe-mode notice at t = {stamp * 1e-9:g} s')
+                f = command_for(stamp, False).frequency_hz
+            else:
+                f = 0.0
+            freq_hz.append(f)
+            sim.step(f)
+        wait_for(lambda: any(time_to_ns(s.header.stamp) == (len(ref) - 1) * H_NS
+                             for s in states), 20.0, spin=spin, what='the last state')
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        codes = (ctl.stop(), cmd.stop())
+    log = open(ctl.log_path, encoding='utf-8', errors='replace').read()
+    assert codes == (0, 0), (log[-3000:], open(cmd.log_path).read()[-2000:])
+    # the mode sequence the graph went through, in the order the states arrived
+    seq = []
+    for s in states:
+        if not seq or seq[-1][1] != s.mode:
+            seq.append((time_to_ns(s.header.stamp) * 1e-9, s.mode))
+    assert seq == [(c['t_s'], c['mode']) for c in ref.mode_changes], (seq, ref.mode_changes)
+    trips = [s for s in states if s.mode == 'tripped']
+    assert trips and all(s.trip_temperature_c == 115.0 and '115' in s.trip_cause for s in trips)
+    assert ref.trips == 1
+    np.testing.assert_allclose(true_c, ref.true_c, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(freq_hz, ref.frequency_hz, rtol=0, atol=1e-9)
+    # every edge is in the controller's log once, unthrottled, with its value
+    assert log.count('[ladrc_controller]: over-temperature TRIP: 115 >= 110 degC') == 1, log[-3000:]
+    assert log.count('mode run -> safe_hold') == 2 and log.count('mode safe_hold -> run') == 2

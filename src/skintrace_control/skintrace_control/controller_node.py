@@ -6,21 +6,20 @@ Subscribes ``/pipe/temperature`` (sensor_msgs/Temperature, sensor-data QoS) and
 observer). Publishes ``/heating/power`` (HeatingPower, reliable) once per sample
 and ``~/state`` (ControllerState).
 
-Per sample k the node does what :func:`skintrace_control.closed_loop.simulate`
-does: ``update(y_k, r)``, publish, and when the FrequencyCommand stamped t_k
-comes back, ``set_applied_power(expected_power_w)``. A temperature sample k+1
-that overtakes that command waits for it (at most ``applied_power_timeout_s`` of
-wall time; then the request is taken as applied and a warning logged), so the
-observer sees the same inputs in the same order as in-process, whatever the
-delivery order between topics. A repeated sample (same stamp) is answered with
-the cached request; an older one is ignored.
+The data path is :class:`skintrace_control.supervised_loop.SupervisedLoop`,
+the object :func:`skintrace_control.closed_loop.simulate` drives in-process:
+the node hands it each sample (``on_sample``), each FrequencyCommand's
+``expected_power_w`` (``on_applied``, the power applied over that sample),
+its wall timer (``poll``: the applied-power timeout, and the wall-clock stale
+check ``on_data_stale``) and its sim-time stale timer (``on_tick``), and
+publishes what comes back. Every event the loop files (alarm edges, sensor
+failure and recovery, trip with value and cause, mode changes, restarts,
+applied-power timeouts) is logged once, unthrottled; per-sample rejections
+are logged throttled. This node keeps only I/O, QoS and timing.
 """
 
-from collections import deque
 from dataclasses import replace
-import math
 
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -29,12 +28,13 @@ from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower
 from skintrace_msgs.srv import ResetTrip
 from skintrace_infra.rosutil import (COMMAND_PUB_QOS, LATEST_QOS, STATE_QOS, ParameterValidator,
                                      run_node,
-                                     declare, finite_in, time_to_ns)
+                                     declare, finite_in, ns_to_time, time_to_ns)
 from skintrace_plant.simulator import PlantConfig
 
 from .closed_loop import CONTROLLERS, build
 from .ladrc import DEAD_TIME_HANDLING, TUNINGS, Ladrc
 from .pid import Pid
+from .supervised_loop import SupervisedLoop
 from .supervision import SAFE_MODES, SupervisionConfig, Supervisor
 
 LADRC_TUNABLE = ('omega_c', 'omega_o', 'b0')
@@ -138,16 +138,29 @@ class HeatingController(Node):
                                   'Sample periods without a valid sample before sensor failure',
                                   'periods', 1, 1000, read_only=True),
             low_alarm_c=declare(self, 'low_alarm_c', sup.low_alarm_c,
-                                'Low-temperature alarm (self-clearing)', 'degC', -273.15, 1000.0,
+                                'Low-temperature alarm, absolute (self-clearing); used only '
+                                'when low_alarm_below_setpoint_k is 0', 'degC', -273.15, 1000.0,
                                 read_only=True),
             high_alarm_c=declare(self, 'high_alarm_c', sup.high_alarm_c,
-                                 'High-temperature alarm (self-clearing)', 'degC', -273.15,
+                                 'High-temperature alarm, absolute (self-clearing); used only '
+                                 'when high_alarm_above_setpoint_k is 0', 'degC', -273.15,
                                  1000.0, read_only=True),
+            low_alarm_below_setpoint_k=declare(
+                self, 'low_alarm_below_setpoint_k', sup.low_alarm_below_setpoint_k,
+                'Low-temperature alarm relative to the setpoint: raised below setpoint_c minus '
+                'this (follows setpoint changes); 0: the absolute low_alarm_c', 'K', 0.0, 1000.0,
+                read_only=True),
+            high_alarm_above_setpoint_k=declare(
+                self, 'high_alarm_above_setpoint_k', sup.high_alarm_above_setpoint_k,
+                'High-temperature alarm relative to the setpoint: raised above setpoint_c plus '
+                'this (follows setpoint changes); 0: the absolute high_alarm_c', 'K', 0.0,
+                1000.0, read_only=True),
             hysteresis_c=declare(self, 'alarm_hysteresis_c', sup.hysteresis_c,
                                  'Hysteresis of alarms and of the trip reset', 'K', 0.0, 100.0,
                                  read_only=True),
             trip_c=declare(self, 'trip_c', sup.trip_c,
-                           'Over-temperature trip: power 0, latched until ~/reset_trip', 'degC',
+                           'Over-temperature trip, absolute (never relative to the setpoint): '
+                           'power 0, latched until ~/reset_trip', 'degC',
                            -273.15, 1000.0, read_only=True),
             safe_mode=declare(self, 'safe_mode', sup.safe_mode,
                               'Power while the sensor has failed: hold the last good power or 0',
@@ -160,12 +173,12 @@ class HeatingController(Node):
             'Wall time without any temperature sample after which the sensor counts as '
             'failed even if sim time stands still (a cut link also stops /clock); 0: off',
             's', 0.0, 3600.0)
+        self.loop = SupervisedLoop(self.controller, self.supervisor, setpoint_c=self.setpoint_c,
+                                   applied_power_timeout_s=self.applied_timeout_s)
         self.last_sample_wall_ns = None
         self.wall_stale_reported_ns = None
-        self.stale_failure = False   # the last sensor failure was stale data
-        self.last_good_power_w = 0.0
-        self.applied_power_w = 0.0
-        self.updated_last = False   # did the last answered sample update the controller?
+        self.frame_id = ''
+        self.last_power = None         # the last HeatingPower (re-sent for a repeated sample)
         ParameterValidator(self, checks=checks, cross_check=self._cross_check,
                            apply=self._apply)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -175,10 +188,6 @@ class HeatingController(Node):
                                  qos_profile_sensor_data)
         self.create_subscription(FrequencyCommand, 'heating/frequency', self._on_frequency,
                                  LATEST_QOS)
-        self.last_stamp_ns = None      # stamp of the last processed sample
-        self.last_power = None         # its HeatingPower (re-sent for a repeated sample)
-        self.awaiting_applied = None   # stamp whose applied power has not come back yet
-        self.buffered = deque()        # (stamp_ns, msg, wall_ns) samples waiting for that
         self.timer = self.create_timer(0.05, self._check_timeout, clock=self.wall)
         # stale-data detection on the node clock (sim time under use_sim_time): a
         # retriggerable timer, restarted by every valid sample, so it costs no callback
@@ -212,109 +221,115 @@ class HeatingController(Node):
                                       for k, v in tune.items()})   # ValueError -> rejected
         if 'setpoint_c' in changes:
             self.setpoint_c = float(changes['setpoint_c'])
+            self.loop.setpoint_c = self.setpoint_c
         if 'applied_power_timeout_s' in changes:
             self.applied_timeout_s = float(changes['applied_power_timeout_s'])
+            self.loop.applied_power_timeout_s = self.applied_timeout_s
         if 'stale_wall_s' in changes:
             self.stale_wall_s = float(changes['stale_wall_s'])
 
-    # --- data path ---------------------------------------------------------------------
-    def _on_frequency(self, msg):
-        stamp = time_to_ns(msg.header.stamp)
-        if self.awaiting_applied is not None and stamp == self.awaiting_applied:
-            p = msg.expected_power_w
-            if math.isfinite(p):
-                self.applied_power_w = p
-                if self.updated_last:
-                    self.controller.set_applied_power(p)
-            self.awaiting_applied = None
-            self._process_buffered()
-
-    def _process_buffered(self):
-        """Process waiting samples in order while no applied power is outstanding."""
-        while self.buffered and self.awaiting_applied is None:
-            _, tmsg, _ = self.buffered.popleft()
-            self._process(tmsg)
-
-    def _check_timeout(self):
-        self._check_wall_stale()
-        if not self.buffered or self.awaiting_applied is None:
-            return
-        waited = (self.wall.now().nanoseconds - self.buffered[0][2]) * 1e-9
-        if waited >= self.applied_timeout_s:
-            self.get_logger().warn(
-                f'no FrequencyCommand for t = {self.awaiting_applied * 1e-9:g} s within '
-                f'{self.applied_timeout_s:g} s; taking the requested power as applied',
-                throttle_duration_sec=10.0)
-            self.awaiting_applied = None
-            self._process_buffered()
+    # --- data path: everything goes through self.loop --------------------------------------
+    def _wall_ns(self):
+        return self.wall.now().nanoseconds
 
     def _on_temperature(self, msg):
         try:
             stamp = time_to_ns(msg.header.stamp)
         except (TypeError, ValueError, OverflowError):
             return
-        self.last_sample_wall_ns = self.wall.now().nanoseconds
+        self.last_sample_wall_ns = self._wall_ns()
         self.wall_stale_reported_ns = None
-        if self.last_stamp_ns is not None:
-            if stamp == self.last_stamp_ns:
-                self.power_pub.publish(self.last_power)   # repeated sample: same answer
-                return
-            if stamp < self.last_stamp_ns:
-                return                                    # out of order: ignored
-        if self.buffered and stamp <= self.buffered[-1][0]:
-            return                                        # repeated while waiting
-        if self.awaiting_applied is not None:
-            if self.applied_timeout_s > 0:
-                self.buffered.append((stamp, msg, self.wall.now().nanoseconds))
-                return
-            self.awaiting_applied = None
-        self._process(msg)
+        self.frame_id = msg.header.frame_id
+        self._send(self.loop.on_sample(stamp, msg.temperature, self.last_sample_wall_ns))
 
-    def _process(self, msg):
-        stamp = time_to_ns(msg.header.stamp)
-        verdict = self.supervisor.check_sample(stamp, msg.temperature)
-        if verdict.kind in ('duplicate', 'out_of_order'):
+    def _on_frequency(self, msg):
+        self._send(self.loop.on_applied(time_to_ns(msg.header.stamp), msg.expected_power_w,
+                                        source='echo', requested_power_w=msg.requested_power_w))
+
+    def _check_timeout(self):
+        self._check_wall_stale()
+        self._send(self.loop.poll(self._wall_ns()))
+
+    def _check_wall_stale(self):
+        """No sample for stale_wall_s of wall time: the data is stale, whatever sim time
+        says (a cut link also stops /clock); a notice once per stale_wall_s."""
+        if not self.stale_wall_s or self.last_sample_wall_ns is None:
             return
-        if verdict.use_measurement:
-            self._retrigger_stale_timer()
-        if verdict.message:
-            self.get_logger().warn(verdict.message, throttle_duration_sec=5.0)
-        out = None
-        if verdict.use_measurement and self.supervisor.mode == 'run':
-            if verdict.reinit:   # back from a sensor failure or a trip: bumpless restart
-                # After stale data (a cut link, a dead sensor chain) the far side's own
-                # watchdog has taken the heater to 0 Hz, so the power applied is not the
-                # one held here: restart softly from 0 W instead of from the held power.
-                applied = 0.0 if self.stale_failure else self.applied_power_w
-                self.controller.reset(verdict.measurement_c, applied, setpoint_c=self.setpoint_c)
-                self.stale_failure = False
-            out = self.controller.update(verdict.measurement_c, self.setpoint_c)
-            requested = out.power_w
-        else:
-            requested = self.last_good_power_w
-        power, mode = self.supervisor.power_override(requested, self.last_good_power_w)
-        if mode == 'run':
-            self.last_good_power_w = power
-        self.updated_last = out is not None
-        self._answer(msg.header, power, out, mode, verdict)
-        self.last_stamp_ns = stamp
-        self.awaiting_applied = stamp
+        now = self._wall_ns()
+        since = self.wall_stale_reported_ns or self.last_sample_wall_ns
+        if (now - since) * 1e-9 < self.stale_wall_s:
+            return
+        self.wall_stale_reported_ns = now
+        self._send([self.loop.on_data_stale(
+            f'no temperature sample for {self.stale_wall_s:g} s of wall time',
+            now_ns=self.get_clock().now().nanoseconds)])
 
-    def _answer(self, header, power, out, mode, verdict):
+    def _retrigger_stale_timer(self):
+        if self.stale_polling:
+            self.stale_timer.timer_period_ns = self.stale_period_ns
+            self.stale_polling = False
+        self.stale_timer.reset()
+
+    def _tick(self):
+        """Sim-time stale check (no valid sample for stale_periods): safe mode, on ~/state."""
+        if not self.stale_polling:
+            # first expiry after the last valid sample: poll every h/2 from now on
+            self.stale_timer.timer_period_ns = int(self.h * 1e9) // 2
+            self.stale_timer.reset()   # next call h/2 from now (not one old period)
+            self.stale_polling = True
+        self._send([self.loop.on_tick(self.get_clock().now().nanoseconds)])
+
+    def _send(self, answers):
+        """Publish the loop's answers and log its events."""
+        for a in answers:
+            if a is None:
+                continue
+            if a.repeated:
+                if self.last_power is not None:
+                    self.power_pub.publish(self.last_power)   # repeated sample: same answer
+                continue
+            v = a.verdict
+            if v.use_measurement:
+                self._retrigger_stale_timer()
+            edges = {e.message for e in v.events}
+            rest = '; '.join(m for m in v.message.split('; ') if m and m not in edges)
+            if rest and not a.notice:
+                self.get_logger().warn(rest, throttle_duration_sec=5.0)
+            self._publish(a)
+        self._log_events()
+
+    def _log_events(self):
+        """The loop's events, each once, never throttled (one call site per severity:
+        rclpy fixes the severity of a call site)."""
+        log = self.get_logger()
+        for ev in self.loop.take_events():
+            if ev.level == 'error':
+                log.error(ev.message)
+            elif ev.level == 'warn':
+                log.warn(ev.message)
+            else:
+                log.info(ev.message)
+
+    def _publish(self, a):
+        header = HeatingPower().header
+        header.stamp = ns_to_time(a.stamp_ns)
+        header.frame_id = '' if a.notice else self.frame_id
+        out = a.output
         hp = HeatingPower()
         hp.header = header
-        hp.power_w = float(power)
-        hp.unlimited_power_w = float(out.unlimited_power_w) if out is not None else float(power)
+        hp.power_w = float(a.power_w)
+        hp.unlimited_power_w = float(out.unlimited_power_w) if out is not None else float(a.power_w)
         hp.limited = bool(out.limited) if out is not None else True
-        hp.mode = mode
-        self.last_power = hp
+        hp.mode = a.mode
+        if not a.notice:
+            self.last_power = hp
         self.power_pub.publish(hp)
         st = ControllerState()
         st.header = header
         st.controller_type = self.kind
-        st.mode = mode
-        st.setpoint_c = self.setpoint_c
-        st.measurement_c = float(verdict.measurement_c)
+        st.mode = a.mode
+        st.setpoint_c = float(a.setpoint_c)
+        st.measurement_c = float(a.verdict.measurement_c)
         if out is not None:
             st.predicted_c = float(out.predicted_c)
             st.observer_states = [float(z) for z in out.observer_states]
@@ -324,67 +339,27 @@ class HeatingController(Node):
             st.derivative_term_w = float(out.derivative_term_w)
             st.disturbance_term_w = float(out.disturbance_term_w)
         else:
-            nan = float('nan')
-            st.predicted_c = st.total_disturbance = nan
-        st.power_w = float(power)
-        st.applied_power_w = float(self.applied_power_w)
-        a = verdict.alarms
-        st.alarm_low_temperature = bool(a.low)
-        st.alarm_high_temperature = bool(a.high)
-        st.alarm_sensor_failure = bool(a.sensor_failure)
-        st.trip_over_temperature = bool(a.trip)
+            st.predicted_c = st.total_disturbance = float('nan')
+        st.power_w = float(a.power_w)
+        st.applied_power_w = float(a.applied_power_w)
+        al = a.verdict.alarms
+        st.alarm_low_temperature = bool(al.low)
+        st.alarm_high_temperature = bool(al.high)
+        st.alarm_sensor_failure = bool(al.sensor_failure)
+        st.trip_over_temperature = bool(al.trip)
+        st.mode_reason = a.mode_reason
+        st.trip_temperature_c = float(a.trip_value_c)
+        st.trip_cause = a.trip_cause
+        st.low_alarm_limit_c = float(a.low_alarm_limit_c)
+        st.high_alarm_limit_c = float(a.high_alarm_limit_c)
         self.state_pub.publish(st)
 
-    def _check_wall_stale(self):
-        """No sample for stale_wall_s of wall time: tell the supervisor the data is stale
-        (at the sim time the stamps would have reached), once per stale_wall_s."""
-        if not self.stale_wall_s or self.last_sample_wall_ns is None:
-            return
-        now = self.wall.now().nanoseconds
-        since = self.wall_stale_reported_ns or self.last_sample_wall_ns
-        if (now - since) * 1e-9 < self.stale_wall_s:
-            return
-        self.wall_stale_reported_ns = now
-        stamp = self.supervisor.last_valid_stamp_ns
-        if stamp is None:
-            stamp = self.last_stamp_ns or 0
-        self._on_stale(self.supervisor.tick(stamp + self.supervisor.config.stale_after_ns + 1),
-                       f'no temperature sample for {self.stale_wall_s:g} s of wall time')
-
-    def _retrigger_stale_timer(self):
-        if self.stale_polling:
-            self.stale_timer.timer_period_ns = self.stale_period_ns
-            self.stale_polling = False
-        self.stale_timer.reset()
-
-    def _tick(self):
-        """Stale data: no valid sample for stale_periods -> safe mode, said on ~/state."""
-        if not self.stale_polling:
-            # first expiry after the last valid sample: poll every h/2 from now on
-            self.stale_timer.timer_period_ns = int(self.h * 1e9) // 2
-            self.stale_timer.reset()   # next call h/2 from now (not one old period)
-            self.stale_polling = True
-        self._on_stale(self.supervisor.tick(self.get_clock().now().nanoseconds))
-
-    def _on_stale(self, verdict, why=''):
-        if verdict is None or verdict.kind != 'stale':
-            return
-        self.stale_failure = True
-        if verdict.message or why:
-            self.get_logger().warn(f'{why or verdict.message}: {self.supervisor.mode}')
-        power, mode = self.supervisor.power_override(self.last_good_power_w,
-                                                     self.last_good_power_w)
-        header = HeatingPower().header
-        header.stamp = self.get_clock().now().to_msg()
-        # a notice, not the answer to a sample: the applied power of the sample being
-        # waited on (if any) still goes to the controller
-        self._answer(header, power, None, mode, verdict)
-
     def _on_reset_trip(self, request, response):
-        ok, message = self.supervisor.reset_trip(request.reason)
+        ok, message = self.loop.reset_trip(request.reason)
         response.success = bool(ok)
         response.message = message
         self.get_logger().info(f'reset_trip ({request.reason!r}): {message}')
+        self._log_events()
         return response
 
 

@@ -409,7 +409,7 @@ class SupervisedLoop:
         return a.power_w, f'{a.source} of the command for t = {a.stamp_ns * 1e-9:g} s'
 
     # --- applied power -------------------------------------------------------------
-    def on_applied(self, stamp_ns, power_w, source='echo'):
+    def on_applied(self, stamp_ns, power_w, source='echo', requested_power_w=None):
         """The power applied over the sample stamped ``stamp_ns`` [W]; returns the
         answers to buffered samples it released (list).
 
@@ -418,6 +418,11 @@ class SupervisedLoop:
         the echo of a safe-mode notice only feeds the restart policy; older
         reports are ignored. A non-finite power is not used, but it still ends
         the wait.
+
+        ``requested_power_w`` (the request the echo answers, when the sender
+        says) tells the echo of a safe-mode notice from the echo of the answer
+        when both carry the same stamp (a stale tick at sim time t_k that ran
+        before sample t_k arrived).
         """
         if source not in APPLIED_SOURCES:
             raise ValueError(f'source must be one of {APPLIED_SOURCES}, got {source!r}')
@@ -426,12 +431,16 @@ class SupervisedLoop:
         except (TypeError, ValueError):
             p = math.nan
         awaited = self._awaiting is not None and stamp_ns == self._awaiting
+        if (awaited and requested_power_w is not None and stamp_ns == self._notice_stamp
+                and self._last_answer is not None
+                and requested_power_w != self._last_answer.power_w):
+            awaited = False     # the notice's echo, not the answer's
         known = awaited or stamp_ns in (self._last_stamp, self._notice_stamp)
         if math.isfinite(p) and known:
             a = self._applied
+            rank, old_rank = APPLIED_SOURCES.index(source), APPLIED_SOURCES.index(a.source)
             newer = a.stamp_ns is None or stamp_ns > a.stamp_ns or (
-                stamp_ns == a.stamp_ns
-                and APPLIED_SOURCES.index(source) >= APPLIED_SOURCES.index(a.source))
+                stamp_ns == a.stamp_ns and (rank > old_rank or (awaited and rank == old_rank)))
             if newer:
                 self._applied = _Applied(stamp_ns, p, source)
                 if self._updated_last and stamp_ns == self._last_stamp and (

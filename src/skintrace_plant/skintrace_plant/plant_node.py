@@ -19,11 +19,14 @@ Modes (parameter ``mode``):
     not advance without a command). Deterministic whatever the load.
     ``realtime``: a wall timer ticks every h / ``real_time_factor``; each tick
     applies the newest command received and advances.
+
+The sequencing (when to publish, apply, advance, warn) is the pure
+:class:`skintrace_plant.stepper.PlantStepper`; this node keeps the
+parameters, the topics and the timers and carries out its actions.
 """
 
 import math
 
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.task import Future
 from rclpy.node import Node
@@ -36,6 +39,7 @@ from .presets import get_preset
 from skintrace_infra.rosutil import (CLOCK_QOS, COMMAND_QOS, STATE_QOS, ParameterValidator,  # noqa: F401
                       run_node, declare, finite_in, ns_to_time, seconds_to_ns, time_to_ns)
 from .simulator import DISTURBANCES, PlantConfig, PlantSimulator
+from .stepper import Emit, Finished, Log, PlantStepper, Record
 
 
 class PipePlant(Node):
@@ -113,7 +117,9 @@ class PipePlant(Node):
         self.sim = PlantSimulator(self.config, preset=preset)
         self.h_ns = seconds_to_ns(self.h)
         self.max_steps = int(round(self.duration_s / self.h)) if self.duration_s > 0 else None
-        self.finished = False
+        self.stepper = PlantStepper(self.sim, self.h_ns, self.mode, self.timeout_s,
+                                    self.republish_s, self.cmd_watchdog, self.max_steps)
+        self.stepper.set_paused(self.paused)
         self.done = Future()
 
         ParameterValidator(self, checks={
@@ -131,14 +137,6 @@ class PipePlant(Node):
         self.cmd_sub = self.create_subscription(FrequencyCommand, 'heating/frequency',
                                                 self._on_command, COMMAND_QOS)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.last_command = None          # newest FrequencyCommand (realtime mode, and hold)
-        self.last_command_step = 0
-        self.cmd_watchdog_tripped = False
-        self.pending = {}                 # lockstep: stamp_ns -> frequency for a future step
-        self.waiting_since_ns = None
-        self.warned = False
-        self.timeouts = 0
-        self.started = False
         if self.mode == 'lockstep':
             self.timer = self.create_timer(min(self.republish_s, self.timeout_s) / 2,
                                            self._lockstep_watch, clock=self.wall)
@@ -150,23 +148,36 @@ class PipePlant(Node):
             f'pipe_plant: preset {self.preset_name}, h {self.h:g} s, mode {self.mode}, '
             f'disturbance {disturbance}, noise {noise:g} K (seed {seed}), v {v0:g} m/s')
 
+    @property
+    def finished(self):
+        return self.stepper.finished
+
+    @property
+    def timeouts(self):
+        """Lockstep samples whose command came after command_timeout_s."""
+        return self.stepper.timeouts
+
+    def _wall_ns(self):
+        return self.wall.now().nanoseconds
+
     def _start(self):
         """Publish sample 0, once the temperature publisher has its subscribers."""
-        if self.started:
+        if self.stepper.started:
             return
         if self.temp_pub.get_subscription_count() < self.min_temp_subs:
             return   # retried by the timer
-        self.started = True
-        self._publish_sample()
+        self._do(self.stepper.start(self._wall_ns()))
 
     # --- parameters -----------------------------------------------------------
     def _apply_params(self, changes):
         if 'command_watchdog_periods' in changes:
             self.cmd_watchdog = float(changes['command_watchdog_periods'])
+            self.stepper.command_watchdog_periods = self.cmd_watchdog
         if 'min_temperature_subscribers' in changes:
             self.min_temp_subs = int(changes['min_temperature_subscribers'])
         if 'paused' in changes:
             self.paused = bool(changes['paused'])
+            self.stepper.set_paused(self.paused)
             if not self.paused:
                 self._start()
             elif self.mode == 'lockstep':
@@ -175,8 +186,10 @@ class PipePlant(Node):
             self.sim.set_flow_velocity(changes['flow_velocity_m_s'])
         if 'command_timeout_s' in changes:
             self.timeout_s = float(changes['command_timeout_s'])
+            self.stepper.command_timeout_s = self.timeout_s
         if 'republish_period_s' in changes:
             self.republish_s = float(changes['republish_period_s'])
+            self.stepper.republish_period_s = self.republish_s
         if 'real_time_factor' in changes:
             self.rtf = float(changes['real_time_factor'])
             if self.mode == 'realtime':
@@ -184,32 +197,45 @@ class PipePlant(Node):
                 self.destroy_timer(self.timer)
                 self.timer = self.create_timer(self.h / self.rtf, self._realtime_tick, clock=self.wall)
 
-    # --- publishing --------------------------------------------------------------
+    # --- carrying out the stepper's actions -------------------------------------------
     def stamp_ns(self, step=None):
         return (self.sim.step_index if step is None else step) * self.h_ns
 
-    def _emit(self):
+    def _do(self, actions):
+        for act in actions:
+            if isinstance(act, Emit):
+                self._emit(act)
+            elif isinstance(act, Record):
+                self.state_pub.publish(self._plant_state(act))
+            elif isinstance(act, Log):   # one call site per severity and throttle (rclpy)
+                log = self.get_logger()
+                if act.throttle_s > 0:
+                    log.warn(act.message, throttle_duration_sec=act.throttle_s)
+                elif act.level == 'warn':
+                    log.warn(act.message)
+                else:
+                    log.info(act.message)
+            elif isinstance(act, Finished):
+                self.done.set_result(act.steps)
+                self.get_logger().info(f'duration {self.duration_s:g} s reached after '
+                                       f'{act.steps} steps')
+
+    def _emit(self, act):
         """Publish /clock = t_k and the measurement stamped t_k."""
-        t = ns_to_time(self.stamp_ns())
+        t = ns_to_time(act.stamp_ns)
         if self.clock_pub is not None:
             self.clock_pub.publish(ClockMsg(clock=t))
         msg = Temperature()
         msg.header.stamp = t
         msg.header.frame_id = 'pipe'
-        msg.temperature = float(self.sim.measurement())
+        msg.temperature = act.measurement_c
         msg.variance = float(self.config.noise_std_c) ** 2
         self.temp_pub.publish(msg)
-        self.last_publish_ns = self.wall.now().nanoseconds
 
-    def _publish_sample(self):
-        self._emit()
-        self.waiting_since_ns = self.last_publish_ns
-        self.warned = False
-
-    def _advance(self, frequency_hz, timed_out=False):
-        rec = self.sim.step(frequency_hz)
+    def _plant_state(self, act):
+        rec = act.record
         st = PlantState()
-        st.header.stamp = ns_to_time(rec.step * self.h_ns)
+        st.header.stamp = ns_to_time(act.stamp_ns)
         st.header.frame_id = 'pipe'
         st.step = rec.step
         st.true_temperature_c = rec.true_temperature_c
@@ -220,77 +246,27 @@ class PipePlant(Node):
         st.disturbance_power_w = rec.effective_power_w - rec.power_w
         st.flow_velocity_m_s = rec.flow_velocity_m_s
         st.ambient_c = self.sim.ambient_c
-        st.command_timeout = timed_out
-        if rec.clipped:
-            self.get_logger().warn(f'command {rec.commanded_frequency_hz:g} Hz clipped to '
-                                   f'{rec.frequency_hz:g} Hz', throttle_duration_sec=10.0)
-        if self.max_steps is not None and self.sim.step_index >= self.max_steps:
-            self.state_pub.publish(st)
-            self.finished = True
-            self.done.set_result(self.sim.step_index)
-            self.get_logger().info(f'duration {self.duration_s:g} s reached after '
-                                   f'{self.sim.step_index} steps')
-            return
-        # the next sample first (the loop waits for it), the record of this step after
-        self._publish_sample()
-        self.state_pub.publish(st)
+        st.command_timeout = act.timed_out
+        return st
 
-    # --- commands ------------------------------------------------------------------
-    def _valid_frequency(self, msg):
+    # --- commands and timers ----------------------------------------------------------
+    def _on_command(self, msg):
+        if self.finished or not self.stepper.started:
+            return
         f = msg.frequency_hz
         if not math.isfinite(f):
             self.get_logger().warn(f'ignoring non-finite frequency command {f!r}',
                                    throttle_duration_sec=5.0)
-            return None
-        return f
-
-    def _on_command(self, msg):
-        if self.finished or not self.started:
             return
-        f = self._valid_frequency(msg)
-        if f is None:
-            return
-        self.last_command = f
-        self.last_command_step = self.sim.step_index
-        if self.mode != 'lockstep':
-            if self.cmd_watchdog_tripped:
-                self.cmd_watchdog_tripped = False
-                self.get_logger().info('frequency commands are back')
-            return
-        stamp = time_to_ns(msg.header.stamp)
-        current = self.stamp_ns()
-        if self.paused:
-            if stamp >= current:
-                self.pending[stamp] = f
-            return
-        if stamp == current:
-            self._advance(f)
-            # a command for the next step may already be waiting (re-ordering)
-            while not self.finished and self.stamp_ns() in self.pending:
-                self._advance(self.pending.pop(self.stamp_ns()))
-        elif stamp > current:
-            self.pending[stamp] = f
-        # stamps < current are duplicates of answered samples: ignored
+        self._do(self.stepper.on_command(time_to_ns(msg.header.stamp), f, self._wall_ns()))
 
     def _lockstep_watch(self):
         if self.finished or self.paused:
             return
-        if not self.started:
+        if not self.stepper.started:
             self._start()
             return
-        if self.stamp_ns() in self.pending:  # arrived while paused
-            self._advance(self.pending.pop(self.stamp_ns()))
-            return
-        now = self.wall.now().nanoseconds
-        waited_s = (now - self.waiting_since_ns) * 1e-9
-        if waited_s > self.timeout_s and not self.warned:
-            self.timeouts += 1
-            self.warned = True
-            self.get_logger().warn(
-                f'no frequency command for t = {self.stamp_ns() * 1e-9:g} s after '
-                f'{waited_s:.2f} s wall time; holding the loop (sim time stopped)')
-        if (now - self.last_publish_ns) * 1e-9 >= self.republish_s:
-            self._emit()
+        self._do(self.stepper.poll(self._wall_ns()))
 
     def flush(self, timeout_s=5.0):
         """Wait until reliable subscribers acknowledged what was published (before exit)."""
@@ -302,18 +278,10 @@ class PipePlant(Node):
     def _realtime_tick(self):
         if self.finished or self.paused:
             return
-        if not self.started:
+        if not self.stepper.started:
             self._start()
             return
-        f = 0.0 if self.last_command is None else self.last_command
-        stale = self.sim.step_index - self.last_command_step >= self.cmd_watchdog
-        if self.last_command is not None and stale:
-            if not self.cmd_watchdog_tripped:
-                self.get_logger().warn(f'no frequency command for {self.cmd_watchdog:g} sample '
-                                       'periods: converter to 0 Hz')
-                self.cmd_watchdog_tripped = True
-            f = 0.0
-        self._advance(f, timed_out=self.last_command is None or stale)
+        self._do(self.stepper.tick(self._wall_ns()))
 
 
 def main(args=None):

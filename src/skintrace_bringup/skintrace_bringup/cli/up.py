@@ -187,18 +187,29 @@ def summarise(data, h):
     true_c, freq, power = st[:, 1], st[:, 3], st[:, 4]
     sp = np.array([data['ctrl'].get(int(round(x)), (math.nan, ''))[0] for x in st[:, 0]])
     if np.all(np.isnan(sp)):
-        sp[:] = 80.0
-    sp = np.where(np.isnan(sp), np.nanmean(sp), sp)
-    out = m.step_metrics(t, true_c, float(sp[0]), power_w=power, frequency_hz=freq)
-    out['iae'] = m.iae(t, true_c, sp)
-    out['itae'] = m.itae(t, true_c, sp)
+        # no ControllerState arrived: there is no setpoint to score against, so the
+        # setpoint-relative numbers are absent (null) and the summary says why
+        out = m.step_metrics(t, true_c, float(true_c[-1]), power_w=power, frequency_hz=freq)
+        for key in ('settling_time_s', 'overshoot_pct', 'final_error_c'):
+            if key in out:
+                out[key] = None
+        out['iae'] = out['itae'] = None
+        out['setpoint_unknown'] = ('no ControllerState received: settling time, overshoot, '
+                                   'final error, IAE and ITAE need the setpoint and are null')
+    else:
+        # samples whose ControllerState is missing take the mean of the known setpoints
+        sp = np.where(np.isnan(sp), np.nanmean(sp), sp)
+        out = m.step_metrics(t, true_c, float(sp[0]), power_w=power, frequency_hz=freq)
+        out['iae'] = m.iae(t, true_c, sp)
+        out['itae'] = m.itae(t, true_c, sp)
+    known = sp[~np.isnan(sp)]
     out.update({
         'steps': len(steps),
         'complete': steps == list(range(steps[0], steps[0] + len(steps))),
         'final_temperature_c': float(true_c[-1]),
         'final_measured_c': float(st[-1, 2]),
         'final_frequency_hz': float(freq[-1]),
-        'setpoint_c': float(sp[-1]),
+        'setpoint_c': float(known[-1]) if known.size else None,
         'command_timeouts': int(sum(1 for k in steps if data['states'][k][5])),
         'sim_time_s': float(t[-1] + h),
     })
@@ -402,6 +413,8 @@ def execute(args):
         'energy_kwh': first.get('energy_kwh'),
         'final_frequency_hz': first.get('final_frequency_hz'),
         'steady_state_frequency_hz': first.get('steady_state_frequency_hz'),
+        'command_timeouts': first.get('command_timeouts'),
+        'setpoint_unknown': first.get('setpoint_unknown'),
         'bag': os.path.abspath(args.record) if args.record else None,
         'launch': launch_path,
         'config': (info[0]['args'].get('config') if info else None),

@@ -1,0 +1,227 @@
+"""The supervised loop core against hand recursions.
+
+The oracle in each test is a second controller driven by hand with the
+documented calls (``update``, ``set_applied_power``, ``reset(y, p, setpoint_c=r)``)
+and the supervision rules of ``skintrace_control.supervision`` (stale after
+MORE than stale_periods * h, trip at T >= trip_c, ...): the loop must give
+the same powers, bit for bit, and the same modes.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from skintrace_control.closed_loop import build, simulate
+from skintrace_control.supervised_loop import SupervisedLoop
+from skintrace_control.supervision import SupervisionConfig
+from skintrace_plant.faults import Fault, FaultInjector, parse_fault
+from skintrace_plant.simulator import PlantConfig
+
+H = 10 * 10 ** 9     # sample period [ns]
+R = 80.0             # setpoint [degC]
+
+
+def pair(kind='ladrc'):
+    """(loop, its commander, a twin controller for the hand recursion)."""
+    ctl, cmd = build(kind, 'robust', PlantConfig())
+    twin, _ = build(kind, 'robust', PlantConfig())
+    return SupervisedLoop(ctl, SupervisionConfig(), setpoint_c=R,
+                          applied_power_timeout_s=1.0), cmd, twin
+
+
+def run_samples(loop, cmd, twin, temps, k0=0):
+    """Valid samples k0.. through loop and twin; the echo is the commander's power."""
+    for i, y in enumerate(temps):
+        (ans,) = loop.on_sample((k0 + i) * H, y)
+        ref = twin.update(y, R)
+        assert ans.mode == 'run' and ans.power_w == ref.power_w
+        p = cmd.command(ans.power_w).expected_power_w
+        assert loop.on_applied(ans.stamp_ns, p) == []
+        twin.set_applied_power(p)
+    return ans
+
+
+def modes(loop):
+    return [c['mode'] for c in loop.mode_changes]
+
+
+@pytest.mark.parametrize('kind', ['ladrc', 'pid'])
+@pytest.mark.parametrize('notice_echoed', [True, False])
+def test_stale_safe_hold_then_bumpless_return(kind, notice_echoed):
+    loop, cmd, twin = pair(kind)
+    temps = [20.0 + 3 * k for k in range(10)]
+    last = run_samples(loop, cmd, twin, temps)
+    held = last.power_w
+    # no samples: ticks at t_10 .. t_12 are still fresh (gap <= 3 h), t_13 is stale
+    for k in (10, 11, 12):
+        assert loop.on_tick(k * H) is None and loop.mode == 'run'
+    notice = loop.on_tick(13 * H)
+    assert notice.notice and notice.mode == 'safe_hold' and notice.power_w == held
+    assert notice.stamp_ns == 13 * H and notice.output is None
+    assert notice.verdict.alarms.sensor_failure
+    if notice_echoed:   # the commander answered the notice: the held power is applied
+        assert loop.on_applied(notice.stamp_ns, cmd.command(held).expected_power_w) == []
+        restart = cmd.command(held).expected_power_w
+    else:               # nothing came back: the far side's watchdog has switched off
+        restart = 0.0
+    again = loop.on_tick(14 * H)          # still stale: a notice on every tick, no new event
+    assert again.mode == 'safe_hold'
+    # data back: recovered, re-initialised from (y, restart power), then the law
+    y = 48.0
+    (ans,) = loop.on_sample(15 * H, y)
+    twin.reset(y, restart, setpoint_c=R)
+    ref = twin.update(y, R)
+    assert ans.mode == 'run' and ans.power_w == ref.power_w
+    assert ans.restart_power_w == restart
+    # bumpless: the first request after the return is the restart power (before limits)
+    assert ans.output.unlimited_power_w == pytest.approx(restart, abs=1e-6)
+    assert modes(loop) == ['run', 'safe_hold', 'run']
+    kinds = [e.kind for e in loop.take_events()]
+    assert kinds.count('sensor_failure') == 1 and kinds.count('sensor_recovered') == 1
+    assert kinds.count('restart') == 1
+
+
+def test_trip_latches_on_the_measured_value_and_resets():
+    loop, cmd, twin = pair()
+    run_samples(loop, cmd, twin, [70.0, 71.0, 72.0])
+    (ans,) = loop.on_sample(3 * H, 115.0)
+    assert ans.mode == 'tripped' and ans.power_w == 0.0 and ans.output is None
+    assert ans.trip_value_c == 115.0 and '115' in ans.trip_cause and '110' in ans.trip_cause
+    loop.on_applied(ans.stamp_ns, cmd.zero().expected_power_w)
+    (ans,) = loop.on_sample(4 * H, 80.0)                 # cooled: still latched
+    assert ans.mode == 'tripped' and ans.power_w == 0.0 and ans.trip_value_c == 115.0
+    loop.on_applied(ans.stamp_ns, 0.0)
+    ok, msg = loop.reset_trip('test')
+    assert ok and '115' in msg and loop.mode == 'run'
+    (ans,) = loop.on_sample(5 * H, 75.0)
+    twin.reset(75.0, 0.0, setpoint_c=R)                  # the trip's 0 W was applied
+    assert ans.mode == 'run' and ans.power_w == twin.update(75.0, R).power_w
+    assert math.isnan(ans.trip_value_c) and ans.trip_cause == ''
+    assert loop.trips == 1 and modes(loop) == ['run', 'tripped', 'run']
+    events = loop.take_events()
+    trip = [e for e in events if e.kind == 'trip']
+    assert len(trip) == 1 and trip[0].value == 115.0 and trip[0].level == 'error'
+    assert [e.kind for e in events].count('trip_reset') == 1
+
+
+@pytest.mark.parametrize('bad', [math.nan, math.inf, 1e6, 2.1e-128 * 1e300 * 1e300])
+def test_a_trip_never_latches_on_an_invalid_measurement(bad):
+    loop, cmd, twin = pair()
+    run_samples(loop, cmd, twin, [70.0])
+    (ans,) = loop.on_sample(H, bad)
+    assert ans.mode == 'safe_hold' and not ans.verdict.alarms.trip and loop.trips == 0
+    assert math.isnan(ans.trip_value_c)
+
+
+def test_restart_from_the_converter_measurement():
+    """The converter's own report wins over the echo (source='converter')."""
+    loop, cmd, twin = pair()
+    run_samples(loop, cmd, twin, [50.0, 52.0, 54.0])
+    (bad,) = loop.on_sample(3 * H, math.nan)
+    assert bad.mode == 'safe_hold'
+    loop.on_applied(bad.stamp_ns, cmd.command(bad.power_w).expected_power_w)   # echo
+    loop.on_applied(bad.stamp_ns, 1234.5, source='converter')                 # measured
+    assert loop.applied_power_w == 1234.5 and loop.applied_source == 'converter'
+    loop.on_applied(bad.stamp_ns, 999.0)    # a later echo does not override the measurement
+    assert loop.applied_power_w == 1234.5
+    (ans,) = loop.on_sample(4 * H, 56.0)
+    twin.reset(56.0, 1234.5, setpoint_c=R)
+    assert ans.restart_power_w == 1234.5 and ans.power_w == twin.update(56.0, R).power_w
+
+
+def test_a_sample_waits_for_the_applied_power_of_the_previous_one():
+    loop, cmd, twin = pair()
+    (a0,) = loop.on_sample(0, 30.0, wall_ns=0)
+    twin.update(30.0, R)
+    assert loop.on_sample(H, 31.0, wall_ns=1) == []            # overtook the echo: waits
+    assert loop.on_sample(H, 31.0, wall_ns=2) == [] and loop.buffered == 1
+    p0 = cmd.command(a0.power_w).expected_power_w
+    (a1,) = loop.on_applied(0, p0)                              # released, in order
+    twin.set_applied_power(p0)
+    assert a1.stamp_ns == H and a1.power_w == twin.update(31.0, R).power_w
+    # no echo for sample 1: sample 2 waits until the wall timeout, then the request
+    # is taken as applied
+    assert loop.on_sample(2 * H, 32.0, wall_ns=10) == []
+    assert loop.poll(wall_ns=10 + 999_999_999) == []
+    (a2,) = loop.poll(wall_ns=10 + 1_000_000_000)
+    assert a2.power_w == twin.update(32.0, R).power_w
+    assert [e.kind for e in loop.take_events()].count('applied_timeout') == 1
+    # a repeated stamp gets the cached answer, an older one nothing
+    (rep,) = loop.on_sample(2 * H, 32.0)
+    assert rep.repeated and rep.power_w == a2.power_w
+    assert loop.on_sample(H, 31.0) == []
+
+
+def test_wall_clock_stale_without_a_faked_tick():
+    loop, cmd, twin = pair()
+    last = run_samples(loop, cmd, twin, [60.0, 61.0])
+    notice = loop.on_data_stale('no temperature sample for 10 s of wall time')
+    assert notice.mode == 'safe_hold' and notice.power_w == last.power_w
+    assert notice.stamp_ns == H          # filed at the last stamp: sim time stood still
+    assert loop.supervisor.last_valid_stamp_ns == H
+    assert 'wall time' in loop.mode_changes[-1]['reason']
+
+
+def test_alarms_follow_the_setpoint():
+    """Issue 14: setpoint 60 C at steady state logs no low alarm; the trip stays absolute."""
+    ctl, cmd = build('ladrc', 'robust', PlantConfig())
+    loop = SupervisedLoop(ctl, SupervisionConfig(), setpoint_c=60.0)
+    for k in range(5):
+        (a,) = loop.on_sample(k * H, 60.0)
+        loop.on_applied(a.stamp_ns, cmd.command(a.power_w).expected_power_w)
+    assert not a.verdict.alarms.low and (a.low_alarm_limit_c, a.high_alarm_limit_c) == (40.0, 75.0)
+    assert not [e for e in loop.take_events() if 'alarm' in e.kind]
+    loop.setpoint_c = 80.0                  # the limits move with it: 60 C is now low
+    (a,) = loop.on_sample(5 * H, 59.0)
+    assert a.verdict.alarms.low and a.low_alarm_limit_c == 60.0
+    (ev,) = [e for e in loop.take_events() if e.kind == 'low_alarm']
+    assert '59' in ev.message and '60' in ev.message and ev.value == 59.0
+    # absolute limits where the relative ones are 0 (the old parameters keep working)
+    sup = SupervisionConfig(low_alarm_below_setpoint_k=0.0, high_alarm_above_setpoint_k=0.0)
+    assert sup.alarm_limits_c(60.0) == (60.0, 95.0)
+
+
+def test_simulate_supervised_equals_bare_loop_without_faults():
+    """Nothing to supervise on the paper scenario: the supervised in-process loop
+    gives the bare loop's numbers bit for bit (so the graph equality holds for both)."""
+    pc = PlantConfig(disturbance='input')
+    bare = simulate(pc, *build('ladrc', 'robust', pc), 80.0, 2000.0)
+    sup = simulate(pc, *build('ladrc', 'robust', pc), 80.0, 2000.0, supervision='node')
+    assert np.array_equal(bare.true_c, sup.true_c)
+    assert np.array_equal(bare.frequency_hz, sup.frequency_hz)
+    assert [c['mode'] for c in sup.mode_changes] == ['run'] and sup.trips == 0
+
+
+def test_simulate_faults_hand_checked_mode_sequence():
+    pc = PlantConfig()
+    tr = simulate(pc, *build('ladrc', 'robust', pc), 80.0, 2000.0,
+                  faults=['sensor_nan@600:100', 'link_cut@1000:100',
+                          'over_temperature@1600:20'])
+    got = [(c['t_s'], c['mode']) for c in tr.mode_changes]
+    # nan at 600 s: hold at once; back at 700. Cut at 1000: last valid 990, stale once
+    # the gap exceeds 30 s, i.e. at the tick at 1030; back at 1100. Over-temperature
+    # reading at 1600: trip, latched to the end.
+    assert got == [(0.0, 'run'), (600.0, 'safe_hold'), (700.0, 'run'), (1030.0, 'safe_hold'),
+                   (1100.0, 'run'), (1600.0, 'tripped')]
+    assert tr.trips == 1
+    k = np.arange(len(tr))
+    assert not tr.delivered[(k >= 100) & (k < 110)].any() and tr.delivered[k < 100].all()
+    # cut before stale (1000..1020 s): no command, the converter holds 0 Hz
+    assert np.all(tr.frequency_hz[100:103] == 0.0)
+    # stale: hold the last good power
+    assert tr.power_request_w[103] == tr.power_request_w[99]
+    assert np.all(tr.frequency_hz[160:] == 0.0)      # tripped: heater off
+    assert tr.true_c.max() < 110.0
+
+
+def test_fault_parsing_and_injection():
+    assert parse_fault('link_cut@100:50') == Fault('link_cut', 100.0, 50.0)
+    assert parse_fault('sensor_nan@5').duration_s == math.inf
+    for bad in ('nope@1', 'link_cut', 'link_cut@x', 'link_cut@-1', 'link_cut@1:0'):
+        with pytest.raises(ValueError):
+            parse_fault(bad)
+    inj = FaultInjector(['sensor_stuck@20:20', 'over_temperature@50:10'], over_temperature_c=115)
+    seen = [inj.sensor(t, float(t)) for t in range(0, 70, 10)]
+    assert seen == [(True, 0.0), (True, 10.0), (True, 10.0), (True, 10.0), (True, 40.0),
+                    (True, 115.0), (True, 60.0)]

@@ -1,0 +1,206 @@
+"""Sequencing of the ``pipe_plant`` node, pure (no rclpy): when to publish a
+sample, when to apply a command and advance, when to warn.
+
+The node hands :class:`PlantStepper` its inputs (commands, timer ticks, the
+start and pause switches, each with the wall time in ns of a monotonic clock)
+and carries out the actions it returns, in order:
+
+:class:`Emit`
+    publish ``/clock`` = ``stamp_ns`` and the measurement stamped ``stamp_ns``;
+:class:`Record`
+    publish the PlantState of the step just completed (``timed_out``: its
+    command came late (lockstep) or not at all (real time));
+:class:`Log`
+    one log line (``level`` 'info' or 'warn');
+:class:`Finished`
+    ``duration_s`` is reached: stop, exit 0.
+
+Lockstep (``mode='lockstep'``): sample k is published, then the plant waits
+for the command stamped t_k, applies it over [t_k, t_k + h) and advances;
+commands for later stamps wait in a table (re-ordering), older stamps are
+duplicates and ignored. While it waits it re-publishes sample k every
+``republish_period_s`` of wall time; after ``command_timeout_s`` it warns
+once per sample and keeps holding (sim time stands still), and the step
+that finally advances is recorded with ``timed_out`` True (PlantState
+``command_timeout``).
+
+Real time (``mode='realtime'``): :meth:`PlantStepper.tick` (a wall timer,
+every h / real_time_factor) applies the newest command received and
+advances; without a new command for ``command_watchdog_periods`` sample
+periods the converter falls back to 0 Hz (its own safe state), and steps
+without a fresh command are recorded ``timed_out``.
+"""
+
+from dataclasses import dataclass
+
+from .simulator import StepRecord
+
+MODES = ('lockstep', 'realtime')
+
+
+@dataclass(frozen=True)
+class Emit:
+    stamp_ns: int
+    measurement_c: float
+
+
+@dataclass(frozen=True)
+class Record:
+    record: StepRecord
+    stamp_ns: int
+    timed_out: bool
+
+
+@dataclass(frozen=True)
+class Log:
+    level: str
+    message: str
+    throttle_s: float = 0.0      # > 0: a repeated condition, the node may throttle it
+
+
+@dataclass(frozen=True)
+class Finished:
+    steps: int
+
+
+class PlantStepper:
+    """See the module doc.
+
+    Parameters
+    ----------
+    sim : PlantSimulator
+    sample_period_ns : int
+        h [ns].
+    mode : {'lockstep', 'realtime'}
+    command_timeout_s, republish_period_s : float
+        Lockstep: wall time before the warning, and between re-publications [s].
+    command_watchdog_periods : float
+        Real time: sample periods without a new command before 0 Hz.
+    max_steps : int or None
+        Steps after which the run is finished (None: never).
+    """
+
+    def __init__(self, sim, sample_period_ns, mode='lockstep', command_timeout_s=5.0,
+                 republish_period_s=0.5, command_watchdog_periods=2.0, max_steps=None):
+        if mode not in MODES:
+            raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
+        self.sim = sim
+        self.h_ns = int(sample_period_ns)
+        self.mode = mode
+        self.command_timeout_s = float(command_timeout_s)
+        self.republish_period_s = float(republish_period_s)
+        self.command_watchdog_periods = float(command_watchdog_periods)
+        self.max_steps = max_steps
+        self.started = False
+        self.paused = False
+        self.finished = False
+        self.timeouts = 0                 # lockstep samples whose command came late
+        self.pending = {}                 # lockstep: stamp_ns -> frequency of a later step
+        self.last_command = None          # real time: newest frequency received
+        self.last_command_step = 0
+        self.watchdog_tripped = False
+        self._waiting_since_ns = None
+        self._last_publish_ns = None
+        self._warned = False
+
+    def stamp_ns(self):
+        """Stamp of the current sample t_k [ns]."""
+        return self.sim.step_index * self.h_ns
+
+    # --- publishing ---------------------------------------------------------------
+    def _emit(self, wall_ns):
+        self._last_publish_ns = wall_ns
+        return Emit(self.stamp_ns(), float(self.sim.measurement()))
+
+    def _sample(self, wall_ns):
+        self._waiting_since_ns = wall_ns
+        self._warned = False
+        return self._emit(wall_ns)
+
+    def _advance(self, frequency_hz, wall_ns, timed_out):
+        rec = self.sim.step(frequency_hz)
+        record = Record(rec, rec.step * self.h_ns, bool(timed_out))
+        out = []
+        if rec.clipped:
+            out.append(Log('warn', f'command {rec.commanded_frequency_hz:g} Hz clipped to '
+                                   f'{rec.frequency_hz:g} Hz', 10.0))
+        if self.max_steps is not None and self.sim.step_index >= self.max_steps:
+            self.finished = True
+            return out + [record, Finished(self.sim.step_index)]
+        # the next sample first (the loop waits for it), the record of this step after
+        return out + [self._sample(wall_ns), record]
+
+    def start(self, wall_ns):
+        """Publish sample 0 (once)."""
+        if self.started or self.finished:
+            return []
+        self.started = True
+        return [self._sample(wall_ns)]
+
+    def set_paused(self, paused):
+        self.paused = bool(paused)
+
+    # --- inputs --------------------------------------------------------------------------
+    def on_command(self, stamp_ns, frequency_hz, wall_ns):
+        """A finite frequency command [Hz] stamped ``stamp_ns``; returns actions."""
+        if self.finished or not self.started:
+            return []
+        if self.mode == 'realtime':
+            self.last_command = frequency_hz
+            self.last_command_step = self.sim.step_index
+            if self.watchdog_tripped:
+                self.watchdog_tripped = False
+                return [Log('info', 'frequency commands are back')]
+            return []
+        current = self.stamp_ns()
+        if self.paused:
+            if stamp_ns >= current:
+                self.pending[stamp_ns] = frequency_hz
+            return []
+        out = []
+        if stamp_ns == current:
+            out += self._advance(frequency_hz, wall_ns, self._warned)
+            # a command for the next step may already be waiting (re-ordering)
+            while not self.finished and self.stamp_ns() in self.pending:
+                out += self._advance(self.pending.pop(self.stamp_ns()), wall_ns, False)
+        elif stamp_ns > current:
+            self.pending[stamp_ns] = frequency_hz
+        # stamps < current are duplicates of answered samples: ignored
+        return out
+
+    def poll(self, wall_ns):
+        """Lockstep wall timer: pending commands, the timeout warning, re-publication."""
+        if self.finished or self.paused or not self.started or self.mode != 'lockstep':
+            return []
+        if self.stamp_ns() in self.pending:  # arrived while paused
+            return self._advance(self.pending.pop(self.stamp_ns()), wall_ns, self._warned)
+        out = []
+        waited_s = (wall_ns - self._waiting_since_ns) * 1e-9
+        if waited_s > self.command_timeout_s and not self._warned:
+            self.timeouts += 1
+            self._warned = True
+            out.append(Log('warn', f'no frequency command for t = {self.stamp_ns() * 1e-9:g} s '
+                                   f'after {waited_s:.2f} s wall time; holding the loop (sim '
+                                   'time stopped)'))
+        if (wall_ns - self._last_publish_ns) * 1e-9 >= self.republish_period_s:
+            out.append(self._emit(wall_ns))
+        return out
+
+    def tick(self, wall_ns):
+        """Real-time wall timer: apply the newest command (or 0 Hz) and advance."""
+        if self.finished or self.paused or not self.started or self.mode != 'realtime':
+            return []
+        f = 0.0 if self.last_command is None else self.last_command
+        stale = self.sim.step_index - self.last_command_step >= self.command_watchdog_periods
+        out = []
+        if self.last_command is not None and stale:
+            if not self.watchdog_tripped:
+                out.append(Log('warn', f'no frequency command for '
+                                       f'{self.command_watchdog_periods:g} sample periods: '
+                                       'converter to 0 Hz'))
+                self.watchdog_tripped = True
+            f = 0.0
+        return out + self._advance(f, wall_ns, self.last_command is None or stale)
+
+
+__all__ = ['PlantStepper', 'Emit', 'Record', 'Log', 'Finished', 'MODES']
