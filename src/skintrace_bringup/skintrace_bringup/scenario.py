@@ -43,11 +43,13 @@ class Scenario:
     slew_rate_hz_per_s: float = None
 
     def simulate(self, duration_s):
-        """:func:`skintrace_control.closed_loop.simulate` of this scenario."""
+        """:func:`skintrace_control.closed_loop.simulate` of this scenario, supervised
+        as the node is."""
         from skintrace_control.closed_loop import build, simulate
         ctl, cmd = build(self.controller_type, self.tuning, self.plant, inverse=self.inverse,
                          slew_rate_hz_per_s=self.slew_rate_hz_per_s)
-        return simulate(self.plant, ctl, cmd, self.setpoint_c, duration_s)
+        # supervised as the ladrc_controller node is (its default supervision)
+        return simulate(self.plant, ctl, cmd, self.setpoint_c, duration_s, supervision='node')
 
 
 def node_parameters(document, node_name):
