@@ -183,25 +183,32 @@ def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
                  what='the controller to be discovered')
         t_end = time.monotonic() + 3.0
         next_due = time.monotonic()
-        sent = 0
+        sent = []
         while time.monotonic() < t_end:   # pacing a sensor, not waiting for a condition
             if time.monotonic() >= next_due:
                 msg = Temperature()
                 msg.header.stamp = ns_to_time(time.time_ns())
                 msg.temperature = 70.0
                 pub.publish(msg)
-                sent += 1
+                sent.append(time_to_ns(msg.header.stamp))
                 next_due += h
             spin()
-        wait_for(lambda: len(states) >= sent - 2, 10.0, spin=spin,
+        # a controller that waited long for its first sample (a loaded machine) has
+        # rightly reported the silent sensor as stale before it: those notices are
+        # stamped before the first sample and are not "while samples flow"
+        since_first = lambda: [s for s in states if time_to_ns(s.header.stamp) >= sent[0]]  # noqa: E731
+        wait_for(lambda: len(since_first()) >= len(sent) - 2, 10.0, spin=spin,
                  what='the answers to the samples')
-        flowing = list(states)
+        before = [s for s in states if time_to_ns(s.header.stamp) < sent[0]]
+        assert all(s.mode == 'safe_hold' and s.alarm_sensor_failure for s in before), before
+        flowing = since_first()
         assert len(flowing) >= 10
         assert {s.mode for s in flowing} == {'run'}, [s.mode for s in flowing]
         assert not any(s.alarm_sensor_failure for s in flowing)
         # samples stop: the timer fires and the node says so on ~/state
+        seen = len(states)
         wait_for(lambda: any(s.mode == 'safe_hold' and s.alarm_sensor_failure
-                             for s in states[len(flowing):]), 15.0, spin=spin,
+                             for s in states[seen:]), 15.0, spin=spin,
                  what='safe_hold on stale data')
         assert ctl.poll() is None
     finally:
