@@ -52,10 +52,16 @@ class Harness:
         self.pub = self.node.create_publisher(Temperature, '/pipe/temperature',
                                               qos_profile_sensor_data)
         self.k = 0
-        wait_for(lambda: (self.node.count_subscribers('/pipe/temperature') >= 1 and
-                          self.node.count_publishers('/heating/frequency') >= 1 and
-                          self.node.count_publishers('/heating/power') >= 1),
-                 30.0, spin=self.spin, what='controller and commander to be discovered')
+        try:
+            wait_for(lambda: (self.node.count_subscribers('/pipe/temperature') >= 1 and
+                              self.node.count_publishers('/heating/frequency') >= 1 and
+                              self.node.count_publishers('/heating/power') >= 1),
+                     30.0, spin=self.spin, what='controller and commander to be discovered')
+        except BaseException:
+            # no fixture teardown runs for a failed set-up: stop the node processes here,
+            # or they stay in this domain and answer the next test's samples
+            self.close()
+            raise
 
     def spin(self):
         self.ex.spin_once(0.02)
