@@ -208,7 +208,8 @@ class PipePlant(Node):
             self.get_logger().warn(f'ignoring non-finite frequency command {f!r}',
                                    throttle_duration_sec=5.0)
             return
-        self._do(self.stepper.on_command(time_to_ns(msg.header.stamp), f, self._wall_ns()))
+        self._do(self.stepper.on_command(time_to_ns(msg.header.stamp), f, self._wall_ns(),
+                                         watchdog=msg.watchdog))
 
     def _lockstep_watch(self):
         if self.finished or self.paused:

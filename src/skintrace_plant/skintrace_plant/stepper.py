@@ -141,10 +141,22 @@ class PlantStepper:
         self.paused = bool(paused)
 
     # --- inputs --------------------------------------------------------------------------
-    def on_command(self, stamp_ns, frequency_hz, wall_ns):
-        """A finite frequency command [Hz] stamped ``stamp_ns``; returns actions."""
+    def on_command(self, stamp_ns, frequency_hz, wall_ns, watchdog=False):
+        """A finite frequency command [Hz] stamped ``stamp_ns``; returns actions.
+
+        ``watchdog``: the commander's own 0 Hz (FrequencyCommand.watchdog), stamped
+        with its clock, not the answer to a sample. Real time applies it as the
+        newest command; lockstep ignores it: it would otherwise be taken as the
+        answer to sample t_k when the commander's sim-time watchdog fires at
+        /clock = t_k before the request for t_k reached it (seen: one sample at
+        0 Hz, a dip from 80 to 39 C, twice in 75000 s of lockstep).
+        """
         if self.finished or not self.started:
             return []
+        if watchdog and self.mode == 'lockstep':
+            return [Log('warn', f'ignoring the commander\'s watchdog command stamped '
+                                f't = {stamp_ns * 1e-9:g} s (lockstep waits for the answer to '
+                                'its sample)', 10.0)]
         if self.mode == 'realtime':
             self.last_command = frequency_hz
             self.last_command_step = self.sim.step_index

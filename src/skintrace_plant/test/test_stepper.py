@@ -33,6 +33,8 @@ def test_lockstep_sequence_equals_the_simulator_by_hand():
     assert acts[0] == Emit(H, twin.measurement())
     assert acts[1] == Record(rec0, 0, False)
     assert st.on_command(0, 999.0, 2) == []                # duplicate of an answered sample
+    (ignored,) = st.on_command(H, 0.0, 2, watchdog=True)   # the commander's own 0 Hz:
+    assert ignored.level == 'warn' and st.stamp_ns() == H  # not the answer to sample 1
     acts = st.on_command(H, 120.0, 3)                      # and the waiting one follows
     r1, r2 = twin.step(120.0), twin.step(150.0)
     assert kinds(acts) == ['Emit', 'Record', 'Record', 'Finished']
