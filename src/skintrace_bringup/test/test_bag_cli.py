@@ -179,8 +179,14 @@ def _bad_inputs(bag, tmp_path):
         w.finish()
     corrupt = tmp_path / 'corrupt'
     corrupt.mkdir()
-    data = bytearray(next(bag.glob('*.mcap')).read_bytes())
-    data[len(data) // 2] ^= 0x55
+    source = next(bag.glob('*.mcap'))
+    data = bytearray(source.read_bytes())
+    # flip a byte in the middle of the largest chunk's records (not the middle of the
+    # file, which may fall between chunks, e.g. on a message index, as the layout shifts)
+    from mcap.reader import make_reader
+    with open(source, 'rb') as fh:
+        chunk = max(make_reader(fh).get_summary().chunk_indexes, key=lambda c: c.chunk_length)
+    data[chunk.chunk_start_offset + chunk.chunk_length // 2] ^= 0x55
     (corrupt / 'corrupt_0.mcap').write_bytes(bytes(data))
     (corrupt / 'metadata.yaml').write_text((bag / 'metadata.yaml').read_text().replace(
         'graph_0.mcap', 'corrupt_0.mcap'))
