@@ -315,9 +315,15 @@ def test_records_the_graph_topics_and_sigint_completes_the_bag(graph, tmp_path):
     assert player.proc.returncode == 0, player.log()
     player.stop()
     reliable = ('/heating/power', '/pipe/state', '/heating/frequency', '/ladrc_controller/state')
+    def last_clock_ns():
+        c = received['/clock'][-1].clock if received['/clock'] else None
+        return None if c is None else c.sec * 10**9 + c.nanosec
+    # the player's last /clock is the bag's end: wait for it, not just for n clocks (the
+    # player publishes a clock per message, so n arrive long before the last one)
     wait_for(lambda: all(len([m for m in received[t] if not is_warmup(m)]) >= len(sent[t])
-                         for t in reliable) and len(received['/clock']) >= n, 10,
-             'the played messages to arrive', graph.executor)
+                         for t in reliable) and len(received['/clock']) >= n
+             and last_clock_ns() == info.end_ns, 10,
+             'the played messages and the last /clock to arrive', graph.executor)
     for t in reliable:
         assert [m for m in received[t] if not is_warmup(m)] == sent[t], t
     assert len(received['/pipe/temperature']) >= n - 2  # best effort
