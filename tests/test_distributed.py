@@ -33,7 +33,7 @@ OBSERVER = textwrap.dedent('''
     import json, sys, rclpy
     from rclpy.executors import SingleThreadedExecutor
     from skintrace_msgs.msg import PlantState, ControllerState
-    from skintrace_infra.rosutil import STATE_QOS
+    from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS
     rclpy.init()
     node = rclpy.create_node('observer_' + sys.argv[1])
     out = open(sys.argv[2], 'w', buffering=1)

@@ -18,7 +18,7 @@ from skintrace_bringup.launch_file import load, resolve_launch_path  # noqa: E40
 from skintrace_bringup.runner import ProcessGroup  # noqa: E402
 from skintrace_control.closed_loop import build, simulate  # noqa: E402
 from skintrace_msgs.msg import PlantState  # noqa: E402
-from skintrace_infra.rosutil import STATE_QOS  # noqa: E402
+from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS  # noqa: E402  (every sample)
 from skintrace_bringup.scenario import load_scenario  # noqa: E402
 
 from rosgraph import fresh_domain_id, ros_env, wait_for  # noqa: E402

@@ -9,7 +9,8 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from sensor_msgs.msg import Temperature  # noqa: E402
 from skintrace_msgs.msg import FrequencyCommand, PlantState  # noqa: E402
-from skintrace_infra.rosutil import COMMAND_QOS, STATE_QOS  # noqa: E402
+from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS  # noqa: E402  (every sample)
+from skintrace_infra.rosutil import COMMAND_QOS  # noqa: E402
 from skintrace_infra.rosutil import time_to_ns  # noqa: E402
 from skintrace_plant.simulator import PlantConfig, PlantSimulator  # noqa: E402
 

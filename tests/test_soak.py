@@ -14,7 +14,8 @@ from skintrace_bringup.graph import ParamClient, circuit_expectations, graph_rea
 from skintrace_bringup.launch_file import load, resolve_launch_path  # noqa: E402
 from skintrace_bringup.runner import ProcessGroup  # noqa: E402
 from skintrace_msgs.msg import PlantState  # noqa: E402
-from skintrace_infra.rosutil import STATE_QOS, time_to_ns  # noqa: E402
+from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS  # noqa: E402  (every sample)
+from skintrace_infra.rosutil import time_to_ns  # noqa: E402
 
 from rosgraph import fresh_domain_id, ros_env, wait_for  # noqa: E402
 

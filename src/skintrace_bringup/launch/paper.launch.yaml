@@ -1,7 +1,14 @@
-# The paper scenario as a ROS 2 YAML launch description. Works with
-# `ros2 launch skintrace_bringup paper.launch.yaml` on a full install, and with
-# `./skintrace up --launch paper.launch.yaml` here (the project's runner reads
-# this same file and starts every node as its own process).
+# The paper scenario as a ROS 2 YAML launch description. It runs the same under
+# `ros2 launch skintrace_bringup paper.launch.yaml` (launch_ros) and under
+# `./skintrace up --launch paper.launch.yaml` (the project's reader and runner, which
+# start every node as its own process and honour the same node attributes).
+#
+# Typed values: a literal written in quotes stays a string in launch_ros, so numbers
+# and lists are written bare; a value produced by $(var ...) is read as YAML, and
+# `type: float` makes `duration_s:=0` a double as the parameter wants.
+# The run ends when the plant ends (on_exit: shutdown: duration_s reached, or an
+# error); duration_s:=0 runs until stopped. The controller, the commander and the
+# recorder are started again respawn_delay (wall) seconds after they die.
 launch:
 - arg: {name: config, default: "$(find-pkg-share skintrace_bringup)/config/paper.yaml",
         description: "parameter file (node_name: ros__parameters: layout)"}
@@ -17,47 +24,69 @@ launch:
 - arg: {name: foxglove, default: "false", description: "run the live Foxglove WebSocket view"}
 - arg: {name: foxglove_port, default: "8765", description: "its port on 127.0.0.1"}
 
+# The plant's first sample waits for the controller's temperature subscription, and for
+# the recorder's when one runs (so the bag is complete from sample 0).
+- let: {name: temperature_readers, value: "1"}
+- group:
+    if: "$(var record)"
+    scoped: false
+    children:
+    - let: {name: temperature_readers, value: "2"}
+
 - node:
     pkg: skintrace_plant
     exec: pipe_plant
     name: pipe_plant
+    output: log
+    on_exit: shutdown
     param:
     - {from: "$(var config)"}
-    - {name: duration_s, value: "$(var duration_s)"}
+    - {name: duration_s, value: "$(var duration_s)", type: float}
     - {name: mode, value: "$(var mode)"}
-    - {name: real_time_factor, value: "$(var real_time_factor)"}
-    - {name: paused, value: "$(var start_paused)"}
-    - {name: realtime_priority, value: "$(var rt_priority)"}
+    - {name: real_time_factor, value: "$(var real_time_factor)", type: float}
+    - {name: paused, value: "$(var start_paused)", type: bool}
+    - {name: realtime_priority, value: "$(var rt_priority)", type: int}
+    - {name: min_temperature_subscribers, value: "$(var temperature_readers)", type: int}
 
 - node:
     pkg: skintrace_control
     exec: ladrc_controller
     name: ladrc_controller
+    output: log
+    respawn: "true"
+    respawn_delay: 2.0
     param:
     - {from: "$(var config)"}
-    - {name: realtime_priority, value: "$(var rt_priority)"}
+    - {name: realtime_priority, value: "$(var rt_priority)", type: int}
 
 - node:
     pkg: skintrace_control
     exec: frequency_commander
     name: frequency_commander
+    output: log
+    respawn: "true"
+    respawn_delay: 2.0
     param:
     - {from: "$(var config)"}
-    - {name: realtime_priority, value: "$(var rt_priority)"}
+    - {name: realtime_priority, value: "$(var rt_priority)", type: int}
 
 - node:
     pkg: skintrace_bringup
     exec: bag_recorder
     name: bag_recorder
     if: "$(var record)"
+    output: log
+    respawn: "true"
+    respawn_delay: 2.0
     param:
     - {from: "$(var config)"}
-    - {name: output_dir, value: "$(var record_dir)"}
+    - {name: output_dir, value: "$(var record_dir)", type: str}
 
 - node:
     pkg: skintrace_bringup
     exec: foxglove_bridge
     name: foxglove_bridge
     if: "$(var foxglove)"
+    output: log
     param:
-    - {name: port, value: "$(var foxglove_port)"}
+    - {name: port, value: "$(var foxglove_port)", type: int}

@@ -1,9 +1,11 @@
 # What-if replay: recorded temperatures (and their sim time) from a bag drive a
 # controller with another tuning; its power and frequency commands are recorded.
 # The plant is not in the loop: the question is "what would this controller have
-# commanded on these measurements".
+# commanded on these measurements". The run ends when the player has played the bag
+# (on_exit: shutdown), under `ros2 launch` and under `./skintrace up` alike:
 #   ./skintrace up --launch whatif.launch.yaml --arg bag:=runs/demo-.../bag \
 #       --arg tuning:=fast --record runs/whatif
+#   ros2 launch skintrace_bringup whatif.launch.yaml bag:=runs/demo-.../bag record:=true
 launch:
 - arg: {name: bag, description: "bag directory to replay (required)"}
 - arg: {name: config, default: "$(find-pkg-share skintrace_bringup)/config/paper.yaml"}
@@ -17,37 +19,50 @@ launch:
 - arg: {name: record, default: "false"}
 - arg: {name: record_dir, default: "runs/whatif"}
 
+# The player starts when the controller's temperature subscription has matched, and the
+# recorder's when one runs.
+- let: {name: temperature_readers, value: "1"}
+- group:
+    if: "$(var record)"
+    scoped: false
+    children:
+    - let: {name: temperature_readers, value: "2"}
+
 - node:
     pkg: skintrace_bringup
     exec: bag_player
     name: bag_player
+    output: log
+    on_exit: shutdown
     param:
-    - {name: input_dir, value: "$(var bag)"}
-    - {name: topics, value: "['/pipe/temperature']"}
-    - {name: rate, value: "$(var rate)"}
+    - {name: input_dir, value: "$(var bag)", type: str}
+    - {name: topics, value: ['/pipe/temperature']}
+    - {name: rate, value: "$(var rate)", type: float}
     # each sample at its own sample time: a lockstep recording logs samples at the
     # recorder's clock when it took them, which can be samples off at 500 steps/s
-    - {name: pace_by, value: "header_stamp"}
-    - {name: min_subscribers, value: "2"}
-    - {name: wait_for_subscribers_s, value: "30.0"}
+    - {name: pace_by, value: header_stamp}
+    - {name: min_subscribers, value: "$(var temperature_readers)", type: int}
+    - {name: wait_for_subscribers_s, value: 30.0}
     # best-effort temperatures: a reader may not yet accept data from a writer that
     # already counts it as matched; like `ros2 bag play --delay`, wait a moment
-    - {name: start_delay_s, value: "1.0"}
+    - {name: start_delay_s, value: 1.0}
 
 - node:
     pkg: skintrace_control
     exec: ladrc_controller
     name: ladrc_controller
+    output: log
     param:
     - {from: "$(var config)"}
     - {name: controller_type, value: "$(var controller_type)"}
     - {name: tuning, value: "$(var tuning)"}
-    - {name: applied_power_timeout_s, value: "0.5"}
+    - {name: applied_power_timeout_s, value: 0.5}
 
 - node:
     pkg: skintrace_control
     exec: frequency_commander
     name: frequency_commander
+    output: log
     param:
     - {from: "$(var config)"}
 
@@ -56,7 +71,8 @@ launch:
     exec: bag_recorder
     name: bag_recorder
     if: "$(var record)"
+    output: log
     param:
     - {from: "$(var config)"}
-    - {name: output_dir, value: "$(var record_dir)"}
-    - {name: topics, value: "['pipe/temperature', 'heating/power', 'heating/frequency', 'ladrc_controller/state']"}
+    - {name: output_dir, value: "$(var record_dir)", type: str}
+    - {name: topics, value: ['pipe/temperature', 'heating/power', 'heating/frequency', 'ladrc_controller/state']}

@@ -7,6 +7,16 @@ import time
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+#: What a reader that wants every per-sample state message requests (the runner's
+#: monitor, tests): reliable, transient-local (the publisher's latest sample on
+#: matching), and a deep history of its own so that no sample is overwritten before
+#: it is taken. The publishers keep depth 1 (skintrace_infra STATE_QOS).
+STATE_READER_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                              history=HistoryPolicy.KEEP_LAST,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
 
 def circuit_expectations(recording=True):
     """What a running circuit looks like when fully discovered: per topic (relative
@@ -17,6 +27,7 @@ def circuit_expectations(recording=True):
         'heating/power': (1, 1 + rec),
         'heating/frequency': (1, 2 + rec),   # plant and controller (applied power) listen
         'pipe/state': (1, rec),
+        'ladrc_controller/state': (1, rec),
     }
 
 

@@ -1,16 +1,24 @@
 """Process supervisor for a launch description: every node its own process.
 
-Starts the processes of a list of :class:`~skintrace_bringup.launch_file.NodeSpec`,
-forwards SIGINT/SIGTERM to all of them, notices when one exits, stops the rest
-(SIGINT, then SIGTERM, then SIGKILL after deadlines) and reports every exit code.
-No rclpy here: the graph-side supervision lives in :mod:`skintrace_bringup.cli.up`.
+Starts the processes of a list of :class:`~skintrace_bringup.launch_file.NodeSpec`
+with the process attributes launch's ExecuteProcess honours: ``launch-prefix``,
+``env``, ``cwd``, ``output`` (``log``: the process's log file; ``screen``/``both``:
+also this terminal, each line prefixed ``[label]``; the log file is always written,
+the runner's error reports quote it), ``respawn`` with ``respawn_delay`` and
+``respawn_max_retries`` (a process that dies while the group is not stopping is
+started again after the delay, as launch does), ``sigterm_timeout`` and
+``sigkill_timeout`` (the escalation after SIGINT). Notices when a process exits,
+stops the rest (SIGINT, then SIGTERM, then SIGKILL after deadlines) and reports every
+exit code. No rclpy here: the graph-side supervision lives in
+:mod:`skintrace_bringup.cli.up`.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import os
 import signal
 import sys
 import subprocess
+import threading
 import time
 
 
@@ -33,6 +41,29 @@ class Proc:
     popen: subprocess.Popen
     log_path: str
     returncode: int = None
+    #: times this process was started again (respawn)
+    restarts: int = 0
+    #: exit codes of its earlier runs (respawn), oldest first
+    history: list = field(default_factory=list)
+    #: monotonic time of the next start when a respawn is due, else None
+    respawn_at: float = None
+
+    @property
+    def respawning(self):
+        return self.respawn_at is not None
+
+
+def _pump(stream, log, label):
+    """Copy a process's output to its log file and to stderr, line by line."""
+    with stream, log:
+        for line in iter(stream.readline, b''):
+            log.write(line)
+            log.flush()
+            try:
+                sys.stderr.write(f'[{label}] ' + line.decode(errors='replace'))
+                sys.stderr.flush()
+            except (OSError, ValueError):
+                pass
 
 
 class ProcessGroup:
@@ -54,29 +85,70 @@ class ProcessGroup:
         self.env = env
         self.log_dir = log_dir
         self.procs = []
+        self.stopping = False
+
+    def _spawn(self, spec, log_path, append=False):
+        cmd = spec.command(node_executable(spec.package, spec.executable))
+        env = dict(self.env)
+        env.update(getattr(spec, 'env', None) or {})
+        log = open(log_path, 'ab' if append else 'wb')
+        if append:
+            log.write(f'\n--- respawned: {" ".join(cmd)}\n'.encode())
+            log.flush()
+        screen = getattr(spec, 'output', 'log') in ('screen', 'both')
+        popen = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE if screen else log,
+                                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                 cwd=getattr(spec, 'cwd', None), start_new_session=True)
+        if screen:
+            threading.Thread(target=_pump, args=(popen.stdout, log, spec.label),
+                             daemon=True).start()
+        else:
+            log.close()
+        return popen
 
     def start(self):
         os.makedirs(self.log_dir, exist_ok=True)
         for spec in self.specs:
-            cmd = spec.command(node_executable(spec.package, spec.executable))
             log_path = os.path.join(self.log_dir, spec.label.replace('/', '__') + '.log')
-            log = open(log_path, 'wb')
-            popen = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, start_new_session=True)
-            log.close()
-            self.procs.append(Proc(spec, popen, log_path))
+            self.procs.append(Proc(spec, self._spawn(spec, log_path), log_path))
         return self
 
     def poll(self):
-        """Processes that exited since the last call: list of Proc."""
+        """Processes that exited since the last call: list of Proc.
+
+        A process marked ``respawn`` that exits while the group is not stopping
+        comes back with ``respawning`` true (its start is due after its
+        ``respawn_delay``, done by a later :meth:`poll`); its ``returncode`` is the
+        exit code of the run that ended.
+        """
         out = []
+        now = time.monotonic()
         for p in self.procs:
+            if p.respawn_at is not None:
+                if self.stopping:
+                    p.respawn_at = None
+                elif now >= p.respawn_at:
+                    p.respawn_at = None
+                    p.history.append(p.returncode)
+                    p.returncode = None
+                    p.restarts += 1
+                    p.popen = self._spawn(p.spec, p.log_path, append=True)
+                continue
             if p.returncode is None:
                 rc = p.popen.poll()
                 if rc is not None:
                     p.returncode = rc
+                    spec = p.spec
+                    retries = getattr(spec, 'respawn_max_retries', -1)
+                    if (getattr(spec, 'respawn', False) and not self.stopping
+                            and (retries < 0 or p.restarts < retries)):
+                        p.respawn_at = now + float(getattr(spec, 'respawn_delay_s', 0.0) or 0.0)
                     out.append(p)
         return out
+
+    def restarts(self):
+        """{label: times started again} of every process that was respawned."""
+        return {p.spec.label: p.restarts for p in self.procs if p.restarts}
 
     def running(self):
         return [p for p in self.procs if p.returncode is None and p.popen.poll() is None]
@@ -94,6 +166,9 @@ class ProcessGroup:
         The executables in ``last`` (the recorder) are stopped after all others
         have exited, so they see every message the others sent.
         """
+        self.stopping = True
+        for p in self.procs:
+            p.respawn_at = None
         early = [p for p in self.procs if p.spec.executable not in last]
         late = [p for p in self.procs if p.spec.executable in last]
         for group in (early, late):
@@ -102,8 +177,16 @@ class ProcessGroup:
         return self.exit_codes()
 
     def _stop(self, procs, timeout_s):
-        for sig, wait_s in ((signal.SIGINT, timeout_s), (signal.SIGUSR1, 0.5),
-                            (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+        # launch's escalation: SIGINT, sigterm_timeout, SIGTERM, sigkill_timeout, SIGKILL
+        # (the node's own timeouts when its launch file sets them)
+        def longest(attr, default):
+            vals = [getattr(p.spec, attr, None) for p in procs]
+            vals = [v for v in vals if v is not None]
+            return max(vals) if vals else default
+        for sig, wait_s in ((signal.SIGINT, longest('sigterm_timeout_s', timeout_s)),
+                            (signal.SIGUSR1, 0.5),
+                            (signal.SIGTERM, longest('sigkill_timeout_s', 5.0)),
+                            (signal.SIGKILL, 5.0)):
             alive = [p for p in procs if p.returncode is None and p.popen.poll() is None]
             if not alive:
                 return

@@ -20,22 +20,31 @@ from .stamps import ns_to_time, seconds_to_ns, time_to_ns  # noqa: F401  (re-exp
 
 # --- QoS of the skintrace graph ------------------------------------------------
 # Temperatures use sensor-data QoS (best effort). Everything else is reliable.
-# Publishers of commands and per-sample state keep a transient-local history of
-# 1000 samples: a reader that matches late (a recorder whose discovery with
-# this publisher finished after the loop started) still gets every sample,
-# the way rosbag2 records transient-local topics. Subscribers in the loop use
-# volatile QoS, so a restarted node never acts on stale history.
+# Publishers of commands keep a transient-local history of 1000 samples: a reader
+# that matches late (a recorder whose discovery with this publisher finished after
+# the loop started) still gets every command, the way rosbag2 records
+# transient-local topics. Per-sample state and /clock keep a transient-local
+# history of 1: their current value is what a late reader (`ros2 topic echo
+# --once`, which adopts the publisher's durability) receives; a complete record of
+# them needs the reader matched before the plant's first sample (the plant waits
+# for its temperature subscribers, the recorder's among them, and the recorder
+# subscribes to all its topics at once). Readers that want every sample keep a
+# deep history of their own (skintrace_bringup.graph.STATE_READER_QOS). Subscribers
+# in the loop use volatile QoS, so a restarted node never acts on stale history.
 
 #: Subscriptions to commands: reliable, volatile.
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
-#: Publishers of commands (HeatingPower, FrequencyCommand) and of per-sample
-#: state (PlantState, ControllerState, /clock); also what analysis subscribers
-#: (recorder, monitor, tests) request, to receive the history.
-STATE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+#: Publishers of per-sample state (PlantState, ControllerState): reliable,
+#: transient-local, depth 1 (the latest sample is the topic's current value).
+STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        history=HistoryPolicy.KEEP_LAST,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-COMMAND_PUB_QOS = STATE_QOS
+#: Publishers of commands (HeatingPower, FrequencyCommand): reliable,
+#: transient-local, depth 1000.
+COMMAND_PUB_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                             history=HistoryPolicy.KEEP_LAST,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: Subscriptions of the controller (to FrequencyCommand) and the commander (to
 #: HeatingPower): reliable, transient-local, depth 10. A subscription that
 #: matches late, or after a restart, receives the latest few commands; stale
@@ -44,6 +53,7 @@ COMMAND_PUB_QOS = STATE_QOS
 LATEST_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: /clock: as the state topics (its current value is the sim time now).
 CLOCK_QOS = STATE_QOS
 
 _TYPES = {

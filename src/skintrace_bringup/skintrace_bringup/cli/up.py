@@ -5,8 +5,12 @@ Each node runs as its own process (``--ros-args`` for parameters and remaps).
 The plants start paused; once the whole graph is discovered (every expected
 publisher and subscriber seen) the runner sets ``paused:=false`` through the
 standard parameter service, so no subscriber (recorder included) misses the
-first sample. The run ends when every plant reaches ``duration_s`` (exit 0),
-when any node dies (the rest are stopped, exit 1), or on Ctrl-C. With
+first sample. The run ends when every process marked ``on_exit: shutdown`` (the
+plants; the player of a what-if replay) has ended (exit 0 when they reached
+``duration_s``), when a node not marked ``respawn`` dies (the rest are stopped,
+exit 1), or on Ctrl-C; a node marked ``respawn`` (controller, commander, recorder)
+that dies is started again after its ``respawn_delay``, as ``ros2 launch`` does, and
+the run goes on. With
 ``--json`` the last line is a summary (keys: ``final_temperature_c``,
 ``settling_time_s``, ``final_frequency_hz``, ``bag``, ...).
 """
@@ -26,13 +30,20 @@ def add_arguments(parser):
     parser.add_argument('--launch', default='paper.launch.yaml',
                         help='YAML launch file (path, or name in skintrace_bringup/launch)')
     parser.add_argument('--duration-s', type=float, default=None,
-                        help='sim time to run [s] (launch argument duration_s)')
+                        help='sim time to run [s] (launch argument duration_s; 0 or 0.0: '
+                             'until stopped with Ctrl-C)')
     parser.add_argument('--record', metavar='DIR', default=None,
                         help='record a rosbag2 MCAP bag into DIR')
     parser.add_argument('--circuits', type=int, default=1,
                         help='run N copies of the graph under /circuit_<i>')
-    parser.add_argument('--mode', choices=('lockstep', 'realtime'), default=None)
-    parser.add_argument('--real-time-factor', type=float, default=None)
+    parser.add_argument('--mode', choices=('lockstep', 'realtime'), default=None,
+                        help='lockstep: the plant waits for each command and runs flat out '
+                             '(deterministic, the default of paper.launch.yaml); realtime: the '
+                             'plant steps on a wall-clock timer (launch argument mode)')
+    parser.add_argument('--real-time-factor', type=float, default=None, metavar='X',
+                        help='sim seconds per wall second in realtime mode (launch argument '
+                             'real_time_factor); implies --mode realtime, refused with '
+                             '--mode lockstep')
     parser.add_argument('--arg', action='append', default=[], metavar='NAME:=VALUE',
                         help='launch argument (repeatable)')
     parser.add_argument('--log-dir', default=None, help='node logs (default: runs/logs/<time>)')
@@ -97,7 +108,8 @@ class Monitor:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from skintrace_msgs.msg import ControllerState, FrequencyCommand, PlantState
-        from skintrace_infra.rosutil import COMMAND_QOS, STATE_QOS
+        from skintrace_infra.rosutil import COMMAND_QOS
+        from ..graph import STATE_READER_QOS as STATE_QOS
         self.rclpy = rclpy
         from rclpy.signals import SignalHandlerOptions
         self.ctx = rclpy.Context()
@@ -159,8 +171,9 @@ class Monitor:
         from ..graph import circuit_expectations
         exp = circuit_expectations(recording=c['recording'])
         # the monitor itself subscribes to the plant's state
-        pubs, subs = exp['pipe/state']
-        exp['pipe/state'] = (pubs, subs + 1)
+        for topic in ('pipe/state', 'ladrc_controller/state'):
+            pubs, subs = exp[topic]
+            exp[topic] = (pubs, subs + 1)
         return exp
 
     def param_client(self, target):
@@ -270,18 +283,34 @@ def run(args):
     return 0 if summary['ok'] else 1
 
 
+def _respawn_notice(proc):
+    """True (and one line on stderr) when ``proc`` died and is due to be respawned."""
+    if not proc.respawning:
+        return False
+    print(f'skintrace up: {proc.spec.label} exited with code {proc.returncode}; '
+          f'respawning in {proc.spec.respawn_delay_s:g} s (respawn: true)',
+          file=sys.stderr, flush=True)
+    return True
+
+
 def execute(args):
     """Run the graph; returns (summary dict, per-circuit metrics, interrupted)."""
     launch_path = resolve_launch_path(args.launch)
     largs = parse_launch_args(args.arg)
     if args.duration_s is not None:
-        if not (math.isfinite(args.duration_s) and args.duration_s > 0):
-            raise ValueError(f'--duration-s must be > 0, got {args.duration_s}')
+        if not (math.isfinite(args.duration_s) and args.duration_s >= 0):
+            raise ValueError(f'--duration-s must be >= 0 (0: until stopped), got {args.duration_s}')
         largs['duration_s'] = repr(float(args.duration_s))
+    if args.real_time_factor is not None:
+        if args.mode == 'lockstep':
+            raise ValueError('--real-time-factor applies to --mode realtime; lockstep runs '
+                             'flat out (drop one of them)')
+        if not (math.isfinite(args.real_time_factor) and args.real_time_factor > 0):
+            raise ValueError(f'--real-time-factor must be > 0, got {args.real_time_factor}')
+        args.mode = 'realtime'
+        largs['real_time_factor'] = repr(float(args.real_time_factor))
     if args.mode:
         largs['mode'] = args.mode
-    if args.real_time_factor is not None:
-        largs['real_time_factor'] = repr(float(args.real_time_factor))
     if args.foxglove is not None:
         if not 0 < args.foxglove < 65536:
             raise ValueError(f'--foxglove takes a port 1..65535, got {args.foxglove}')
@@ -314,19 +343,21 @@ def execute(args):
     try:
         group.start()
         plants = [p for p in group.procs if p.spec.executable == 'pipe_plant']
-        # the processes whose clean exit ends the run: plants (duration reached) or,
+        # the processes whose exit ends the run: those marked on_exit: shutdown (as
+        # under ros2 launch); in a file without any, the plants (duration reached) or,
         # in a graph without a plant (what-if replay), the bag players
-        finite = plants or [p for p in group.procs if p.spec.executable == 'bag_player']
+        finite = [p for p in group.procs if getattr(p.spec, 'on_exit', None) == 'shutdown']
+        finite = finite or plants or [p for p in group.procs if p.spec.executable == 'bag_player']
         if not finite:
-            raise RuntimeError('the launch file has neither a pipe_plant nor a bag_player: '
-                               'nothing would end the run')
+            raise RuntimeError('the launch file has no node with on_exit: shutdown, no '
+                               'pipe_plant and no bag_player: nothing would end the run')
         plant_names = [f"{c['namespace']}/pipe_plant" for c in info] if plants else []
         deadline = time.monotonic() + args.ready_timeout_s
         while plants and not mon.ready():
             if time.monotonic() > deadline:
                 raise TimeoutError('graph not discovered within --ready-timeout-s: '
                                    + '; '.join(mon.missing()))
-            dead = group.poll()
+            dead = [p for p in group.poll() if not _respawn_notice(p)]
             if dead:
                 p = dead[0]
                 raise RuntimeError(f'{p.spec.label} exited with code {p.returncode} during start-up:\n'
@@ -351,6 +382,8 @@ def execute(args):
             mon.spin(0.02)
             for p in group.poll():
                 if p in finite and p.returncode == 0:
+                    continue
+                if _respawn_notice(p):
                     continue
                 failure = (f'{p.spec.label} exited with code {p.returncode}; stopping the rest\n'
                            + group.tail(p))
@@ -417,6 +450,8 @@ def execute(args):
         # all circuits: first PlantState of any to the last of any, as published
         'loop_wall_s': _loop_wall(mon.circuits),
         'exit_codes': codes,
+        # {label: times started again} of the nodes that died and were respawned
+        'restarts': group.restarts(),
         'logs': os.path.abspath(log_dir),
         'ok': not failure and not bad and not interrupted,
         'error': failure,
