@@ -6,6 +6,13 @@ export FASTDDS_BUILTIN_TRANSPORTS ?= UDPv4
 TOP := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 ENV := set +u; source $(TOP)/scripts/env.sh; set -u;
 PYTEST_ARGS ?=
+# A folder with the upstream ROS 2 tools' sources and their install.sh (ros2 launch,
+# launch_testing, ros2 param/topic/node): `make test UPSTREAM_ROS=DIR` installs them into
+# build/upstream-ros (scripts/upstream-ros.sh) and runs the tests with them, so the
+# launch_testing files and the real-CLI tests run too. Empty: the tools the environment
+# has (an apt Jazzy has them; the PyPI wheels do not), and those tests say why they skip.
+UPSTREAM_ROS ?=
+UPSTREAM_ENV := $(if $(UPSTREAM_ROS),$(TOP)/scripts/upstream-ros.sh $(abspath $(UPSTREAM_ROS)) >/dev/null && source $(TOP)/build/upstream-ros/env.sh &&,)
 
 .PHONY: bootstrap build test unit-test integration-test demo bench clean lock doctor
 
@@ -16,7 +23,7 @@ build: bootstrap
 	@$(TOP)/scripts/build.sh
 
 test: build
-	@$(ENV) cd $(TOP) && python -m pytest $(PYTEST_ARGS)
+	@$(ENV) $(UPSTREAM_ENV) cd $(TOP) && python -m pytest $(PYTEST_ARGS)
 
 demo: build
 	@$(ENV) cd $(TOP) && ./skintrace demo

@@ -1,0 +1,142 @@
+"""launch_testing: tuning a running loop with the real ROS 2 command line.
+
+Start: paper.launch.yaml (lockstep, duration_s:=0: until stopped). Active tests,
+each with the real `ros2` verbs (--no-daemon, retried to a deadline while discovery
+completes):
+- `ros2 node list` shows the plant, the controller and the commander;
+- `ros2 param set /ladrc_controller setpoint_c 60` is refused (an integer into a
+  double parameter: the difference README.md writes next to its example) and
+  `... 60.0` is accepted; `ros2 param get` shows it; the loop settles at 60 C;
+- `ros2 topic echo --once` of /ladrc_controller/state and /clock prints the
+  current value (the newest sample), not the oldest of a history.
+Post-shutdown: every exit code 0.
+"""
+
+import os
+import re
+import subprocess
+import time
+import unittest
+
+from ament_index_python.packages import get_package_share_directory
+import launch
+from launch.actions import IncludeLaunchDescription
+from launch.launch_description_sources import AnyLaunchDescriptionSource
+import launch_testing
+import launch_testing.actions
+import launch_testing.asserts
+import pytest
+
+
+@pytest.mark.launch_test
+def generate_test_description():
+    paper = os.path.join(get_package_share_directory('skintrace_bringup'), 'launch',
+                         'paper.launch.yaml')
+    return launch.LaunchDescription([
+        IncludeLaunchDescription(AnyLaunchDescriptionSource(paper),
+                                 launch_arguments={'duration_s': '0'}.items()),
+        launch_testing.actions.ReadyToTest(),
+    ])
+
+
+def ros2(*args, timeout_s=60):
+    return subprocess.run(['ros2', *args], capture_output=True, text=True, timeout=timeout_s)
+
+
+def ros2_until(args, ok, timeout_s, what):
+    """Run ``ros2 ARGS`` until ``ok(result)``; the last result, or AssertionError."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        res = ros2(*args)
+        if ok(res):
+            return res
+        if time.monotonic() > deadline:
+            raise AssertionError(f'{what}: ros2 {" ".join(args)} -> {res.returncode}\n'
+                                 f'{res.stdout[-2000:]}{res.stderr[-2000:]}')
+        time.sleep(0.5)
+
+
+class TestTuning(unittest.TestCase):
+
+    @classmethod
+    def setUpClass(cls):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from skintrace_bringup.graph import STATE_READER_QOS
+        from skintrace_msgs.msg import PlantState
+        cls.rclpy = rclpy
+        cls.ctx = rclpy.Context()
+        rclpy.init(context=cls.ctx)
+        cls.node = rclpy.create_node('tuning_tester', context=cls.ctx)
+        cls.ex = SingleThreadedExecutor(context=cls.ctx)
+        cls.ex.add_node(cls.node)
+        cls.states = {}
+        cls.node.create_subscription(PlantState, '/pipe/state',
+                                     lambda m: cls.states.__setitem__(m.step, m), STATE_READER_QOS)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.ex.shutdown()
+        cls.node.destroy_node()
+        cls.rclpy.try_shutdown(context=cls.ctx)
+
+    def spin_until(self, pred, timeout_s, what):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if pred():
+                return
+            self.ex.spin_once(timeout_sec=0.05)
+        self.fail(f'timed out after {timeout_s:g} s waiting for {what}')
+
+    def test_1_node_list(self):
+        want = {'/pipe_plant', '/ladrc_controller', '/frequency_commander'}
+        ros2_until(['node', 'list', '--no-daemon', '--spin-time', '2'],
+                   lambda r: r.returncode == 0 and want <= set(r.stdout.split()), 90,
+                   'the three nodes in ros2 node list')
+
+    def test_2_param_set_integer_refused_double_accepted(self):
+        self.spin_until(lambda: len(self.states) > 20, 120, '20 samples')
+        ros2_until(['param', 'get', '--no-daemon', '/ladrc_controller', 'setpoint_c'],
+                   lambda r: r.returncode == 0 and 'Double value is: 80.0' in r.stdout, 60,
+                   'setpoint_c 80.0')
+        get = ['param', 'get', '--no-daemon', '/ladrc_controller', 'setpoint_c']
+        answered = lambda r: 'value is' in r.stdout  # noqa: E731 (a run that found the node)
+        res = ros2_until(['param', 'set', '--no-daemon', '/ladrc_controller', 'setpoint_c', '60'],
+                         lambda r: 'Set' in r.stdout or 'Setting' in r.stdout, 60, 'set 60')
+        self.assertIn('Setting parameter failed', res.stdout + res.stderr)
+        res = ros2_until(get, answered, 60, 'get')
+        self.assertIn('Double value is: 80.0', res.stdout)   # nothing changed
+        res = ros2_until(['param', 'set', '--no-daemon', '/ladrc_controller', 'setpoint_c',
+                          '60.0'], lambda r: 'Set' in r.stdout or 'Setting' in r.stdout, 60,
+                         'set 60.0')
+        self.assertIn('Set parameter successful', res.stdout, res.stdout + res.stderr)
+        res = ros2_until(get, answered, 60, 'get')
+        self.assertIn('Double value is: 60.0', res.stdout)
+        self.spin_until(lambda: abs(self.states[max(self.states)].true_temperature_c - 60.0)
+                        <= 0.02 * 60.0, 240, 'the loop to settle within 2 % of 60 C')
+
+    def test_3_topic_echo_once_prints_the_current_value(self):
+        for topic, field in (('/ladrc_controller/state', 'header.stamp'), ('/clock', 'clock')):
+            self.spin_until(lambda: len(self.states) > 30, 120, '30 samples')
+            before = max(self.states)
+            res = ros2_until(['topic', 'echo', '--once', '--no-daemon', '--spin-time', '5',
+                              '--field', field, topic],
+                             lambda r: r.returncode == 0 and 'nanosec' in r.stdout, 60,
+                             f'one {topic} message')
+            # the message's YAML, without what echo adds on stdout (a lost-message notice)
+            sec = int(re.search(r'^sec: (\d+)$', res.stdout, re.M).group(1))
+            nanosec = int(re.search(r'^nanosec: (\d+)$', res.stdout, re.M).group(1))
+            t_s = sec + nanosec * 1e-9
+            # the newest sample when echo started, or one taken while it ran; a
+            # transient-local history of 1000 would print the first (t = 0 s)
+            step = round(t_s / 10.0)
+            self.ex.spin_once(timeout_sec=0.05)
+            self.assertGreaterEqual(step, before - 2, (topic, t_s, before))
+            self.assertLessEqual(step, max(self.states) + 2, (topic, t_s))
+
+
+@launch_testing.post_shutdown_test()
+class TestAfterShutdown(unittest.TestCase):
+
+    def test_every_process_exited_cleanly(self, proc_info):
+        launch_testing.asserts.assertExitCodes(proc_info)

@@ -1,0 +1,37 @@
+"""The launch_testing suite (tests/launch/*.launch.py) under launch_testing's own runner,
+`launch_test`, one file per test: start, ready, run, exit codes, kill and respawn,
+recording, tuning with the real `ros2` CLI. Runs wherever launch_testing is installed
+(an apt Jazzy; `make test UPSTREAM_ROS=DIR`); elsewhere one skip line says why."""
+
+import pathlib
+import subprocess
+import time
+
+import pytest
+
+from realtools import missing, tool_env
+from rosgraph import fresh_domain_id, ros_env
+
+HERE = pathlib.Path(__file__).resolve().parent
+FILES = sorted((HERE / 'launch').glob('*.launch.py'))
+
+pytestmark = [pytest.mark.ros, pytest.mark.graph, pytest.mark.slow]
+
+if missing():
+    pytest.skip(f'launch_testing suite ({len(FILES)} files) not run: {missing()}',
+                allow_module_level=True)
+
+
+@pytest.mark.parametrize('path', FILES, ids=[p.name for p in FILES])
+def test_launch_file(path, tmp_path):
+    env = tool_env(ros_env(fresh_domain_id()), tmp_path)
+    env['SKINTRACE_LT_DIR'] = str(tmp_path)
+    t0 = time.monotonic()
+    res = subprocess.run(['launch_test', str(path)], env=env, capture_output=True, text=True,
+                         timeout=600, cwd=str(tmp_path))
+    wall = time.monotonic() - t0
+    out = res.stdout + res.stderr
+    print(f'{path.name}: launch_test exit {res.returncode} in {wall:.1f} s')
+    assert res.returncode == 0, out[-6000:]
+    # the runner ran active and post-shutdown tests, all passed
+    assert out.count('\nOK') >= 2 or out.count('OK\n') >= 2, out[-3000:]
