@@ -102,6 +102,49 @@ def test_recorded_bag_has_every_topic_type_and_count(recorded):
     assert os.path.exists(bag / 'metadata.yaml')
 
 
+def test_bag_decodes_message_by_message_with_two_independent_readers(recorded):
+    """rosbags and mcap-ros2-support (each its own MCAP and CDR decoder, neither the
+    project's bag layer) decode every message of every topic to the same values."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    bag, _, _ = recorded
+    store = get_typestore(Stores.ROS2_JAZZY)
+    add = {}
+    for path in sorted(MSG_DIR.glob('*.msg')):
+        add.update(get_types_from_msg(path.read_text(), f'skintrace_msgs/msg/{path.stem}'))
+    store.register(add)
+
+    def fields(msg, names):
+        return tuple(getattr(msg, n) for n in names)
+
+    pick = {'/pipe/temperature': ('temperature',), '/heating/power': ('power_w', 'mode'),
+            '/heating/frequency': ('frequency_hz', 'watchdog'),
+            '/pipe/state': ('step', 'true_temperature_c', 'frequency_hz'),
+            '/ladrc_controller/state': ('setpoint_c', 'mode'), '/clock': ()}
+
+    def stamp(topic, msg):
+        st = msg.clock if topic == '/clock' else msg.header.stamp
+        return (st.sec, st.nanosec)
+
+    a = {}
+    with AnyReader([pathlib.Path(bag)], default_typestore=store) as reader:
+        for conn, _t, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            a.setdefault(conn.topic, []).append((stamp(conn.topic, msg),
+                                                 fields(msg, pick[conn.topic])))
+    b = {}
+    (path,) = pathlib.Path(bag).glob('*.mcap')
+    with open(path, 'rb') as fh:
+        for _s, channel, _m, msg in make_reader(
+                fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            b.setdefault(channel.topic, []).append((stamp(channel.topic, msg),
+                                                    fields(msg, pick[channel.topic])))
+    assert set(a) == set(GRAPH_TOPICS) and a == b
+    assert all(len(v) == STEPS for v in a.values())
+
+
 def test_whatif_replay_into_another_tuning(recorded, tmp_path):
     bag, _, _ = recorded
     out = tmp_path / 'whatif'

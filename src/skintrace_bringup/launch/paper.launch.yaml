@@ -81,6 +81,8 @@ launch:
     param:
     - {from: "$(var config)"}
     - {name: output_dir, value: "$(var record_dir)", type: str}
+    # respawned after a kill: a new bag beside the first (record_dir.1, ...)
+    - {name: if_exists, value: next}
 
 - node:
     pkg: skintrace_bringup

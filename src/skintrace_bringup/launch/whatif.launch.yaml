@@ -42,7 +42,8 @@ launch:
     # recorder's clock when it took them, which can be samples off at 500 steps/s
     - {name: pace_by, value: header_stamp}
     - {name: min_subscribers, value: "$(var temperature_readers)", type: int}
-    - {name: wait_for_subscribers_s, value: 30.0}
+    # a deadline, not a delay (the player starts as soon as they have matched)
+    - {name: wait_for_subscribers_s, value: 120.0}
     # best-effort temperatures: a reader may not yet accept data from a writer that
     # already counts it as matched; like `ros2 bag play --delay`, wait a moment
     - {name: start_delay_s, value: 1.0}
@@ -75,4 +76,6 @@ launch:
     param:
     - {from: "$(var config)"}
     - {name: output_dir, value: "$(var record_dir)", type: str}
+    # respawned after a kill: a new bag beside the first (record_dir.1, ...)
+    - {name: if_exists, value: next}
     - {name: topics, value: ['pipe/temperature', 'heating/power', 'heating/frequency', 'ladrc_controller/state']}

@@ -22,6 +22,7 @@ and hands the CDR bytes to the writer.
 """
 
 import datetime
+import os
 import sys
 
 import rclpy
@@ -105,11 +106,25 @@ class BagRecorder(Node):
             'discovery_period_s', 0.1, 'How often the graph is polled for publishers of '
             'the topics (wall time)', read_only=True, unit='s', float_range=(0.01, 60.0))
 
+        self.if_exists = self._declare(
+            'if_exists', 'fail', "When output_dir exists and is not empty: 'fail' (exit 2) "
+            "or 'next': record into the first free output_dir.1, .2, ... (what a respawned "
+            'recorder does: its first bag stays as the killed process left it)',
+            read_only=True)
+        if self.if_exists not in ('fail', 'next'):
+            raise ValueError(f"if_exists must be 'fail' or 'next', got {self.if_exists!r}")
+
         self.record_all = len(topics) == 0
         self.topics = {}
         for name in topics:
             self._want(name)
         path = self.output_dir or default_output_dir()
+        if self.if_exists == 'next' and os.path.isdir(path) and os.listdir(path):
+            n = 1
+            while os.path.exists(f'{path}.{n}') and os.listdir(f'{path}.{n}'):
+                n += 1
+            self.get_logger().warning(f'{path} exists and is not empty: recording to {path}.{n}')
+            path = f'{path}.{n}'
         self.writer = BagWriter(path, chunk_size=self.chunk_size)
         self.errors = 0
         steady = Clock(clock_type=ClockType.STEADY_TIME)
