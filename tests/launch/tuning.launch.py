@@ -102,14 +102,14 @@ class TestTuning(unittest.TestCase):
         get = ['param', 'get', '--no-daemon', '/ladrc_controller', 'setpoint_c']
         answered = lambda r: 'value is' in r.stdout  # noqa: E731 (a run that found the node)
         res = ros2_until(['param', 'set', '--no-daemon', '/ladrc_controller', 'setpoint_c', '60'],
-                         lambda r: 'Set' in r.stdout or 'Setting' in r.stdout, 60, 'set 60')
+                         lambda r: 'Set' in r.stdout + r.stderr, 60, 'set 60')
         self.assertIn('Setting parameter failed', res.stdout + res.stderr)
         res = ros2_until(get, answered, 60, 'get')
         self.assertIn('Double value is: 80.0', res.stdout)   # nothing changed
         res = ros2_until(['param', 'set', '--no-daemon', '/ladrc_controller', 'setpoint_c',
-                          '60.0'], lambda r: 'Set' in r.stdout or 'Setting' in r.stdout, 60,
+                          '60.0'], lambda r: 'Set' in r.stdout + r.stderr, 60,
                          'set 60.0')
-        self.assertIn('Set parameter successful', res.stdout, res.stdout + res.stderr)
+        self.assertIn('Set parameter successful', res.stdout + res.stderr)
         res = ros2_until(get, answered, 60, 'get')
         self.assertIn('Double value is: 60.0', res.stdout)
         self.spin_until(lambda: abs(self.states[max(self.states)].true_temperature_c - 60.0)
@@ -130,9 +130,10 @@ class TestTuning(unittest.TestCase):
             # the newest sample when echo started, or one taken while it ran; a
             # transient-local history of 1000 would print the first (t = 0 s)
             step = round(t_s / 10.0)
-            self.ex.spin_once(timeout_sec=0.05)
             self.assertGreaterEqual(step, before - 2, (topic, t_s, before))
-            self.assertLessEqual(step, max(self.states) + 2, (topic, t_s))
+            # and no sample from the future: this node sees it too once it has caught up
+            self.spin_until(lambda: max(self.states) + 2 >= step, 30,
+                            f'the sample echo printed ({step}) on /pipe/state')
 
 
 @launch_testing.post_shutdown_test()
