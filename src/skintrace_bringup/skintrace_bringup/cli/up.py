@@ -22,6 +22,7 @@ import sys
 import time
 
 from ..launch_file import LaunchError, load, resolve_launch_path
+from ..parameters import check_specs
 from ..runner import ProcessGroup
 from .output import print_json, print_table
 
@@ -53,9 +54,9 @@ def add_arguments(parser):
                         help='wall-clock deadline for graph discovery [s]')
     parser.add_argument('--foxglove', nargs='?', type=int, const=8765, default=None,
                         metavar='PORT',
-                        help='live Foxglove WebSocket view on ws://127.0.0.1:PORT (default '
-                             '8765; circuit i of --circuits N on PORT + i - 1); needs '
-                             'foxglove-sdk')
+                        help='live view and tuning from the Foxglove app or Lichtblick on '
+                             'ws://127.0.0.1:PORT (default 8765; circuit i of --circuits N on '
+                             'PORT + i - 1); needs websockets')
     parser.add_argument('--json', action='store_true', help='summary as a JSON line')
     parser.add_argument('--csv', metavar='FILE', default=None,
                         help='per-sample ground truth of circuit 1 (from /pipe/state) as CSV')
@@ -90,6 +91,7 @@ def build_specs(launch_path, launch_args, circuits, record_dir):
             args['record_dir'] = os.path.abspath(
                 record_dir if not ns else os.path.join(record_dir, ns.strip('/')))
         nodes, resolved = load(launch_path, args)
+        check_specs(nodes)   # loop-wide values agree (one line, before any node starts)
         for spec in nodes:
             if ns:
                 spec.namespace = ns + spec.namespace
@@ -108,7 +110,7 @@ class Monitor:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from skintrace_msgs.msg import ControllerState, FrequencyCommand, PlantState
-        from skintrace_infra.rosutil import COMMAND_QOS
+        from skintrace_infra.qos import COMMAND_QOS
         from ..graph import STATE_READER_QOS as STATE_QOS
         self.rclpy = rclpy
         from rclpy.signals import SignalHandlerOptions

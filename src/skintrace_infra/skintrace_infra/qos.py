@@ -1,0 +1,41 @@
+"""QoS profiles of the skintrace graph, in one place (imports rclpy)."""
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# --- QoS of the skintrace graph ------------------------------------------------
+# Temperatures use sensor-data QoS (best effort). Everything else is reliable.
+# Publishers of commands keep a transient-local history of 1000 samples: a reader
+# that matches late (a recorder whose discovery with this publisher finished after
+# the loop started) still gets every command, the way rosbag2 records
+# transient-local topics. Per-sample state and /clock keep a transient-local
+# history of 1: their current value is what a late reader (`ros2 topic echo
+# --once`, which adopts the publisher's durability) receives; a complete record of
+# them needs the reader matched before the plant's first sample (the plant waits
+# for its temperature subscribers, the recorder's among them, and the recorder
+# subscribes to all its topics at once). Readers that want every sample keep a
+# deep history of their own (skintrace_bringup.graph.STATE_READER_QOS). Subscribers
+# in the loop use volatile QoS, so a restarted node never acts on stale history.
+
+#: Subscriptions to commands: reliable, volatile.
+COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+#: Publishers of per-sample state (PlantState, ControllerState): reliable,
+#: transient-local, depth 1 (the latest sample is the topic's current value).
+STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       history=HistoryPolicy.KEEP_LAST,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Publishers of commands (HeatingPower, FrequencyCommand): reliable,
+#: transient-local, depth 1000.
+COMMAND_PUB_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                             history=HistoryPolicy.KEEP_LAST,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Subscriptions of the controller (to FrequencyCommand) and the commander (to
+#: HeatingPower): reliable, transient-local, depth 10. A subscription that
+#: matches late, or after a restart, receives the latest few commands; stale
+#: ones are then ignored by their stamps. (Depth 1 lost a request when two
+#: arrived between two takes.)
+LATEST_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                        history=HistoryPolicy.KEEP_LAST,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: /clock: as the state topics (its current value is the sim time now).
+CLOCK_QOS = STATE_QOS
