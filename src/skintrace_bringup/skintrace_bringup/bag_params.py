@@ -46,6 +46,11 @@ BAG_RECORDER = NodeSchema('bag_recorder', 'bag_recorder', (
     ParamSpec('discovery_period_s', 'float', 0.1,
               'How often the graph is polled for publishers of the topics (wall time)', 's',
               0.01, 60.0, read_only=True),
+    ParamSpec('if_exists', 'str', 'fail',
+              "When output_dir exists and is not empty: 'fail' (exit 2) or 'next': record "
+              'into the first free output_dir.1, .2, ... (what a respawned recorder does: its '
+              'first bag stays as the killed process left it)', read_only=True,
+              choices=('fail', 'next')),
 ), summary='Records topics into a rosbag2 MCAP bag (no rosbag2 needed).')
 
 BAG_PLAYER = NodeSchema('bag_player', 'bag_player', (

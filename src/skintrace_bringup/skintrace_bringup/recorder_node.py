@@ -73,11 +73,7 @@ class BagRecorder(Node):
         self.chunk_size, self.flush_interval = v['chunk_size_bytes'], v['flush_interval_s']
         self.depth, self.discovery_period = v['qos_depth'], v['discovery_period_s']
 
-        self.if_exists = self._declare(
-            'if_exists', 'fail', "When output_dir exists and is not empty: 'fail' (exit 2) "
-            "or 'next': record into the first free output_dir.1, .2, ... (what a respawned "
-            'recorder does: its first bag stays as the killed process left it)',
-            read_only=True)
+        self.if_exists = v['if_exists']
         if self.if_exists not in ('fail', 'next'):
             raise ValueError(f"if_exists must be 'fail' or 'next', got {self.if_exists!r}")
 
