@@ -8,6 +8,13 @@ ENV := set +u; source $(TOP)/scripts/env.sh; set -u;
 # the test suite on both cores (pytest-xdist; each worker its own slice of the
 # test ROS domains, tests/rosgraph.py); PYTEST_ARGS= runs it in one process
 PYTEST_ARGS ?= -n 2
+# A folder with the upstream ROS 2 tools' sources and their install.sh (ros2 launch,
+# launch_testing, ros2 param/topic/node): `make test UPSTREAM_ROS=DIR` installs them into
+# build/upstream-ros (scripts/upstream-ros.sh) and runs the tests with them, so the
+# launch_testing files and the real-CLI tests run too. Empty: the tools the environment
+# has (an apt Jazzy has them; the PyPI wheels do not), and those tests say why they skip.
+UPSTREAM_ROS ?=
+UPSTREAM_ENV := $(if $(UPSTREAM_ROS),$(TOP)/scripts/upstream-ros.sh $(abspath $(UPSTREAM_ROS)) >/dev/null && source $(TOP)/build/upstream-ros/env.sh &&,)
 
 .PHONY: bootstrap build test unit-test integration-test demo bench clean lock doctor
 
@@ -18,7 +25,7 @@ build: bootstrap
 	@$(TOP)/scripts/build.sh
 
 test: build
-	@$(ENV) cd $(TOP) && SKINTRACE_REQUIRE_ROS=$${SKINTRACE_REQUIRE_ROS:-1} python -m pytest $(PYTEST_ARGS)
+	@$(ENV) $(UPSTREAM_ENV) cd $(TOP) && SKINTRACE_REQUIRE_ROS=$${SKINTRACE_REQUIRE_ROS:-1} python -m pytest $(PYTEST_ARGS)
 
 demo: build
 	@$(ENV) cd $(TOP) && ./skintrace demo

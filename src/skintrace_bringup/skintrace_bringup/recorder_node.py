@@ -22,6 +22,7 @@ and hands the CDR bytes to the writer.
 """
 
 import datetime
+import os
 import sys
 
 from rclpy.clock import Clock, ClockType
@@ -72,11 +73,21 @@ class BagRecorder(Node):
         self.chunk_size, self.flush_interval = v['chunk_size_bytes'], v['flush_interval_s']
         self.depth, self.discovery_period = v['qos_depth'], v['discovery_period_s']
 
+        self.if_exists = v['if_exists']
+        if self.if_exists not in ('fail', 'next'):
+            raise ValueError(f"if_exists must be 'fail' or 'next', got {self.if_exists!r}")
+
         self.record_all = len(topics) == 0
         self.topics = {}
         for name in topics:
             self._want(name)
         path = self.output_dir or default_output_dir()
+        if self.if_exists == 'next' and os.path.isdir(path) and os.listdir(path):
+            n = 1
+            while os.path.exists(f'{path}.{n}') and os.listdir(f'{path}.{n}'):
+                n += 1
+            self.get_logger().warning(f'{path} exists and is not empty: recording to {path}.{n}')
+            path = f'{path}.{n}'
         self.writer = BagWriter(path, chunk_size=self.chunk_size)
         self.errors = 0
         steady = Clock(clock_type=ClockType.STEADY_TIME)
