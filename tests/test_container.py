@@ -16,7 +16,7 @@ from skintrace_bringup.container import EXIT_FAULT, EXIT_OK, Container, spec_to_
 from skintrace_bringup.launch_file import NodeSpec, load, resolve_launch_path  # noqa: E402
 from skintrace_bringup.scenario import load_scenario  # noqa: E402
 from skintrace_msgs.msg import PlantState  # noqa: E402
-from skintrace_infra.qos import STATE_QOS  # noqa: E402
+from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS  # noqa: E402  (every sample)
 
 from rosgraph import fresh_domain_id, wait_for  # noqa: E402
 

@@ -16,7 +16,8 @@ from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from sensor_msgs.msg import Temperature  # noqa: E402
 from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower  # noqa: E402
 from skintrace_msgs.srv import ResetTrip  # noqa: E402
-from skintrace_infra.qos import COMMAND_QOS, STATE_QOS  # noqa: E402
+from skintrace_infra.qos import COMMAND_QOS  # noqa: E402
+from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS  # noqa: E402  (every sample)
 from skintrace_infra.stamps import ns_to_time, time_to_ns  # noqa: E402
 
 from rosgraph import NodeProcess, fresh_domain_id, ros_env, wait_for  # noqa: E402
