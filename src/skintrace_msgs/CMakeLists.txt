@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FrequencyCommand.msg"
   "msg/ControllerState.msg"
   "msg/PlantState.msg"
+  "msg/AppliedHeating.msg"
   "srv/ResetTrip.srv"
   DEPENDENCIES std_msgs
 )

@@ -14,18 +14,26 @@ commands 0 Hz (bypassing the slew limit), sets the ``watchdog`` flag and logs
 it; the next request resumes normal operation. In lockstep the plant holds sim
 time while it waits, so the watchdog acts in real-time mode (and whenever the
 clock keeps running).
+
+Restart: the commander subscribes ``/heating/applied`` (the converter's report
+of what it applies); its slew limit starts from the frequency the converter
+reported last, not from 0 Hz, when its first request comes (a commander
+restarted beside a running converter does not step the frequency). It reports
+on ``/diagnostics`` (watchdog, limited commands).
 """
 
 import math
 
 import rclpy
 from rclpy.node import Node
-from skintrace_msgs.msg import FrequencyCommand, HeatingPower
+from skintrace_msgs.msg import AppliedHeating, FrequencyCommand, HeatingPower
 from skintrace_plant.nonlinearity import QuadraticPower
 from skintrace_plant.presets import get_preset
 from skintrace_infra.rosutil import (COMMAND_PUB_QOS, LATEST_QOS, ParameterValidator, declare,
                                      run_node,
                                      finite_in, ns_to_time, time_to_ns)
+from skintrace_infra.diagnostics import commander_status
+from skintrace_infra.diagnostics_ros import DiagnosticsPublisher
 
 from .commander import INVERSES, FrequencyCommander
 
@@ -67,6 +75,9 @@ class FrequencyCommanderNode(Node):
         self.last_cmd = None
         self.last_request_clock_ns = None
         self.tripped = False
+        self.converter_frequency_hz = None   # newest frequency the converter reported
+        self.create_subscription(AppliedHeating, 'heating/applied', self._on_applied, LATEST_QOS)
+        self.diagnostics = DiagnosticsPublisher(self, self._diagnostic_status)
         self.timer = self.create_timer(self._watchdog_period_s(), self._watchdog)
         self.get_logger().info(f'frequency_commander: {nl.describe()}, inverse {inverse}, '
                                f'slew {slew:g} Hz/s, watchdog {self.watchdog_periods} periods')
@@ -87,6 +98,22 @@ class FrequencyCommanderNode(Node):
     def _watchdog_period_s(self):
         return self.watchdog_periods * self.h
 
+    def _on_applied(self, msg):
+        f = msg.frequency_hz
+        if math.isfinite(f) and 0.0 <= f <= self.commander.f_max_hz:
+            self.converter_frequency_hz = float(f)
+
+    def _diagnostic_status(self):
+        c = self.last_cmd
+        stamp = (c.header.stamp.sec + c.header.stamp.nanosec * 1e-9) if c is not None else float('nan')
+        return commander_status(
+            self.get_name(), self.diagnostics.circuit, started=self.last_cmd is not None,
+            watchdog=self.tripped, frequency_hz=c.frequency_hz if c is not None else float('nan'),
+            requested_power_w=c.requested_power_w if c is not None else float('nan'),
+            expected_power_w=c.expected_power_w if c is not None else float('nan'),
+            limited=bool(c.limited) if c is not None else False,
+            mode=self.last_key[1] if self.last_key is not None else '', stamp_s=stamp)
+
     def _on_power(self, msg):
         stamp = time_to_ns(msg.header.stamp)
         key = (stamp, msg.mode, msg.power_w)
@@ -96,6 +123,9 @@ class FrequencyCommanderNode(Node):
                 return
             if stamp < self.last_stamp_ns:
                 return
+        if self.last_cmd is None and self.converter_frequency_hz is not None:
+            # first request since start: slew from what the converter applies
+            self.commander.reset(self.converter_frequency_hz)
         if msg.mode in ('tripped', 'safe_zero'):
             out = self.commander.zero()   # heater off at once, not along the slew ramp
         else:
@@ -116,6 +146,7 @@ class FrequencyCommanderNode(Node):
         self.last_request_clock_ns = self.get_clock().now().nanoseconds
         self.pub.publish(cmd)
         self.timer.reset()   # retrigger the watchdog
+        self.diagnostics.update()
 
     def _watchdog(self):
         if self.last_request_clock_ns is None or self.tripped:
@@ -134,6 +165,7 @@ class FrequencyCommanderNode(Node):
             cmd.watchdog = True
             self.tripped = True
             self.pub.publish(cmd)
+            self.diagnostics.update()
             self.get_logger().warn(f'no power request for {self.watchdog_periods:g} sample periods: '
                                    f'frequency set to 0 Hz')
 

@@ -1,10 +1,19 @@
 """``ladrc_controller``: the heating controller as a ROS 2 node, a thin shell over
 the pure controllers built by :func:`skintrace_control.closed_loop.build`.
 
-Subscribes ``/pipe/temperature`` (sensor_msgs/Temperature, sensor-data QoS) and
-``/heating/frequency`` (FrequencyCommand: the power actually applied, for the
-observer). Publishes ``/heating/power`` (HeatingPower, reliable) once per sample
-and ``~/state`` (ControllerState).
+Subscribes ``/pipe/temperature`` (sensor_msgs/Temperature, sensor-data QoS),
+``/heating/applied`` (AppliedHeating: what the converter really applied over
+each interval, the observer's input) and ``/heating/frequency``
+(FrequencyCommand: the commander's echo, the observer's input only where no
+converter reports). Publishes ``/heating/power`` (HeatingPower, reliable) once
+per sample, ``~/state`` (ControllerState) and ``/diagnostics``.
+
+Start/restart protocol (:class:`skintrace_control.converter_link.ConverterLink`):
+no sample is acted on before the path to the converter is matched both ways
+(mode ``wait_link`` in ControllerState, ``link_ready`` false); every start and
+restart (first sample, return from a sensor failure or a trip, link regained)
+initialises the observer from the power the converter reported applied
+(``converter_feedback`` parameter: 'auto', 'converter', 'commander').
 
 Per sample k the node does what :func:`skintrace_control.closed_loop.simulate`
 does: ``update(y_k, r)``, publish, and when the FrequencyCommand stamped t_k
@@ -25,14 +34,17 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Temperature
-from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower
+from skintrace_msgs.msg import AppliedHeating, ControllerState, FrequencyCommand, HeatingPower
 from skintrace_msgs.srv import ResetTrip
 from skintrace_infra.rosutil import (COMMAND_PUB_QOS, LATEST_QOS, STATE_QOS, ParameterValidator,
                                      run_node,
                                      declare, finite_in, time_to_ns)
+from skintrace_infra.diagnostics import controller_status
+from skintrace_infra.diagnostics_ros import DiagnosticsPublisher
 from skintrace_plant.simulator import PlantConfig
 
 from .closed_loop import CONTROLLERS, build
+from .converter_link import SOURCES, ConverterLink
 from .ladrc import DEAD_TIME_HANDLING, TUNINGS, Ladrc
 from .pid import Pid
 from .supervision import SAFE_MODES, SupervisionConfig, Supervisor
@@ -66,6 +78,16 @@ class HeatingController(Node):
             'Wall time a sample waits for the FrequencyCommand of the previous sample (its '
             'applied power) before the request is taken as applied', 's', 0.0, 60.0)
 
+        feedback = declare(
+            self, 'converter_feedback', 'auto',
+            "Source of the applied power for the observer and every restart: 'converter' "
+            "(wait for /heating/applied), 'auto' (the converter when one publishes, else the "
+            "commander's echo), 'commander' (the echo only)", choices=SOURCES, read_only=True)
+        self.link = ConverterLink(feedback)
+        self.trip_cause = ''
+        self.trip_temperature_c = float('nan')
+        self.last_state = None
+        self.wait_reported_stamp = None
         ctl, _ = build(self.kind, tuning, PlantConfig(preset=preset, sample_period_s=h,
                                                       f_max_hz=f_max))
         base = ctl.config
@@ -165,6 +187,7 @@ class HeatingController(Node):
         self.stale_failure = False   # the last sensor failure was stale data
         self.last_good_power_w = 0.0
         self.applied_power_w = 0.0
+        self.started = False         # the controller has been initialised once
         self.updated_last = False   # did the last answered sample update the controller?
         ParameterValidator(self, checks=checks, cross_check=self._cross_check,
                            apply=self._apply)
@@ -173,8 +196,12 @@ class HeatingController(Node):
         self.state_pub = self.create_publisher(ControllerState, '~/state', STATE_QOS)
         self.create_subscription(Temperature, 'pipe/temperature', self._on_temperature,
                                  qos_profile_sensor_data)
-        self.create_subscription(FrequencyCommand, 'heating/frequency', self._on_frequency,
-                                 LATEST_QOS)
+        self.freq_sub = self.create_subscription(FrequencyCommand, 'heating/frequency',
+                                                 self._on_frequency, LATEST_QOS)
+        self.applied_sub = self.create_subscription(AppliedHeating, 'heating/applied',
+                                                    self._on_applied, LATEST_QOS)
+        self.restart_pending = False   # the link was lost: restart from the converter's power
+        self.diagnostics = DiagnosticsPublisher(self, self._diagnostic_status)
         self.last_stamp_ns = None      # stamp of the last processed sample
         self.last_power = None         # its HeatingPower (re-sent for a repeated sample)
         self.awaiting_applied = None   # stamp whose applied power has not come back yet
@@ -220,14 +247,57 @@ class HeatingController(Node):
     # --- data path ---------------------------------------------------------------------
     def _on_frequency(self, msg):
         stamp = time_to_ns(msg.header.stamp)
-        if self.awaiting_applied is not None and stamp == self.awaiting_applied:
-            p = msg.expected_power_w
-            if math.isfinite(p):
-                self.applied_power_w = p
-                if self.updated_last:
-                    self.controller.set_applied_power(p)
-            self.awaiting_applied = None
-            self._process_buffered()
+        self.link.on_echo(stamp, msg.expected_power_w)   # a watchdog notice too: 0 W now
+        if msg.watchdog:
+            return          # not the echo of a request
+        if not self.link.using_converter:
+            self._resolve_applied(stamp)
+
+    def _on_applied(self, msg):
+        """The converter's report of what it applied over the interval at its stamp."""
+        try:
+            stamp = time_to_ns(msg.header.stamp)
+        except (TypeError, ValueError, OverflowError):
+            return
+        rep = self.link.on_report(stamp, msg.power_w, msg.frequency_hz, msg.sample_period_s,
+                                  msg.watchdog, msg.command_received)
+        if rep is None:
+            self.get_logger().warn(f'ignoring converter report at {stamp * 1e-9:g} s: power '
+                                   f'{msg.power_w!r} W', throttle_duration_sec=5.0)
+            return
+        if not self.link.ready:
+            self._update_link()
+        if self.link.using_converter:
+            self._resolve_applied(stamp)
+
+    def _resolve_applied(self, stamp):
+        """The applied power of the awaited sample has come (from the source in use)."""
+        if self.awaiting_applied is None or stamp != self.awaiting_applied:
+            return
+        p = self.link.applied_w(stamp)
+        if p is None:
+            return
+        self.applied_power_w = p
+        if self.updated_last:
+            self.controller.set_applied_power(p)
+        self.awaiting_applied = None
+        self._process_buffered()
+
+    def _update_link(self):
+        """Matched counts -> the link's state; log its edges."""
+        edge = self.link.set_matched(
+            self.power_pub.get_subscription_count(), self.applied_sub.get_publisher_count(),
+            self.freq_sub.get_publisher_count(), self.count_publishers(self.applied_sub.topic_name))
+        if edge == 'ready':
+            src = 'the converter (heating/applied)' if self.link.using_converter else \
+                "the commander's echo (no converter reports)"
+            self.get_logger().info(f'link to the converter matched both ways; applied power '
+                                   f'from {src}, restart power {self.link.restart_power_w():g} W')
+        elif edge == 'lost':
+            self.restart_pending = True
+            self.get_logger().warn(f'link to the converter lost ({self.link.why_waiting()}); '
+                                   'samples wait (mode wait_link)')
+        return edge
 
     def _process_buffered(self):
         """Process waiting samples in order while no applied power is outstanding."""
@@ -236,14 +306,24 @@ class HeatingController(Node):
             self._process(tmsg)
 
     def _check_timeout(self):
+        self._update_link()
         self._check_wall_stale()
         if not self.buffered or self.awaiting_applied is None:
             return
         waited = (self.wall.now().nanoseconds - self.buffered[0][2]) * 1e-9
         if waited >= self.applied_timeout_s:
+            if self.link.using_converter and self.link.newest is not None:
+                # not a guess: the newest power the converter said it applies
+                p = self.link.converter_power_w
+                what = f'the converter\'s newest report ({p:g} W)'
+                self.applied_power_w = p
+                if self.updated_last:
+                    self.controller.set_applied_power(p)
+            else:
+                what = 'the requested power'
             self.get_logger().warn(
-                f'no FrequencyCommand for t = {self.awaiting_applied * 1e-9:g} s within '
-                f'{self.applied_timeout_s:g} s; taking the requested power as applied',
+                f'no applied power for t = {self.awaiting_applied * 1e-9:g} s within '
+                f'{self.applied_timeout_s:g} s; taking {what} as applied',
                 throttle_duration_sec=10.0)
             self.awaiting_applied = None
             self._process_buffered()
@@ -263,6 +343,11 @@ class HeatingController(Node):
                 return                                    # out of order: ignored
         if self.buffered and stamp <= self.buffered[-1][0]:
             return                                        # repeated while waiting
+        if not self.link.ready:
+            self._update_link()
+            if not self.link.ready:
+                self._wait_link(msg)
+                return
         if self.awaiting_applied is not None:
             if self.applied_timeout_s > 0:
                 self.buffered.append((stamp, msg, self.wall.now().nanoseconds))
@@ -279,14 +364,23 @@ class HeatingController(Node):
             self._retrigger_stale_timer()
         if verdict.message:
             self.get_logger().warn(verdict.message, throttle_duration_sec=5.0)
+        self._note_trip(verdict)
         out = None
         if verdict.use_measurement and self.supervisor.mode == 'run':
-            if verdict.reinit:   # back from a sensor failure or a trip: bumpless restart
-                # After stale data (a cut link, a dead sensor chain) the far side's own
-                # watchdog has taken the heater to 0 Hz, so the power applied is not the
-                # one held here: restart softly from 0 W instead of from the held power.
-                applied = 0.0 if self.stale_failure else self.applied_power_w
-                self.controller.reset(verdict.measurement_c, applied, setpoint_c=self.setpoint_c)
+            if verdict.reinit or self.restart_pending or not self.started:
+                # every start and restart from what the converter reports it applies
+                # (its watchdog may have taken the heater to 0 Hz meanwhile)
+                applied = self.link.restart_power_w()
+                if self.stale_failure and not self.link.using_converter:
+                    applied = 0.0   # no report: the far side's watchdog has acted
+                self.applied_power_w = applied
+                if self.started:   # bumpless: the first request equals the applied power
+                    self.controller.reset(verdict.measurement_c, applied,
+                                          setpoint_c=self.setpoint_c)
+                else:              # first start: as closed_loop.simulate does
+                    self.controller.reset(verdict.measurement_c, applied)
+                self.started = True
+                self.restart_pending = False
                 self.stale_failure = False
             out = self.controller.update(verdict.measurement_c, self.setpoint_c)
             requested = out.power_w
@@ -333,7 +427,81 @@ class HeatingController(Node):
         st.alarm_high_temperature = bool(a.high)
         st.alarm_sensor_failure = bool(a.sensor_failure)
         st.trip_over_temperature = bool(a.trip)
+        self._fill_link(st)
+        self.last_state = st
         self.state_pub.publish(st)
+        self.diagnostics.update()
+
+    def _fill_link(self, st):
+        st.link_ready = bool(self.link.ready)
+        st.converter_feedback = bool(self.link.using_converter)
+        st.converter_power_w = float(self.link.converter_power_w)
+        st.trip_cause = self.trip_cause if self.supervisor.alarms.trip else ''
+        st.trip_temperature_c = (float(self.trip_temperature_c) if self.supervisor.alarms.trip
+                                 else float('nan'))
+
+    def _wait_link(self, msg):
+        """A sample while the link is not ready: not acted on; said once per sample."""
+        try:
+            stamp = time_to_ns(msg.header.stamp)
+        except (TypeError, ValueError, OverflowError):
+            return
+        if stamp == self.wait_reported_stamp:
+            return
+        first = self.wait_reported_stamp is None
+        self.wait_reported_stamp = stamp
+        if first:
+            self.get_logger().info(f'sample at {stamp * 1e-9:g} s not acted on: '
+                                   f'{self.link.why_waiting()} (mode wait_link)')
+        st = ControllerState()
+        st.header = msg.header
+        st.controller_type = self.kind
+        st.mode = 'wait_link'
+        st.setpoint_c = self.setpoint_c
+        st.measurement_c = float(msg.temperature) if isinstance(msg.temperature, float) else float('nan')
+        st.predicted_c = st.total_disturbance = float('nan')
+        st.power_w = float('nan')
+        st.applied_power_w = float(self.applied_power_w)
+        a = self.supervisor.alarms
+        st.alarm_low_temperature = bool(a.low)
+        st.alarm_high_temperature = bool(a.high)
+        st.alarm_sensor_failure = bool(a.sensor_failure)
+        st.trip_over_temperature = bool(a.trip)
+        self._fill_link(st)
+        self.last_state = st
+        self.state_pub.publish(st)
+        self.diagnostics.update()
+
+    def _note_trip(self, verdict):
+        """Remember what latched the trip (a real measurement) and log it, unthrottled."""
+        tripped = bool(verdict.alarms.trip)
+        if tripped and not self.trip_cause:
+            t = float(verdict.measurement_c)
+            limit = float(self.supervisor.config.trip_c)
+            self.trip_temperature_c = t
+            self.trip_cause = f'over-temperature: measured {t:g} degC >= trip_c {limit:g} degC'
+            self.get_logger().error(f'TRIP latched: {self.trip_cause}; 0 W until ~/reset_trip')
+        elif not tripped and self.trip_cause:
+            self.trip_cause = ''
+            self.trip_temperature_c = float('nan')
+
+    def _diagnostic_status(self):
+        st = self.last_state
+        a = self.supervisor.alarms
+        mode = st.mode if st is not None else ('wait_link' if not self.link.ready else
+                                               self.supervisor.mode)
+        stamp = (st.header.stamp.sec + st.header.stamp.nanosec * 1e-9) if st is not None \
+            else float('nan')
+        return controller_status(
+            self.get_name(), self.diagnostics.circuit, mode=mode,
+            measurement_c=st.measurement_c if st is not None else float('nan'),
+            setpoint_c=self.setpoint_c, alarm_low=a.low, alarm_high=a.high,
+            sensor_failure=a.sensor_failure, trip=a.trip, trip_cause=self.trip_cause,
+            trip_temperature_c=self.trip_temperature_c,
+            power_w=st.power_w if st is not None else float('nan'),
+            applied_power_w=self.applied_power_w, converter_power_w=self.link.converter_power_w,
+            converter_feedback=self.link.using_converter, link_ready=self.link.ready,
+            stale_data=self.stale_failure, stamp_s=stamp)
 
     def _check_wall_stale(self):
         """No sample for stale_wall_s of wall time: tell the supervisor the data is stale

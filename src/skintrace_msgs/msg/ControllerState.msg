@@ -3,7 +3,7 @@
 std_msgs/Header header       # stamp: sim time of the temperature sample [s, ns]; frame_id: circuit
 
 string controller_type       # "ladrc" or "pid"
-string mode                  # "run", "safe_hold", "safe_zero", "tripped", "init"
+string mode                  # "run", "safe_hold", "safe_zero", "tripped", "init", "wait_link" (start/restart: the path to the converter is not yet matched both ways; no sample is acted on)
 float64 setpoint_c           # temperature setpoint [degC]
 float64 measurement_c        # temperature measurement used [degC] (NaN if rejected)
 float64 predicted_c          # dead-time-compensated (predicted) output fed to the observer [degC]
@@ -26,3 +26,12 @@ bool alarm_low_temperature    # measurement below the low alarm limit [-]
 bool alarm_high_temperature   # measurement above the high alarm limit [-]
 bool alarm_sensor_failure     # NaN/inf, out-of-range, stale or out-of-order samples [-]
 bool trip_over_temperature   # latched: frequency held at 0 until ResetTrip is called
+
+# Start/restart protocol and converter feedback (/heating/applied)
+bool link_ready              # the power publisher is matched by the commander and the return path (converter feedback, or the commander's echo without a converter) is matched here [-]
+bool converter_feedback      # applied_power_w is the converter's measured value (/heating/applied), not the commander's echo [-]
+float64 converter_power_w    # newest power the converter reported applied [W] (NaN before any report)
+
+# Latched trip: what latched it (always a real measurement)
+string trip_cause            # why the trip latched ("" when none), with the value and the limit [-]
+float64 trip_temperature_c   # the measured temperature that latched the trip [degC] (NaN when none)

@@ -7,6 +7,12 @@ Publishes
     measured temperature at t_k, stamped t_k.
     ``/pipe/state`` (skintrace_msgs/PlantState, reliable): ground truth of each
     completed sample.
+    ``/heating/applied`` (skintrace_msgs/AppliedHeating, reliable, transient
+    local): what the converter really applied over each sample interval
+    [t_k, t_k + h), stamped t_k, published before sample k+1; and once at
+    construction the converter's idle state (step 0, ``sample_period_s`` 0,
+    0 Hz), so a controller that (re)starts knows the applied power before it
+    acts. The controller's observer and every restart use it.
 Subscribes
     ``/heating/frequency`` (skintrace_msgs/FrequencyCommand, reliable).
 
@@ -30,9 +36,11 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Temperature
-from skintrace_msgs.msg import FrequencyCommand, PlantState
+from skintrace_msgs.msg import AppliedHeating, FrequencyCommand, PlantState
 
 from .presets import get_preset
+from skintrace_infra.diagnostics import converter_status
+from skintrace_infra.diagnostics_ros import DiagnosticsPublisher
 from skintrace_infra.rosutil import (CLOCK_QOS, COMMAND_QOS, STATE_QOS, ParameterValidator,  # noqa: F401
                       run_node, declare, finite_in, ns_to_time, seconds_to_ns, time_to_ns)
 from .simulator import DISTURBANCES, PlantConfig, PlantSimulator
@@ -128,6 +136,7 @@ class PipePlant(Node):
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS) if self.publish_clock else None
         self.temp_pub = self.create_publisher(Temperature, 'pipe/temperature', qos_profile_sensor_data)
         self.state_pub = self.create_publisher(PlantState, 'pipe/state', STATE_QOS)
+        self.applied_pub = self.create_publisher(AppliedHeating, 'heating/applied', STATE_QOS)
         self.cmd_sub = self.create_subscription(FrequencyCommand, 'heating/frequency',
                                                 self._on_command, COMMAND_QOS)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -139,6 +148,10 @@ class PipePlant(Node):
         self.warned = False
         self.timeouts = 0
         self.started = False
+        self.last_command_stamp_ns = None   # stamp of the command applied last
+        self.last_applied = None            # the newest AppliedHeating
+        self.diagnostics = DiagnosticsPublisher(self, self._diagnostic_status)
+        self._publish_applied(None)         # the converter's idle state, before any interval
         if self.mode == 'lockstep':
             self.timer = self.create_timer(min(self.republish_s, self.timeout_s) / 2,
                                            self._lockstep_watch, clock=self.wall)
@@ -206,8 +219,49 @@ class PipePlant(Node):
         self.waiting_since_ns = self.last_publish_ns
         self.warned = False
 
-    def _advance(self, frequency_hz, timed_out=False):
+    def _publish_applied(self, rec, command_stamp_ns=None, watchdog=False):
+        """``/heating/applied`` for the interval ``rec`` covered (None: the idle state
+        at construction, before any interval: 0 Hz, ``sample_period_s`` 0)."""
+        msg = AppliedHeating()
+        msg.header.frame_id = 'pipe'
+        if rec is None:
+            msg.header.stamp = ns_to_time(self.stamp_ns())
+            msg.step = self.sim.step_index
+            msg.sample_period_s = 0.0
+            msg.frequency_hz = 0.0
+            msg.power_w = float(self.sim.nonlinearity.power_w(0.0))
+            msg.commanded_frequency_hz = float('nan')
+        else:
+            msg.header.stamp = ns_to_time(rec.step * self.h_ns)
+            msg.step = rec.step
+            msg.sample_period_s = float(self.h)
+            msg.frequency_hz = float(rec.frequency_hz)
+            msg.power_w = float(rec.power_w)
+            msg.commanded_frequency_hz = float(rec.commanded_frequency_hz)
+            msg.limited = bool(rec.clipped)
+        msg.command_received = command_stamp_ns is not None
+        msg.command_stamp_ns = int(command_stamp_ns or 0)
+        msg.watchdog = bool(watchdog)
+        self.applied_pub.publish(msg)
+        self.last_applied = msg
+        if rec is not None:
+            self.diagnostics.update()
+
+    def _diagnostic_status(self):
+        a = self.last_applied
+        return converter_status(
+            self.get_name(), self.diagnostics.circuit, started=self.started,
+            watchdog=self.cmd_watchdog_tripped, waiting_command=self.warned,
+            frequency_hz=a.frequency_hz if a is not None else 0.0,
+            power_w=a.power_w if a is not None else 0.0,
+            temperature_c=self.sim.true_temperature_c(), limited=bool(a.limited) if a else False,
+            command_timeouts=self.timeouts, stamp_s=self.stamp_ns() * 1e-9)
+
+    def _advance(self, frequency_hz, timed_out=False, command_stamp_ns=None, watchdog=False):
         rec = self.sim.step(frequency_hz)
+        # what the converter applied over [t_k, t_k + h), before sample k+1 (the
+        # controller needs it to process that sample)
+        self._publish_applied(rec, command_stamp_ns, watchdog)
         st = PlantState()
         st.header.stamp = ns_to_time(rec.step * self.h_ns)
         st.header.frame_id = 'pipe'
@@ -253,6 +307,7 @@ class PipePlant(Node):
         self.last_command = f
         self.last_command_step = self.sim.step_index
         if self.mode != 'lockstep':
+            self.last_command_stamp_ns = time_to_ns(msg.header.stamp)
             if self.cmd_watchdog_tripped:
                 self.cmd_watchdog_tripped = False
                 self.get_logger().info('frequency commands are back')
@@ -264,10 +319,11 @@ class PipePlant(Node):
                 self.pending[stamp] = f
             return
         if stamp == current:
-            self._advance(f)
+            self._advance(f, command_stamp_ns=stamp)
             # a command for the next step may already be waiting (re-ordering)
             while not self.finished and self.stamp_ns() in self.pending:
-                self._advance(self.pending.pop(self.stamp_ns()))
+                k_ns = self.stamp_ns()
+                self._advance(self.pending.pop(k_ns), command_stamp_ns=k_ns)
         elif stamp > current:
             self.pending[stamp] = f
         # stamps < current are duplicates of answered samples: ignored
@@ -279,7 +335,8 @@ class PipePlant(Node):
             self._start()
             return
         if self.stamp_ns() in self.pending:  # arrived while paused
-            self._advance(self.pending.pop(self.stamp_ns()))
+            k_ns = self.stamp_ns()
+            self._advance(self.pending.pop(k_ns), command_stamp_ns=k_ns)
             return
         now = self.wall.now().nanoseconds
         waited_s = (now - self.waiting_since_ns) * 1e-9
@@ -289,6 +346,7 @@ class PipePlant(Node):
             self.get_logger().warn(
                 f'no frequency command for t = {self.stamp_ns() * 1e-9:g} s after '
                 f'{waited_s:.2f} s wall time; holding the loop (sim time stopped)')
+            self.diagnostics.update()
         if (now - self.last_publish_ns) * 1e-9 >= self.republish_s:
             self._emit()
 
@@ -313,7 +371,10 @@ class PipePlant(Node):
                                        'periods: converter to 0 Hz')
                 self.cmd_watchdog_tripped = True
             f = 0.0
-        self._advance(f, timed_out=self.last_command is None or stale)
+        fresh = self.last_command is not None and not stale
+        self._advance(f, timed_out=not fresh,
+                      command_stamp_ns=self.last_command_stamp_ns if fresh else None,
+                      watchdog=self.last_command is not None and stale)
 
 
 def main(args=None):

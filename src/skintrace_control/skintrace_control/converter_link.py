@@ -1,0 +1,224 @@
+"""The controller's view of the converter: the start/restart protocol and the
+measured applied power (pure: no rclpy, no clock; the node feeds it counts and
+messages).
+
+Only the converter knows what it really applies: after its frequency limit, its
+own command watchdog and whatever the commander's slew did. The plant node
+(which plays the converter) publishes it on ``/heating/applied``
+(``AppliedHeating``: the power applied over each interval [t_k, t_k + h),
+stamped t_k). :class:`ConverterLink` keeps those reports and answers the three
+questions the controller asks:
+
+1. *May I act on a sample?* (:attr:`ConverterLink.ready`) Only when the path to
+   the converter is known to be matched both ways: the power publisher has a
+   subscriber (the commander) and the return path is matched, i.e. the
+   converter's ``/heating/applied`` publisher is matched by our subscription and
+   its first report (its present state, sent transient-local) has arrived. In
+   ``source='auto'`` a graph without any ``/heating/applied`` publisher (a
+   what-if replay, a test that plays the sensor) falls back to the commander's
+   echo (``FrequencyCommand.expected_power_w``) as the return path. Until then
+   the node is in mode ``'wait_link'`` and acts on nothing.
+2. *What was applied over the interval of sample k?* (:meth:`applied_w`) The
+   converter's report stamped t_k when the converter feeds back, else the
+   commander's echo stamped t_k.
+3. *Where do I (re)start from?* (:meth:`restart_power_w`) The newest power the
+   converter reported (its watchdog may have taken it to 0 W while the
+   controller, the commander or the converter itself was away), else the
+   newest echo, else 0 W. Every start and restart of the controller (first
+   sample, return from a sensor failure or a trip, link regained) resets the
+   observer from it, so the first request equals what is applied: bumpless,
+   whatever the order in which processes came back.
+
+Sources (``source``): ``'auto'`` (the converter when one publishes, else the
+echo), ``'converter'`` (wait for the converter whatever the graph), ``'commander'``
+(the echo only: the behaviour before the converter fed back).
+
+Stamps in integer ns, power in W, frequency in Hz.
+"""
+
+from dataclasses import dataclass
+import math
+
+SOURCES = ('auto', 'converter', 'commander')
+
+
+@dataclass(frozen=True)
+class Report:
+    """One converter report (``AppliedHeating``)."""
+
+    stamp_ns: int
+    power_w: float
+    frequency_hz: float
+    sample_period_s: float
+    watchdog: bool = False
+    command_received: bool = True
+
+
+def _finite(x):
+    try:
+        v = float(x)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+class ConverterLink:
+    """See the module docstring.
+
+    Parameters
+    ----------
+    source : {'auto', 'converter', 'commander'}
+    history : int
+        How many reports and echoes are kept (by stamp).
+    """
+
+    def __init__(self, source='auto', history=64):
+        if source not in SOURCES:
+            raise ValueError(f'source must be one of {", ".join(SOURCES)}, got {source!r}')
+        self.source = source
+        self._history = int(history)
+        self._reports = {}        # stamp_ns -> Report (intervals, sample_period_s > 0)
+        self._echoes = {}         # stamp_ns -> expected power [W]
+        self._newest = None       # newest Report of any kind (incl. the idle state)
+        self._newest_echo = None  # (stamp_ns, power_w)
+        self.power_subscribers = 0
+        self.converter_publishers = 0     # matched /heating/applied publishers
+        self.converter_on_graph = 0       # /heating/applied publishers the graph knows
+        self.echo_publishers = 0          # matched /heating/frequency publishers
+        self._was_ready = False
+        self.lost_count = 0               # times the link went from ready to not ready
+
+    # --- matching -------------------------------------------------------------
+    def set_matched(self, power_subscribers, converter_publishers, echo_publishers,
+                    converter_on_graph=0):
+        """Counts from the node: subscribers of our power publisher, publishers
+        matched by our ``/heating/applied`` and ``/heating/frequency``
+        subscriptions, and ``/heating/applied`` publishers the graph knows.
+
+        Returns
+        -------
+        str or None
+            ``'ready'`` when the link just became ready, ``'lost'`` when it just
+            stopped being ready, else None.
+        """
+        self.power_subscribers = int(power_subscribers)
+        self.converter_publishers = int(converter_publishers)
+        self.echo_publishers = int(echo_publishers)
+        self.converter_on_graph = int(converter_on_graph)
+        return self._edge()
+
+    def _edge(self):
+        now = self.ready
+        if now and not self._was_ready:
+            self._was_ready = True
+            return 'ready'
+        if self._was_ready and not now:
+            self._was_ready = False
+            self.lost_count += 1
+            return 'lost'
+        return None
+
+    @property
+    def using_converter(self):
+        """True when applied powers come from the converter's reports."""
+        if self.source == 'commander':
+            return False
+        if self.source == 'converter':
+            return True
+        # auto: the converter as soon as one is matched or known on the graph
+        return self.converter_publishers > 0 or self.converter_on_graph > 0
+
+    @property
+    def ready(self):
+        """The path to the converter is matched both ways (module docstring, 1.)."""
+        if self.power_subscribers < 1:
+            return False
+        if self.using_converter:
+            return self.converter_publishers > 0 and self._newest is not None
+        return self.echo_publishers > 0
+
+    def why_waiting(self):
+        """One line: what the link waits for ('' when ready)."""
+        if self.ready:
+            return ''
+        missing = []
+        if self.power_subscribers < 1:
+            missing.append('a subscriber of heating/power (the commander)')
+        if self.using_converter:
+            if self.converter_publishers < 1:
+                missing.append('the converter\'s heating/applied publisher')
+            elif self._newest is None:
+                missing.append('the converter\'s first heating/applied report')
+        elif self.echo_publishers < 1:
+            missing.append('the commander\'s heating/frequency publisher')
+        return 'waiting for ' + ' and '.join(missing)
+
+    # --- reports ----------------------------------------------------------------
+    def on_report(self, stamp_ns, power_w, frequency_hz=math.nan, sample_period_s=0.0,
+                  watchdog=False, command_received=True):
+        """A converter report; returns the :class:`Report` kept, or None when it
+        was rejected (power not a finite number >= 0, stamp not an int >= 0)."""
+        p = _finite(power_w)
+        if p is None or p < 0.0 or not isinstance(stamp_ns, int) or stamp_ns < 0:
+            return None
+        h = _finite(sample_period_s) or 0.0
+        rep = Report(int(stamp_ns), p, _finite(frequency_hz) if _finite(frequency_hz) is not None
+                     else math.nan, h, bool(watchdog), bool(command_received))
+        if h > 0.0:
+            self._reports[rep.stamp_ns] = rep
+            self._trim(self._reports)
+        newest = self._newest
+        # newer stamp wins; at one stamp an interval report beats the idle state
+        if newest is None or (rep.stamp_ns, h > 0.0) >= (newest.stamp_ns, newest.sample_period_s > 0):
+            self._newest = rep
+        return rep
+
+    def on_echo(self, stamp_ns, expected_power_w):
+        """The commander's echo (``FrequencyCommand``); False when rejected."""
+        p = _finite(expected_power_w)
+        if p is None or p < 0.0 or not isinstance(stamp_ns, int):
+            return False
+        self._echoes[int(stamp_ns)] = p
+        self._trim(self._echoes)
+        if self._newest_echo is None or stamp_ns >= self._newest_echo[0]:
+            self._newest_echo = (int(stamp_ns), p)
+        return True
+
+    def _trim(self, table):
+        while len(table) > self._history:
+            del table[min(table)]
+
+    def applied_w(self, stamp_ns):
+        """Power applied over the interval starting at ``stamp_ns`` from the source
+        in use, or None when it has not been reported (yet)."""
+        if self.using_converter:
+            rep = self._reports.get(stamp_ns)
+            return None if rep is None else rep.power_w
+        return self._echoes.get(stamp_ns)
+
+    def report(self, stamp_ns):
+        """The converter's :class:`Report` for the interval at ``stamp_ns`` (or None)."""
+        return self._reports.get(stamp_ns)
+
+    @property
+    def newest(self):
+        """The newest converter :class:`Report` (None before any)."""
+        return self._newest
+
+    @property
+    def converter_power_w(self):
+        """Newest power the converter reported [W] (NaN before any)."""
+        return self._newest.power_w if self._newest is not None else math.nan
+
+    def restart_power_w(self):
+        """The power to (re)start the controller from [W] (module docstring, 3.)."""
+        if self.using_converter and self._newest is not None:
+            return self._newest.power_w
+        if self._newest_echo is not None:
+            return self._newest_echo[1]
+        if self._newest is not None:
+            return self._newest.power_w
+        return 0.0
+
+
+__all__ = ['ConverterLink', 'Report', 'SOURCES']
