@@ -67,7 +67,9 @@ class Harness:
         sent = [0]
 
         def answered():
-            if stamp in self.freq and stamp in self.state:
+            # (a sample that came before the controller's link to the converter was
+            # matched both ways is not acted on: its state says 'wait_link')
+            if stamp in self.freq and stamp in self.state and self.state[stamp].mode != 'wait_link':
                 return True
             sent[0] += 1
             if sent[0] % 25 == 1:   # best effort: re-send (a duplicate is answered from cache)

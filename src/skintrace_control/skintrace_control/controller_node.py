@@ -367,7 +367,8 @@ class HeatingController(Node):
         self._note_trip(verdict)
         out = None
         if verdict.use_measurement and self.supervisor.mode == 'run':
-            if verdict.reinit or self.restart_pending or not self.started:
+            restart = self.link.take_restart() if self.link.using_converter else False
+            if verdict.reinit or self.restart_pending or restart or not self.started:
                 # every start and restart from what the converter reports it applies
                 # (its watchdog may have taken the heater to 0 Hz meanwhile)
                 applied = self.link.restart_power_w()

@@ -25,9 +25,14 @@ questions the controller asks:
    converter reported (its watchdog may have taken it to 0 W while the
    controller, the commander or the converter itself was away), else the
    newest echo, else 0 W. Every start and restart of the controller (first
-   sample, return from a sensor failure or a trip, link regained) resets the
-   observer from it, so the first request equals what is applied: bumpless,
-   whatever the order in which processes came back.
+   sample, return from a sensor failure or a trip, link regained, and a
+   report that the converter's own watchdog acted or no command reached it:
+   :meth:`take_restart`) resets the observer from it, so the next request
+   equals what is applied: bumpless, whatever the order in which processes
+   came back. (On the paper plant, whose time constant is short against its
+   six-sample dead time, a four-sample 0 Hz gap followed by the controller's
+   usual law overshoots the setpoint by about 3 K; restarting from the measured
+   0 W keeps it within 0.01 K: ``test_converter_link``.)
 
 Sources (``source``): ``'auto'`` (the converter when one publishes, else the
 echo), ``'converter'`` (wait for the converter whatever the graph), ``'commander'``
@@ -87,6 +92,7 @@ class ConverterLink:
         self.echo_publishers = 0          # matched /heating/frequency publishers
         self._was_ready = False
         self.lost_count = 0               # times the link went from ready to not ready
+        self._restart = False             # a report asks for a restart (take_restart)
 
     # --- matching -------------------------------------------------------------
     def set_matched(self, power_subscribers, converter_publishers, echo_publishers,
@@ -167,6 +173,8 @@ class ConverterLink:
         if h > 0.0:
             self._reports[rep.stamp_ns] = rep
             self._trim(self._reports)
+            if rep.watchdog or not rep.command_received:
+                self._restart = True   # the converter did not apply what was asked
         newest = self._newest
         # newer stamp wins; at one stamp an interval report beats the idle state
         if newest is None or (rep.stamp_ns, h > 0.0) >= (newest.stamp_ns, newest.sample_period_s > 0):
@@ -183,6 +191,12 @@ class ConverterLink:
         if self._newest_echo is None or stamp_ns >= self._newest_echo[0]:
             self._newest_echo = (int(stamp_ns), p)
         return True
+
+    def take_restart(self):
+        """True once after a report said the converter's watchdog acted (or no
+        command reached it): restart the controller from :meth:`restart_power_w`."""
+        r, self._restart = self._restart, False
+        return r
 
     def _trim(self, table):
         while len(table) > self._history:

@@ -89,3 +89,89 @@ def test_history_is_bounded():
 def test_unknown_source():
     with pytest.raises(ValueError, match='source'):
         ConverterLink('magic')
+
+
+# --- the in-process loop: converter feedback through faults ------------------------
+# The paper plant (input disturbance D(z)), LADRC 'robust', the commander, and a
+# converter that applies 0 Hz while no command reaches it. The controller's applied
+# power comes either from the converter's reports through a ConverterLink (the ROS
+# node's logic) or from the commander's echo (what the node did before).
+
+SETPOINT = 80.0
+
+
+def _loop(n, cut=range(0), restart_at=None, feedback=True):
+    """Run n samples from a settled loop; returns (temperatures after the first fault
+    sample, the request right after a controller restart, the power applied before it)."""
+    from skintrace_control.closed_loop import build
+    from skintrace_plant.simulator import DISTURBANCE_COEFFS, PlantConfig, PlantSimulator
+    pc = PlantConfig(disturbance='input')
+    ctl, cmd = build('ladrc', 'robust', pc)
+    sim = PlantSimulator(pc)
+    m = sim.model
+    p_ss = SETPOINT / (m.b1 / (1 + m.a1) * sum(DISTURBANCE_COEFFS))
+    sim.resume(0, SETPOINT, p_ss)
+    link = ConverterLink('converter' if feedback else 'commander')
+    link.set_matched(1, 1, 1, 1)
+    link.on_report(0, 0.0, 0.0, 0.0)                 # the converter's idle state
+    started = False
+    temps, first_after_restart, applied_before = [], None, None
+    for k in range(n):
+        y = sim.measurement()
+        if restart_at is not None and k == restart_at:   # a new controller process
+            ctl, _ = build('ladrc', 'robust', pc)
+            started = False
+            applied_before = link.restart_power_w()
+        if not started:
+            ctl.reset(y, link.restart_power_w())
+            started = True
+        elif link.using_converter and link.take_restart():
+            ctl.reset(y, link.restart_power_w(), setpoint_c=SETPOINT)
+        out = ctl.update(y, SETPOINT)
+        if restart_at is not None and k == restart_at:
+            first_after_restart = out.power_w
+        c = cmd.command(out.power_w)
+        f = 0.0 if k in cut else c.frequency_hz         # the converter's own watchdog
+        rec = sim.step(f)
+        link.on_echo(k * H, c.expected_power_w)
+        link.on_report(k * H, rec.power_w, rec.frequency_hz, 10.0, watchdog=k in cut)
+        ctl.set_applied_power(link.applied_w(k * H))
+        if (cut and k >= cut.start) or (restart_at is not None and k >= restart_at):
+            temps.append(sim.true_temperature_c())
+    return temps, first_after_restart, applied_before
+
+
+def test_settles_first():
+    temps, _, _ = _loop(120, restart_at=119)
+    # the start beside an idle converter (0 W) with the pipe hot dips, then settles
+    assert abs(temps[-1] - SETPOINT) < 0.02 * SETPOINT
+
+
+@pytest.mark.parametrize('gap', [2, 4, 6])
+def test_converter_watchdog_gap_no_overshoot_with_feedback(gap):
+    cut = range(100, 100 + gap)
+    with_fb, _, _ = _loop(250, cut=cut, feedback=True)
+    echo, _, _ = _loop(250, cut=cut, feedback=False)
+    assert max(with_fb) - SETPOINT <= 0.05, max(with_fb)
+    # the echo says the requested power was applied: the observer is wrong by the
+    # whole request during the gap, and the loop overshoots by tens of K
+    assert max(echo) - SETPOINT > 10.0, max(echo)
+    assert abs(with_fb[-1] - SETPOINT) < 0.02 * SETPOINT
+
+
+def test_controller_restart_starts_from_the_converter_power():
+    temps, first, applied = _loop(250, restart_at=100)
+    assert applied > 10_000.0                  # the converter was heating
+    # the new controller's first request is the applied power (within a normal step)
+    assert abs(first - applied) / applied < 0.05, (first, applied)
+    assert max(temps) - SETPOINT <= 0.05
+    assert min(temps) > SETPOINT - 0.02 * SETPOINT
+
+
+def test_controller_restart_after_converter_watchdog():
+    # the controller died, the converter went to 0 Hz for 5 samples, a new controller
+    # starts beside it: from 0 W, no overshoot
+    temps, first, applied = _loop(260, cut=range(100, 105), restart_at=105)
+    assert applied == 0.0
+    assert max(temps) - SETPOINT <= 0.05, max(temps)
+    assert abs(temps[-1] - SETPOINT) < 0.02 * SETPOINT

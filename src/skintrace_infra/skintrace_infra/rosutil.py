@@ -224,6 +224,12 @@ def end_process(code):
     os._exit(int(code))
 
 
+#: Longest teardown (executor shutdown, destroy_node, rclpy shutdown) after the spin
+#: ended before the process dumps its stacks and exits (code 1): every node stops
+#: within 2 s of SIGINT [s].
+STOP_DEADLINE_S = 1.5
+
+
 def run_node(node_class, args=None, name=None):
     """The Jazzy ``main()`` shape, once for every skintrace node.
 
@@ -271,11 +277,17 @@ def run_node(node_class, args=None, name=None):
         print(f'{name or node_class.__name__}: error: {exc}', file=sys.stderr, flush=True)
         code = 2
     finally:
+        # bounded stop: should the teardown hang (seen once in destroy_node under
+        # load), faulthandler's own C thread (it needs no GIL) dumps every thread's
+        # stack into the log and ends the process with exit code 1 after this long
+        import faulthandler
+        faulthandler.dump_traceback_later(STOP_DEADLINE_S, exit=True)
         if executor is not None:
             executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
     end_process(code)
 
 

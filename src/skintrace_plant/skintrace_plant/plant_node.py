@@ -108,23 +108,41 @@ class PipePlant(Node):
             self, 'command_watchdog_periods', 2.0,
             'Real-time mode: sample periods without a new frequency command after which the '
             'converter falls back to 0 Hz (its own safe state)', 'periods', 1.0, 1000.0)
+        self.sensor_nan_samples = declare(
+            self, 'sensor_nan_samples', 0,
+            'Fault injection: the next this many samples carry a NaN measurement (a failed '
+            'sensor); counts down to 0', 'samples', 0, 1000000)
         self.paused = declare(self, 'paused', False,
                               'Hold the plant: no samples are published and sim time stands '
                               'still. Start with paused:=true and set it false once the graph '
                               'is discovered, so that no subscriber misses the first samples')
 
+        resume_step = declare(
+            self, 'resume_step', -1,
+            'Restart beside a live loop: continue at this sample index with the pipe at '
+            'resume_temperature_c and resume_power_w in the dead-time history (-1: start at 0)',
+            'samples', -1, 2**40, read_only=True)
+        resume_t = declare(self, 'resume_temperature_c', 0.0,
+                           'Pipe temperature to resume from (with resume_step >= 0)', 'degC',
+                           -50.0, 1000.0, read_only=True)
+        resume_p = declare(self, 'resume_power_w', 0.0,
+                           'Power of the intervals in flight to resume with (resume_step >= 0)',
+                           'W', 0.0, 1e9, read_only=True)
         self.config = PlantConfig.from_node_parameters({
             'preset': self.preset_name, 'sample_period_s': self.h, 'flow_velocity_m_s': v0,
             'velocity_step_times_s': step_t, 'velocity_step_values_m_s': step_v,
             'disturbance': disturbance, 'noise_std_c': noise, 'noise_seed': seed,
             'sensor_delay_samples': sensor_delay, 'ambient_c': ambient, 'f_max_hz': f_max})
         self.sim = PlantSimulator(self.config, preset=preset)
+        if resume_step >= 0:
+            self.sim.resume(resume_step, resume_t, resume_p)
         self.h_ns = seconds_to_ns(self.h)
         self.max_steps = int(round(self.duration_s / self.h)) if self.duration_s > 0 else None
         self.finished = False
         self.done = Future()
 
         ParameterValidator(self, checks={
+            'sensor_nan_samples': finite_in(0, 1000000),
             'flow_velocity_m_s': finite_in(0.05, 5.0),
             'real_time_factor': finite_in(0.01, 100000.0),
             'command_timeout_s': finite_in(0.01, 3600.0),
@@ -174,6 +192,8 @@ class PipePlant(Node):
 
     # --- parameters -----------------------------------------------------------
     def _apply_params(self, changes):
+        if 'sensor_nan_samples' in changes:
+            self.sensor_nan_samples = int(changes['sensor_nan_samples'])
         if 'command_watchdog_periods' in changes:
             self.cmd_watchdog = float(changes['command_watchdog_periods'])
         if 'min_temperature_subscribers' in changes:
@@ -210,6 +230,11 @@ class PipePlant(Node):
         msg.header.stamp = t
         msg.header.frame_id = 'pipe'
         msg.temperature = float(self.sim.measurement())
+        if self.sensor_nan_samples > 0:
+            if self.stamp_ns() != getattr(self, '_nan_stamp', None):   # once per sample
+                self._nan_stamp = self.stamp_ns()
+                self.sensor_nan_samples -= 1
+            msg.temperature = float('nan')
         msg.variance = float(self.config.noise_std_c) ** 2
         self.temp_pub.publish(msg)
         self.last_publish_ns = self.wall.now().nanoseconds
@@ -304,11 +329,21 @@ class PipePlant(Node):
         f = self._valid_frequency(msg)
         if f is None:
             return
-        self.last_command = f
-        self.last_command_step = self.sim.step_index
         if self.mode != 'lockstep':
-            self.last_command_stamp_ns = time_to_ns(msg.header.stamp)
-            if self.cmd_watchdog_tripped:
+            stamp = time_to_ns(msg.header.stamp)
+            if self.last_command_stamp_ns is not None and stamp < self.last_command_stamp_ns:
+                return   # an older command overtaken by a newer one
+            self.last_command_stamp_ns = stamp
+            # the watchdog counts from the sample the command answers, not from its
+            # arrival: 0 Hz within command_watchdog_periods of the controller's last
+            # answer, however late the answers come
+            self.last_command_step = min(self.sim.step_index, stamp // self.h_ns)
+        else:
+            self.last_command_step = self.sim.step_index
+        self.last_command = f
+        if self.mode != 'lockstep':
+            fresh = self.sim.step_index - self.last_command_step < self.cmd_watchdog
+            if self.cmd_watchdog_tripped and fresh:
                 self.cmd_watchdog_tripped = False
                 self.get_logger().info('frequency commands are back')
             return

@@ -238,6 +238,33 @@ class PlantSimulator:
             self._s.noise_now = e
         self._s.last_noise = e
 
+    def resume(self, step, temperature_c, power_w=0.0):
+        """Continue a pipe that was running: sample index ``step``, temperature
+        ``temperature_c`` [degC] (true and measured), and ``power_w`` [W] as the
+        power of the dead-time history (the intervals still in flight).
+
+        For a converter/plant process that restarts beside a live loop: sim time
+        and the pipe's temperature go on from where they were instead of from
+        t = 0 at ambient.
+        """
+        k = int(step)
+        if k < 0:
+            raise ValueError(f'step must be >= 0, got {step!r}')
+        t = require_finite('temperature_c', temperature_c)
+        p = require_finite('power_w', power_w)
+        s = self._s
+        s.y = t - self.ambient_c
+        s.step = k
+        s.last_power_w = p
+        pe = (DISTURBANCE_COEFFS[0] + DISTURBANCE_COEFFS[1]) * p \
+            if self.config.disturbance == 'input' else p
+        if self.model.d > 0:
+            for i in range(len(s.inputs)):
+                s.inputs[i] = pe
+        for i in range(len(s.true_history)):
+            s.true_history[i] = t
+        self._apply_scheduled_velocity()
+
     # --- read-outs ------------------------------------------------------------
     @property
     def step_index(self):

@@ -1,0 +1,490 @@
+#!/usr/bin/env python3
+"""Fault campaign: restarts, link cuts and sensor failures under a CPU hog.
+
+For each time mode (lockstep; real time at 1x, 20x, 50x) the paper circuit
+runs as separate node processes (paper.launch.yaml, recorder on) while a CPU
+hog (one busy-looping process per core, started and stopped here) loads the
+machine. The pipe starts at the setpoint (plant ``resume_*`` parameters: the
+steady-state power in flight, the converter idle: the controller's first start
+is a start beside a converter at 0 Hz). Once the loop is in the 2 % band, the
+faults run one after the other, each from a settled loop:
+
+- ``kill_controller`` / ``kill_commander`` / ``kill_plant``: SIGKILL, then the
+  process is started again after ``--respawn-delay-s`` (the plant resumes at
+  the sample it had reached, with the pipe's temperature: the pipe does not
+  cool to ambient because its converter process died);
+- ``link_cut``: the commander is frozen (SIGSTOP) for 60 s of sim time (real
+  time; in lockstep sim time stands still while the loop waits, so for 3 s of
+  wall time), then continued: no command reaches the converter meanwhile;
+- ``sensor_failure``: the plant sends NaN for 3 samples (its
+  ``sensor_nan_samples`` parameter), the controller goes to safe_hold and back.
+
+Per fault the script reports the largest true temperature above the setpoint
+(from the fault until back in band), trips, whether the converter was at 0 Hz
+within 2 sample periods of losing its controller (real time, controller kills
+and link cuts: the first PlantState at 0 Hz after the last command stamp), and
+the sim time from the end of the fault to 3 consecutive samples in the 2 %
+band. At the end of each mode every node gets SIGINT and its stop time is
+measured (target: within 2 s), and the bag is compared with what an observer
+saw: samples of /pipe/state, /heating/power and /ladrc_controller/state it
+lacks are "lost".
+
+Targets (exit code 1 when one is missed): excursion <= 2 K, no trip, 0 Hz
+within 2 periods, recovered within 400 s of sim time, no sample lost from the
+bag, every node stopped within 2 s of SIGINT.
+
+    python bench/bench_faults.py            # the full campaign (long)
+    python bench/bench_faults.py --quick    # a few cycles under the hog (make test)
+
+Prints a markdown section and, as its last line, a JSON object.
+"""
+
+import argparse
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(TOP, 'tests'))
+
+SETPOINT_C = 80.0
+BAND = 0.02 * SETPOINT_C
+H_S = 10.0
+H_NS = 10_000_000_000
+TRIP_C = 110.0
+MODES = {'lockstep': ('lockstep', 1.0), 'rt1': ('realtime', 1.0), 'rt20': ('realtime', 20.0),
+         'rt50': ('realtime', 50.0)}
+FAULTS = ('kill_controller', 'kill_commander', 'kill_plant', 'link_cut', 'sensor_failure')
+
+
+class Hog:
+    """One busy-looping process per core (started and stopped by the campaign)."""
+
+    def __init__(self, n=None):
+        self.n = n or os.cpu_count() or 2
+        self.procs = []
+
+    def __enter__(self):
+        for _ in range(self.n):
+            self.procs.append(subprocess.Popen([sys.executable, '-c', 'while True: pass'],
+                                               start_new_session=True))
+        return self
+
+    def __exit__(self, *exc):
+        for p in self.procs:
+            p.kill()
+        for p in self.procs:
+            p.wait(10)
+
+
+def steady_power_w():
+    from skintrace_plant.presets import get_preset
+    from skintrace_plant.simulator import DISTURBANCE_COEFFS
+    p = get_preset('paper')
+    m = p.discrete_model(p.nominal_velocity_m_s, H_S)
+    gain = m.b1 / (1.0 + m.a1) * (DISTURBANCE_COEFFS[0] + DISTURBANCE_COEFFS[1])
+    return (SETPOINT_C - p.ambient_c) / gain
+
+
+class Circuit:
+    """The paper graph as processes we can kill and start again."""
+
+    def __init__(self, mode, rtf, env, workdir):
+        from skintrace_bringup.launch_file import load, resolve_launch_path
+        self.env = env
+        self.workdir = workdir
+        self.bag = os.path.join(workdir, 'bag')
+        specs, _ = load(resolve_launch_path('paper.launch.yaml'),
+                        {'duration_s': '0.0', 'mode': mode, 'real_time_factor': str(rtf),
+                         'start_paused': 'true', 'record': 'true', 'record_dir': self.bag})
+        self.specs = {s.executable: s for s in specs}
+        plant = self.specs['pipe_plant']
+        plant.params.update({'resume_step': '0', 'resume_temperature_c': repr(SETPOINT_C),
+                             'resume_power_w': repr(steady_power_w())})
+        self.specs['ladrc_controller'].params['converter_feedback'] = 'converter'
+        self.procs = {}
+        self.starts = {}
+
+    def start(self, exe, extra=None):
+        from skintrace_bringup.runner import node_executable
+        spec = self.specs[exe]
+        saved = dict(spec.params)
+        spec.params.update(extra or {})
+        cmd = spec.command(node_executable(spec.package, spec.executable))
+        spec.params.clear()
+        spec.params.update(saved)
+        n = self.starts.get(exe, 0)
+        self.starts[exe] = n + 1
+        log = open(os.path.join(self.workdir, f'{exe}.{n}.log'), 'wb')
+        self.procs[exe] = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
+                                           stdin=subprocess.DEVNULL, start_new_session=True)
+        log.close()
+
+    def start_all(self):
+        for exe in ('bag_recorder', 'pipe_plant', 'ladrc_controller', 'frequency_commander'):
+            self.start(exe)
+
+    def kill(self, exe):
+        p = self.procs[exe]
+        p.send_signal(signal.SIGKILL)
+        p.wait(10)
+
+    def stop_all(self):
+        """SIGINT every node (the recorder last); seconds each took to exit."""
+        out = {}
+        order = [e for e in self.procs if e != 'bag_recorder'] + ['bag_recorder']
+        for group in (order[:-1], order[-1:]):
+            t0 = time.monotonic()
+            for exe in group:
+                if self.procs[exe].poll() is None:
+                    self.procs[exe].send_signal(signal.SIGINT)
+            for exe in group:
+                p = self.procs[exe]
+                try:
+                    p.wait(max(0.0, 10.0 - (time.monotonic() - t0)))
+                    out[exe] = (time.monotonic() - t0, p.returncode)
+                except subprocess.TimeoutExpired:
+                    p.send_signal(signal.SIGUSR1)
+                    time.sleep(0.5)
+                    p.kill()
+                    p.wait(5)
+                    out[exe] = (math.inf, p.returncode)
+        return out
+
+
+class Observer:
+    """In-process rclpy node that records what the graph publishes."""
+
+    def __init__(self, domain):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from diagnostic_msgs.msg import DiagnosticArray
+        from skintrace_infra.rosutil import STATE_QOS, time_to_ns
+        from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower, PlantState
+        self.rclpy = rclpy
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=domain)
+        self.node = rclpy.create_node('fault_campaign', context=self.ctx)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self.states, self.powers, self.ctl_states, self.freqs, self.diags = {}, {}, {}, [], []
+        t = time_to_ns
+        n = self.node
+        n.create_subscription(PlantState, '/pipe/state', lambda m: self.states.__setitem__(m.step, m),
+                              STATE_QOS)
+        n.create_subscription(HeatingPower, '/heating/power',
+                              lambda m: self.powers.__setitem__(t(m.header.stamp), m), STATE_QOS)
+        n.create_subscription(ControllerState, '/ladrc_controller/state',
+                              lambda m: self.ctl_states.setdefault(t(m.header.stamp), []).append(m),
+                              STATE_QOS)
+        n.create_subscription(FrequencyCommand, '/heating/frequency', self.freqs.append, STATE_QOS)
+        n.create_subscription(DiagnosticArray, '/diagnostics', self.diags.append, 10)
+
+    def spin(self, dt=0.02):
+        self.ex.spin_once(dt)
+
+    def wait(self, pred, timeout_s, what):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if pred():
+                return True
+            self.spin()
+        if pred():
+            return True
+        raise TimeoutError(f'timed out after {timeout_s:g} s waiting for {what}')
+
+    def newest(self):
+        return max(self.states) if self.states else -1
+
+    def in_band(self, n=3):
+        """The last n samples are within the 2 % band."""
+        if len(self.states) < n:
+            return False
+        k = self.newest()
+        return all(k - i in self.states and
+                   abs(self.states[k - i].true_temperature_c - SETPOINT_C) <= BAND
+                   for i in range(n))
+
+    def close(self):
+        self.ex.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.ctx)
+
+
+def set_param(obs, node_name, values):
+    from skintrace_bringup.graph import ParamClient
+    ParamClient(obs.node, obs.ex, node_name, timeout_s=60).set(values)
+
+
+def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
+    """One fault from a settled loop; returns its row."""
+    realtime = mode == 'realtime'
+    wall_per_sample = H_S / rtf if realtime else 0.002
+    obs.wait(lambda: obs.in_band(3), settle_timeout_s, f'{kind}: a settled loop first')
+    k0 = obs.newest()
+    last_cmd_ns = None
+    t_fault = time.monotonic()
+    if kind.startswith('kill_'):
+        exe = {'kill_controller': 'ladrc_controller', 'kill_commander': 'frequency_commander',
+               'kill_plant': 'pipe_plant'}[kind]
+        circ.kill(exe)
+        t_restart = time.monotonic() + respawn_delay_s
+        while time.monotonic() < t_restart:
+            obs.spin()
+        extra = None
+        if exe == 'pipe_plant':
+            k = obs.newest()
+            st = obs.states[k]
+            extra = {'resume_step': str(k + 1), 'resume_temperature_c': repr(st.true_temperature_c),
+                     'resume_power_w': repr(st.applied_power_w), 'paused': 'false'}
+        n_ctl, n_cmd = len(obs.ctl_states), len(obs.freqs)
+        if exe == 'ladrc_controller':
+            cmds = [f for f in obs.freqs if not f.watchdog]
+            last_cmd_ns = max((_ns(f.header.stamp) for f in cmds), default=None)
+        k_kill = obs.newest()
+        circ.start(exe, extra)
+        # the fault ends when the restarted process is back in the loop
+        back = {'ladrc_controller': lambda: any(
+                    m.mode == 'run' for st, ms in obs.ctl_states.items() if st > k_kill * H_NS
+                    for m in ms) and len(obs.ctl_states) > n_ctl,
+                'frequency_commander': lambda: any(
+                    not f.watchdog and _ns(f.header.stamp) > k_kill * H_NS
+                    for f in obs.freqs[n_cmd:]),
+                'pipe_plant': lambda: obs.newest() > k_kill}[exe]
+        obs.wait(back, 180.0, f'{kind}: the restarted {exe} back in the loop')
+        t_back = time.monotonic()
+        k_end = obs.newest()
+    elif kind == 'link_cut':
+        p = circ.procs['frequency_commander']
+        p.send_signal(signal.SIGSTOP)
+        cmds = [f for f in obs.freqs if not f.watchdog]
+        last_cmd_ns = max((_ns(f.header.stamp) for f in cmds), default=None)
+        cut_wall = 60.0 / rtf if realtime else 3.0
+        t_end = time.monotonic() + cut_wall
+        while time.monotonic() < t_end:
+            obs.spin()
+        p.send_signal(signal.SIGCONT)
+        k_end = obs.newest()
+    elif kind == 'sensor_failure':
+        set_param(obs, '/pipe_plant', {'sensor_nan_samples': 3})
+        obs.wait(lambda: obs.newest() >= k0 + 4, 60 + 10 * wall_per_sample, 'the NaN samples')
+        k_end = obs.newest()
+    else:
+        raise ValueError(kind)
+    # back: 3 consecutive samples in band, at most 400 s of sim time (+ margin) later
+    recover_wall = 60.0 + 60 * wall_per_sample
+    try:
+        obs.wait(lambda: obs.newest() > k_end + 3 and obs.in_band(3), recover_wall,
+                 f'{kind}: back in the 2 % band')
+        k_back = obs.newest() - 2
+    except TimeoutError:
+        k_back = None
+    ks = [k for k in obs.states if k >= k0]
+    peak = max(obs.states[k].true_temperature_c for k in ks)
+    trip = any(m.trip_over_temperature for st, ms in obs.ctl_states.items()
+               if st >= k0 * H_NS for m in ms) or peak >= TRIP_C
+    zero_in = None
+    if realtime and last_cmd_ns is not None:
+        k_cmd = last_cmd_ns // H_NS
+        zeros = [k for k in ks if k > k_cmd and obs.states[k].frequency_hz == 0.0]
+        zero_in = (min(zeros) - k_cmd) if zeros else None
+    recover_s = None if k_back is None else max(0.0, (k_back - k_end) * H_S)
+    row = {'fault': kind, 'k0': k0, 'peak_c': peak, 'excursion_k': peak - SETPOINT_C,
+           'trip': bool(trip), 'zero_hz_after_periods': zero_in, 'recover_s': recover_s,
+           'wall_s': time.monotonic() - t_fault}
+    if kind.startswith('kill_'):
+        row['restart_wall_s'] = t_back - t_fault
+    return row
+
+
+def _ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def _lost(bag, obs):
+    from skintrace_bringup.bag.decode import deserialize
+    from skintrace_bringup.bag.reader import open_bag
+    seen = {'/pipe/state': set(obs.states), '/heating/power': set(obs.powers),
+            '/ladrc_controller/state': set(obs.ctl_states)}
+    got = {t: set() for t in seen}
+    with open_bag(bag) as b:
+        for m in b.messages(topics=list(seen)):
+            msg = deserialize(m.type, m.data)
+            if m.topic == '/pipe/state':
+                got[m.topic].add(msg.step)
+            else:
+                got[m.topic].add(_ns(msg.header.stamp))
+    return {t: len(seen[t] - got[t]) for t in seen}
+
+
+def run_mode(name, counts, domain, respawn_delay_s, keep):
+    from rosgraph import ros_env
+    mode, rtf = MODES[name]
+    env = ros_env(domain)
+    work = tempfile.mkdtemp(prefix=f'skintrace-faults-{name}-')
+    circ = Circuit(mode, rtf, env, work)
+    obs = Observer(domain)
+    rows, stops, lost, error = [], {}, {}, ''
+    wall_per_sample = H_S / rtf if mode == 'realtime' else 0.002
+    settle_timeout = 120.0 + 80 * wall_per_sample
+    try:
+        circ.start_all()
+        from skintrace_bringup.graph import circuit_expectations, graph_ready
+        expect = circuit_expectations(recording=True)
+        expect = {t: (p, s + 1) for t, (p, s) in expect.items() if t != 'pipe/temperature'}
+        obs.wait(lambda: graph_ready(obs.node, expect), 180.0, 'graph discovery')
+        set_param(obs, '/pipe_plant', {'min_temperature_subscribers': 2})
+        set_param(obs, '/pipe_plant', {'paused': False})
+        plan = []
+        for i in range(max(counts.values(), default=0)):
+            plan += [f for f in FAULTS if i < counts[f]]
+        for kind in plan:
+            rows.append(run_fault(kind, circ, obs, mode, rtf, settle_timeout, respawn_delay_s))
+            r = rows[-1]
+            print(f'  {name} {kind}: peak {r["peak_c"]:.3f} C, trip {r["trip"]}, recover '
+                  f'{r["recover_s"]} s, 0 Hz after {r["zero_hz_after_periods"]} periods',
+                  file=sys.stderr, flush=True)
+    except Exception as exc:   # noqa: BLE001 - reported in the table, the run goes on
+        error = f'{type(exc).__name__}: {exc}'
+        print(f'  {name}: {error}', file=sys.stderr, flush=True)
+    finally:
+        t_end = time.monotonic() + 2.0
+        while time.monotonic() < t_end:
+            obs.spin()
+        stops = circ.stop_all()
+        try:
+            lost = _lost(circ.bag, obs)
+        except Exception as exc:   # noqa: BLE001
+            lost = {'error': f'{type(exc).__name__}: {exc}'}
+        obs.close()
+        if not keep:
+            shutil.rmtree(work, ignore_errors=True)
+    return {'mode': name, 'rows': rows, 'stops': stops, 'lost': lost, 'error': error,
+            'workdir': work if keep else None}
+
+
+def verdicts(res):
+    """Per-target pass/fail over one mode's result."""
+    rows = res['rows']
+    v = {}
+    v['excursion_le_2K'] = all(r['excursion_k'] <= 2.0 for r in rows)
+    v['no_trip'] = not any(r['trip'] for r in rows)
+    z = [r['zero_hz_after_periods'] for r in rows
+         if r['fault'] in ('kill_controller', 'link_cut') and res['mode'] != 'lockstep']
+    v['zero_hz_within_2_periods'] = all(x is not None and x <= 2 for x in z)
+    v['recovered_within_400s'] = all(r['recover_s'] is not None and r['recover_s'] <= 400.0
+                                     for r in rows)
+    lost = res['lost']
+    v['no_sample_lost'] = isinstance(lost, dict) and 'error' not in lost and \
+        lost.get('/pipe/state', 1) == 0 and lost.get('/ladrc_controller/state', 1) == 0 and \
+        lost.get('/heating/power', 1) == 0
+    v['stop_within_2s'] = bool(res['stops']) and all(t <= 2.0 and rc == 0
+                                                     for t, rc in res['stops'].values())
+    v['ran'] = not res['error'] and bool(rows)
+    return v
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--quick', action='store_true',
+                    help='one mode (rt50), each fault once, under the hog (make test)')
+    ap.add_argument('--modes', default=None, help='comma list of ' + ', '.join(MODES))
+    ap.add_argument('--kills', type=int, default=20, help='kill cycles per process')
+    ap.add_argument('--cuts', type=int, default=10)
+    ap.add_argument('--sensor-failures', type=int, default=10)
+    ap.add_argument('--respawn-delay-s', type=float, default=0.5)
+    ap.add_argument('--faults', default=None, help='comma list of ' + ', '.join(FAULTS))
+    ap.add_argument('--no-hog', action='store_true', help='without the CPU hog (for comparison)')
+    ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0') or 0) or 199)
+    ap.add_argument('--keep', action='store_true', help='keep the bags and logs')
+    args = ap.parse_args(argv)
+    if args.quick:
+        modes = (args.modes or 'rt50').split(',')
+        counts = dict.fromkeys(FAULTS, 1)
+        counts['kill_plant'] = 0      # the slowest restart; covered by the full campaign
+    else:
+        modes = (args.modes or ','.join(MODES)).split(',')
+        counts = {'kill_controller': args.kills, 'kill_commander': args.kills,
+                  'kill_plant': args.kills, 'link_cut': args.cuts,
+                  'sensor_failure': args.sensor_failures}
+    if args.faults:
+        chosen = args.faults.split(',')
+        bad = [f for f in chosen if f not in FAULTS]
+        if bad:
+            ap.error(f'unknown fault {bad[0]!r}: one of {", ".join(FAULTS)}')
+        counts = {f: (n if f in chosen else 0) for f, n in counts.items()}
+        if args.quick:
+            counts.update({f: 1 for f in chosen})
+    for m in modes:
+        if m not in MODES:
+            ap.error(f'unknown mode {m!r}: one of {", ".join(MODES)}')
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    results = []
+    t0 = time.monotonic()
+    hog = Hog() if not args.no_hog else None
+    if hog:
+        hog.__enter__()
+    try:
+        for m in modes:
+            results.append(run_mode(m, counts, args.domain, args.respawn_delay_s, args.keep))
+    finally:
+        if hog:
+            hog.__exit__(None, None, None)
+    ok = True
+    lines = ['## Fault campaign (bench_faults.py)', '',
+             f'{"Quick run" if args.quick else "Campaign"} under a CPU hog on '
+             f'{hog.n if hog else 0} cores, paper circuit, setpoint {SETPOINT_C:g} C, '
+             f'respawn delay {args.respawn_delay_s:g} s. Excursion = largest true temperature '
+             'above the setpoint from the fault until back in the 2 % band; recovery = sim time '
+             'from the end of the fault to 3 samples in the band; 0 Hz = sample periods from the '
+             "controller's last command to the converter applying 0 Hz (real time).", '',
+             '| mode | fault | n | max excursion [K] | trips | max 0 Hz after [periods] | '
+             'max recovery [s sim] | failed runs |',
+             '| --- | --- | --- | --- | --- | --- | --- | --- |']
+    summary = {}
+    for res in results:
+        v = verdicts(res)
+        ok &= all(v.values())
+        summary[res['mode']] = {'verdicts': v, 'lost': res['lost'], 'error': res['error'],
+                                'stops_s': {k: t for k, (t, _) in res['stops'].items()},
+                                'stop_codes': {k: rc for k, (_, rc) in res['stops'].items()},
+                                'faults': {}}
+        for f in FAULTS:
+            rs = [r for r in res['rows'] if r['fault'] == f]
+            if not rs:
+                continue
+            exc = max(r['excursion_k'] for r in rs)
+            zs = [r['zero_hz_after_periods'] for r in rs if r['zero_hz_after_periods'] is not None]
+            rec = [r['recover_s'] for r in rs]
+            bad = sum(1 for r in rec if r is None)
+            rec_max = max((r for r in rec if r is not None), default=None)
+            lines.append(f'| {res["mode"]} | {f} | {len(rs)} | {exc:+.3f} | '
+                         f'{sum(r["trip"] for r in rs)} | {max(zs) if zs else "n/a"} | '
+                         f'{"n/a" if rec_max is None else f"{rec_max:.0f}"} | {bad} |')
+            summary[res['mode']]['faults'][f] = {'n': len(rs), 'max_excursion_k': exc,
+                                                 'trips': sum(r['trip'] for r in rs),
+                                                 'max_zero_hz_periods': max(zs) if zs else None,
+                                                 'max_recover_s': rec_max, 'not_recovered': bad}
+    lines += ['', '| mode | samples lost from the bag | slowest stop after SIGINT [s] | '
+              'targets missed | error |', '| --- | --- | --- | --- | --- |']
+    for res in results:
+        v = summary[res['mode']]['verdicts']
+        stops = res['stops']
+        slow = max((t for t, _ in stops.values()), default=math.nan)
+        missed = ', '.join(k for k, ok_ in v.items() if not ok_) or 'none'
+        lines.append(f'| {res["mode"]} | {res["lost"]} | {slow:.2f} | {missed} | '
+                     f'{res["error"] or ""} |')
+    lines += ['', f'All targets met: {"yes" if ok else "no"} ({time.monotonic() - t0:.0f} s wall).']
+    print('\n'.join(lines))
+    print(json.dumps({'ok': ok, 'quick': args.quick, 'modes': summary}, default=str))
+    return 0 if ok else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
