@@ -165,7 +165,8 @@ class Observer:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from diagnostic_msgs.msg import DiagnosticArray
-        from skintrace_infra.rosutil import STATE_QOS, time_to_ns
+        from skintrace_infra.qos import STATE_QOS
+        from skintrace_infra.stamps import time_to_ns
         from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower, PlantState
         self.rclpy = rclpy
         self.ctx = rclpy.Context()
