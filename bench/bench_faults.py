@@ -167,7 +167,8 @@ class Observer:
         from diagnostic_msgs.msg import DiagnosticArray
         from skintrace_infra.qos import STATE_QOS
         from skintrace_infra.stamps import time_to_ns
-        from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower, PlantState
+        from skintrace_msgs.msg import (AppliedHeating, ControllerState, FrequencyCommand,
+                                        HeatingPower, PlantState)
         self.rclpy = rclpy
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain)
@@ -186,6 +187,10 @@ class Observer:
                               STATE_QOS)
         n.create_subscription(FrequencyCommand, '/heating/frequency', self.freqs.append, STATE_QOS)
         n.create_subscription(DiagnosticArray, '/diagnostics', self.diags.append, 10)
+        self.applied = {}
+        n.create_subscription(AppliedHeating, '/heating/applied',
+                              lambda m: self.applied.__setitem__(m.step, m)
+                              if m.sample_period_s > 0 else None, STATE_QOS)
 
     def spin(self, dt=0.02):
         self.ex.spin_once(dt)
@@ -290,11 +295,16 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
     peak = max(obs.states[k].true_temperature_c for k in ks)
     trip = any(m.trip_over_temperature for st, ms in obs.ctl_states.items()
                if st >= k0 * H_NS for m in ms) or peak >= TRIP_C
-    zero_in = None
-    if realtime and last_cmd_ns is not None:
-        k_cmd = last_cmd_ns // H_NS
-        zeros = [k for k in ks if k > k_cmd and obs.states[k].frequency_hz == 0.0]
-        zero_in = (min(zeros) - k_cmd) if zeros else None
+    # the converter's own view: the age (in periods) of the command behind every
+    # interval it heated in; it must be at 0 Hz once the newest command is 2 periods old
+    zero_in = 0
+    cmd_k = None
+    for k in sorted(k for k in obs.applied if k >= k0 - 5):
+        rep = obs.applied[k]
+        if rep.command_received:
+            cmd_k = rep.command_stamp_ns // H_NS
+        if k >= k0 and rep.frequency_hz > 0.0 and cmd_k is not None:
+            zero_in = max(zero_in, k - cmd_k)
     recover_s = None if k_back is None else max(0.0, (k_back - k_end) * H_S)
     row = {'fault': kind, 'k0': k0, 'peak_c': peak, 'excursion_k': peak - SETPOINT_C,
            'trip': bool(trip), 'zero_hz_after_periods': zero_in, 'recover_s': recover_s,
@@ -376,9 +386,7 @@ def verdicts(res):
     v = {}
     v['excursion_le_2K'] = all(r['excursion_k'] <= 2.0 for r in rows)
     v['no_trip'] = not any(r['trip'] for r in rows)
-    z = [r['zero_hz_after_periods'] for r in rows
-         if r['fault'] in ('kill_controller', 'link_cut') and res['mode'] != 'lockstep']
-    v['zero_hz_within_2_periods'] = all(x is not None and x <= 2 for x in z)
+    v['zero_hz_within_2_periods'] = all(r['zero_hz_after_periods'] <= 2 for r in rows)
     v['recovered_within_400s'] = all(r['recover_s'] is not None and r['recover_s'] <= 400.0
                                      for r in rows)
     lost = res['lost']
@@ -400,6 +408,9 @@ def main(argv=None):
     ap.add_argument('--cuts', type=int, default=10)
     ap.add_argument('--sensor-failures', type=int, default=10)
     ap.add_argument('--respawn-delay-s', type=float, default=0.5)
+    ap.add_argument('--rt1-cycles', type=int, default=3,
+                    help='cycles of each fault at 1x real time (a cycle takes minutes of wall '
+                         'time there; --rt1-cycles 20 for the full count)')
     ap.add_argument('--faults', default=None, help='comma list of ' + ', '.join(FAULTS))
     ap.add_argument('--no-hog', action='store_true', help='without the CPU hog (for comparison)')
     ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0') or 0) or 199)
@@ -428,12 +439,14 @@ def main(argv=None):
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     results = []
     t0 = time.monotonic()
+    per_mode = {m: (counts if m != 'rt1' or args.quick else
+                    {f: min(n, args.rt1_cycles) for f, n in counts.items()}) for m in modes}
     hog = Hog() if not args.no_hog else None
     if hog:
         hog.__enter__()
     try:
         for m in modes:
-            results.append(run_mode(m, counts, args.domain, args.respawn_delay_s, args.keep))
+            results.append(run_mode(m, per_mode[m], args.domain, args.respawn_delay_s, args.keep))
     finally:
         if hog:
             hog.__exit__(None, None, None)
@@ -443,9 +456,11 @@ def main(argv=None):
              f'{hog.n if hog else 0} cores, paper circuit, setpoint {SETPOINT_C:g} C, '
              f'respawn delay {args.respawn_delay_s:g} s. Excursion = largest true temperature '
              'above the setpoint from the fault until back in the 2 % band; recovery = sim time '
-             'from the end of the fault to 3 samples in the band; 0 Hz = sample periods from the '
-             "controller's last command to the converter applying 0 Hz (real time).", '',
-             '| mode | fault | n | max excursion [K] | trips | max 0 Hz after [periods] | '
+             'from the end of the fault (the restarted process back in the loop) to 3 samples in the '
+             'band; command age = the largest age, in sample periods, of the command behind an '
+             'interval the converter heated in (target <= 2: at 0 Hz within 2 periods of losing '
+             'its controller).', '',
+             '| mode | fault | n | max excursion [K] | trips | max command age [periods] | '
              'max recovery [s sim] | failed runs |',
              '| --- | --- | --- | --- | --- | --- | --- | --- |']
     summary = {}

@@ -169,6 +169,9 @@ def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
     h = 0.2
     ctl = NodeProcess('skintrace_control', 'ladrc_controller', ros_env(did), tmp_path,
                       params={'sample_period_s': h, 'applied_power_timeout_s': 0.0})
+    # the controller acts only with its commander matched both ways (start protocol)
+    cmd = NodeProcess('skintrace_control', 'frequency_commander', ros_env(did), tmp_path,
+                      params={'sample_period_s': h})
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=did)
     node = rclpy.create_node('stale_tester', context=ctx)
@@ -181,10 +184,23 @@ def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
     spin = lambda: ex.spin_once(0.01)  # noqa: E731
     try:
         wait_for(lambda: pub.get_subscription_count() >= 1 and
-                 node.count_publishers('/ladrc_controller/state') >= 1, 30.0, spin=spin,
-                 what='the controller to be discovered')
-        t_end = time.monotonic() + 3.0
+                 node.count_publishers('/ladrc_controller/state') >= 1 and
+                 node.count_publishers('/heating/frequency') >= 1, 30.0, spin=spin,
+                 what='the controller and the commander to be discovered')
+        # the start protocol: samples before the controller's own matching with the
+        # commander finished are not acted on (mode wait_link); pace until one is
         next_due = time.monotonic()
+        deadline = time.monotonic() + 30.0
+        while not any(s.mode == 'run' for s in states) and time.monotonic() < deadline:
+            if time.monotonic() >= next_due:
+                msg = Temperature()
+                msg.header.stamp = ns_to_time(time.time_ns())
+                msg.temperature = 70.0
+                pub.publish(msg)
+                next_due += h
+            spin()
+        n_wait = len(states)
+        t_end = time.monotonic() + 3.0
         sent = 0
         while time.monotonic() < t_end:   # pacing a sensor, not waiting for a condition
             if time.monotonic() >= next_due:
@@ -195,9 +211,9 @@ def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
                 sent += 1
                 next_due += h
             spin()
-        wait_for(lambda: len(states) >= sent - 2, 10.0, spin=spin,
+        wait_for(lambda: len(states) >= n_wait + sent - 2, 10.0, spin=spin,
                  what='the answers to the samples')
-        flowing = list(states)
+        flowing = list(states[n_wait:])
         assert len(flowing) >= 10
         assert {s.mode for s in flowing} == {'run'}, [s.mode for s in flowing]
         assert not any(s.alarm_sensor_failure for s in flowing)
@@ -211,4 +227,5 @@ def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
         code = ctl.stop()
+        cmd.stop()
     assert code == 0, ctl.output()[-2000:]

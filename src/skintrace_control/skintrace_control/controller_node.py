@@ -428,8 +428,8 @@ class HeatingController(Node):
     def _check_wall_stale(self):
         """No sample for stale_wall_s of wall time: tell the supervisor the data is stale
         (at the sim time the stamps would have reached), once per stale_wall_s."""
-        if not self.stale_wall_s or self.last_sample_wall_ns is None:
-            return
+        if not self.stale_wall_s or self.last_sample_wall_ns is None or not self.link.ready:
+            return   # (while the link waits, no sample is acted on: nothing goes stale)
         now = self.wall.now().nanoseconds
         since = self.wall_stale_reported_ns or self.last_sample_wall_ns
         if (now - since) * 1e-9 < self.stale_wall_s:
@@ -449,6 +449,8 @@ class HeatingController(Node):
 
     def _tick(self):
         """Stale data: no valid sample for stale_periods -> safe mode, said on ~/state."""
+        if not self.link.ready:
+            return   # waiting for the link: samples are not acted on, nothing goes stale
         if not self.stale_polling:
             # first expiry after the last valid sample: poll every h/2 from now on
             self.stale_timer.timer_period_ns = int(self.h * 1e9) // 2

@@ -137,26 +137,27 @@ class ConverterLink:
     @property
     def ready(self):
         """The path to the converter is matched both ways (module docstring, 1.)."""
-        if self.power_subscribers < 1:
+        # the commander both ways: it takes our power (a recorder or a monitor
+        # subscribing heating/power alone does not count: its heating/frequency must
+        # be matched here too)
+        if self.power_subscribers < 1 or self.echo_publishers < 1:
             return False
         if self.using_converter:
             return self.converter_publishers > 0 and self._newest is not None
-        return self.echo_publishers > 0
+        return True
 
     def why_waiting(self):
         """One line: what the link waits for ('' when ready)."""
         if self.ready:
             return ''
         missing = []
-        if self.power_subscribers < 1:
-            missing.append('a subscriber of heating/power (the commander)')
+        if self.power_subscribers < 1 or self.echo_publishers < 1:
+            missing.append('the commander (heating/power matched, heating/frequency matched)')
         if self.using_converter:
             if self.converter_publishers < 1:
                 missing.append('the converter\'s heating/applied publisher')
             elif self._newest is None:
                 missing.append('the converter\'s first heating/applied report')
-        elif self.echo_publishers < 1:
-            missing.append('the commander\'s heating/frequency publisher')
         return 'waiting for ' + ' and '.join(missing)
 
     # --- reports ----------------------------------------------------------------

@@ -42,6 +42,8 @@ def test_converter_source_waits_for_the_converter_even_with_echo():
 
 def test_commander_source_ignores_reports():
     link = ConverterLink('commander')
+    link.set_matched(1, 1, 0, 1)
+    assert not link.ready                     # a heating/power subscriber is not enough
     link.set_matched(1, 1, 1, 1)
     link.on_report(3 * H, 999.0, 100.0, 10.0)
     link.on_echo(3 * H, 500.0)
