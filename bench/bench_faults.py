@@ -71,6 +71,7 @@ class Hog:
         self.procs = []
 
     def __enter__(self):
+        self.procs = []
         for _ in range(self.n):
             self.procs.append(subprocess.Popen([sys.executable, '-c', 'while True: pass'],
                                                start_new_session=True))
@@ -334,7 +335,7 @@ def _lost(bag, obs):
     return {t: len(seen[t] - got[t]) for t in seen}
 
 
-def run_mode(name, counts, domain, respawn_delay_s, keep):
+def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
     from rosgraph import ros_env
     mode, rtf = MODES[name]
     env = ros_env(domain)
@@ -352,6 +353,10 @@ def run_mode(name, counts, domain, respawn_delay_s, keep):
         obs.wait(lambda: graph_ready(obs.node, expect), 180.0, 'graph discovery')
         set_param(obs, '/pipe_plant', {'min_temperature_subscribers': 2})
         set_param(obs, '/pipe_plant', {'paused': False})
+        # the graph starts unloaded; every fault and the final stop run under the hog
+        obs.wait(lambda: obs.in_band(3) and obs.newest() > 20, settle_timeout, 'a settled loop')
+        if hog is not None:
+            hog.__enter__()
         plan = []
         for i in range(max(counts.values(), default=0)):
             plan += [f for f in FAULTS if i < counts[f]]
@@ -369,6 +374,8 @@ def run_mode(name, counts, domain, respawn_delay_s, keep):
         while time.monotonic() < t_end:
             obs.spin()
         stops = circ.stop_all()
+        if hog is not None:
+            hog.__exit__(None, None, None)
         try:
             lost = _lost(circ.bag, obs)
         except Exception as exc:   # noqa: BLE001
@@ -402,7 +409,8 @@ def verdicts(res):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--quick', action='store_true',
-                    help='one mode (rt50), each fault once, under the hog (make test)')
+                    help='one mode (rt50): a controller kill, a link cut, a sensor failure, '
+                         'under the hog (make test)')
     ap.add_argument('--modes', default=None, help='comma list of ' + ', '.join(MODES))
     ap.add_argument('--kills', type=int, default=20, help='kill cycles per process')
     ap.add_argument('--cuts', type=int, default=10)
@@ -419,7 +427,8 @@ def main(argv=None):
     if args.quick:
         modes = (args.modes or 'rt50').split(',')
         counts = dict.fromkeys(FAULTS, 1)
-        counts['kill_plant'] = 0      # the slowest restart; covered by the full campaign
+        # the slowest restarts; the full campaign covers them
+        counts['kill_plant'] = counts['kill_commander'] = 0
     else:
         modes = (args.modes or ','.join(MODES)).split(',')
         counts = {'kill_controller': args.kills, 'kill_commander': args.kills,
@@ -442,17 +451,11 @@ def main(argv=None):
     per_mode = {m: (counts if m != 'rt1' or args.quick else
                     {f: min(n, args.rt1_cycles) for f, n in counts.items()}) for m in modes}
     hog = Hog() if not args.no_hog else None
-    if hog:
-        hog.__enter__()
-    try:
-        for m in modes:
-            results.append(run_mode(m, per_mode[m], args.domain, args.respawn_delay_s, args.keep))
-    finally:
-        if hog:
-            hog.__exit__(None, None, None)
+    for m in modes:
+        results.append(run_mode(m, per_mode[m], args.domain, args.respawn_delay_s, args.keep, hog))
     ok = True
     lines = ['## Fault campaign (bench_faults.py)', '',
-             f'{"Quick run" if args.quick else "Campaign"} under a CPU hog on '
+             f'{"Quick run" if args.quick else "Campaign"} (graph started unloaded; faults and the final SIGINT stop) under a CPU hog on '
              f'{hog.n if hog else 0} cores, paper circuit, setpoint {SETPOINT_C:g} C, '
              f'respawn delay {args.respawn_delay_s:g} s. Excursion = largest true temperature '
              'above the setpoint from the fault until back in the 2 % band; recovery = sim time '

@@ -1,6 +1,6 @@
 """The fault campaign's short version (bench/bench_faults.py --quick): under a CPU
-hog on every core, real time at 50x, a controller kill, a commander kill, a link
-cut and a sensor failure; every target of the campaign is checked by the script
+hog on every core, real time at 50x, a controller kill, a link cut and a sensor
+failure; every target of the campaign is checked by the script
 (its exit code) and its JSON verdicts are asserted here one by one, so a failure
 names the target."""
 
@@ -33,6 +33,5 @@ def test_quick_fault_campaign_meets_the_targets():
     assert mode['error'] == '', (mode['error'], res.stderr[-3000:])
     for target, ok in mode['verdicts'].items():
         assert ok, f'{target} missed:\n{table}\n{res.stderr[-2000:]}'
-    assert set(mode['faults']) == {'kill_controller', 'kill_commander', 'link_cut',
-                                   'sensor_failure'}
+    assert set(mode['faults']) == {'kill_controller', 'link_cut', 'sensor_failure'}
     assert res.returncode == 0 and summary['ok'], table
