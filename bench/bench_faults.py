@@ -248,7 +248,10 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
         if exe == 'pipe_plant':
             k = obs.newest()
             st = obs.states[k]
-            extra = {'resume_step': str(k + 1), 'resume_temperature_c': repr(st.true_temperature_c),
+            # the sample the loop had reached: a state or a sample the dead plant sent may
+            # not have reached this observer, but the controller's answers tell
+            k_next = max(k + 1, max(obs.powers, default=0) // H_NS)
+            extra = {'resume_step': str(k_next), 'resume_temperature_c': repr(st.true_temperature_c),
                      'resume_power_w': repr(st.applied_power_w), 'paused': 'false'}
         n_ctl, n_cmd = len(obs.ctl_states), len(obs.freqs)
         if exe == 'ladrc_controller':

@@ -16,6 +16,7 @@ GRAPH_TOPICS = {
     'pipe/state': ('skintrace_msgs/msg/PlantState', 'reliable'),
     'heating/power': ('skintrace_msgs/msg/HeatingPower', 'reliable'),
     'heating/frequency': ('skintrace_msgs/msg/FrequencyCommand', 'reliable'),
+    'heating/applied': ('skintrace_msgs/msg/AppliedHeating', 'reliable'),
     'ladrc_controller/state': ('skintrace_msgs/msg/ControllerState', 'reliable'),
 }
 #: Times that can pace the player.

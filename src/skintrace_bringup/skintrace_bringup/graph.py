@@ -17,6 +17,7 @@ def circuit_expectations(recording=True):
         'heating/power': (1, 1 + rec),
         'heating/frequency': (1, 2 + rec),   # plant and controller (applied power) listen
         'pipe/state': (1, rec),
+        'heating/applied': (1, 2 + rec),     # the converter's reports: controller, commander
     }
 
 

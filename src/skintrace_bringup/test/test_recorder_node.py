@@ -25,8 +25,8 @@ from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy,  # noqa:
 from rclpy.serialization import deserialize_message  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import Temperature  # noqa: E402
-from skintrace_msgs.msg import (ControllerState, FrequencyCommand, HeatingPower,  # noqa: E402
-                                PlantState)
+from skintrace_msgs.msg import (AppliedHeating, ControllerState, FrequencyCommand,  # noqa: E402
+                                HeatingPower, PlantState)
 
 from skintrace_bringup.bag.reader import BagError, open_bag, read_info  # noqa: E402
 
@@ -44,6 +44,7 @@ GRAPH = {  # topic -> (class, publisher QoS, expected recorded reliability)
     '/heating/power': (HeatingPower, RELIABLE, 'reliable'),
     '/heating/frequency': (FrequencyCommand, RELIABLE, 'reliable'),
     '/ladrc_controller/state': (ControllerState, RELIABLE, 'reliable'),
+    '/heating/applied': (AppliedHeating, RELIABLE, 'reliable'),
 }
 
 
@@ -153,6 +154,8 @@ def sample(cls, k):
         m.setpoint_c, m.mode, m.observer_states = 60.0, 'run', [float(k), -1.0]
     elif cls is PlantState:
         m.step, m.true_temperature_c = k, 19.0 + k
+    elif cls is AppliedHeating:
+        m.step, m.power_w, m.frequency_hz, m.sample_period_s = k, 100.0 * k, 10.0 + k, 10.0
     return m
 
 

@@ -11,7 +11,8 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
-from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower, PlantState  # noqa: E402
+from skintrace_msgs.msg import (AppliedHeating, ControllerState, FrequencyCommand,  # noqa: E402
+                                HeatingPower, PlantState)
 from skintrace_msgs.srv import ResetTrip  # noqa: E402
 
 
@@ -39,7 +40,7 @@ def sample(cls):
     return m
 
 
-TYPES = [HeatingPower, FrequencyCommand, ControllerState, PlantState]
+TYPES = [HeatingPower, FrequencyCommand, ControllerState, PlantState, AppliedHeating]
 
 
 @pytest.mark.ros
