@@ -109,6 +109,7 @@ class HeatingController(Node):
         self.last_good_power_w = 0.0
         self.applied_power_w = 0.0
         self.started = False         # the controller has been initialised once
+        self.first_acted_ns = None   # stamp of the first sample it acted on
         self.updated_last = False   # did the last answered sample update the controller?
         ParameterValidator(self, P, cross_check=self._cross_check, apply=self._apply,
                            variant=self.variant)
@@ -288,7 +289,8 @@ class HeatingController(Node):
         self._note_trip(verdict)
         out = None
         if verdict.use_measurement and self.supervisor.mode == 'run':
-            restart = self.link.take_restart() if self.link.using_converter else False
+            restart = (self.link.take_restart(self.first_acted_ns)
+                       if self.link.using_converter and self.started else False)
             if verdict.reinit or self.restart_pending or restart or not self.started:
                 # every start and restart from what the converter reports it applies
                 # (its watchdog may have taken the heater to 0 Hz meanwhile)
@@ -301,6 +303,9 @@ class HeatingController(Node):
                                           setpoint_c=self.setpoint_c)
                 else:              # first start: as closed_loop.simulate does
                     self.controller.reset(verdict.measurement_c, applied)
+                if not self.started:
+                    self.first_acted_ns = stamp
+                    self.link.take_restart()   # the history before this start: not a restart
                 self.started = True
                 self.restart_pending = False
                 self.stale_failure = False

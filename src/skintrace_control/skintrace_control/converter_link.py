@@ -92,7 +92,7 @@ class ConverterLink:
         self.echo_publishers = 0          # matched /heating/frequency publishers
         self._was_ready = False
         self.lost_count = 0               # times the link went from ready to not ready
-        self._restart = False             # a report asks for a restart (take_restart)
+        self._restart_ns = None           # newest report asking for a restart (take_restart)
 
     # --- matching -------------------------------------------------------------
     def set_matched(self, power_subscribers, converter_publishers, echo_publishers,
@@ -175,7 +175,9 @@ class ConverterLink:
             self._reports[rep.stamp_ns] = rep
             self._trim(self._reports)
             if rep.watchdog or not rep.command_received:
-                self._restart = True   # the converter did not apply what was asked
+                # the converter did not apply what was asked
+                if self._restart_ns is None or rep.stamp_ns > self._restart_ns:
+                    self._restart_ns = rep.stamp_ns
         newest = self._newest
         # newer stamp wins; at one stamp an interval report beats the idle state
         if newest is None or (rep.stamp_ns, h > 0.0) >= (newest.stamp_ns, newest.sample_period_s > 0):
@@ -193,11 +195,15 @@ class ConverterLink:
             self._newest_echo = (int(stamp_ns), p)
         return True
 
-    def take_restart(self):
+    def take_restart(self, since_ns=None):
         """True once after a report said the converter's watchdog acted (or no
-        command reached it): restart the controller from :meth:`restart_power_w`."""
-        r, self._restart = self._restart, False
-        return r
+        command reached it) over an interval at or after ``since_ns`` (the first
+        sample this controller acted on: the reports from before it, which a
+        restarted controller receives as history, describe a past it starts from
+        anyway): restart the controller from :meth:`restart_power_w`."""
+        r = self._restart_ns
+        self._restart_ns = None
+        return r is not None and (since_ns is None or r >= since_ns)
 
     def _trim(self, table):
         while len(table) > self._history:

@@ -126,8 +126,9 @@ def _loop(n, cut=range(0), restart_at=None, feedback=True):
             applied_before = link.restart_power_w()
         if not started:
             ctl.reset(y, link.restart_power_w())
-            started = True
-        elif link.using_converter and link.take_restart():
+            started, first = True, k * H
+            link.take_restart()
+        elif link.using_converter and link.take_restart(first):
             ctl.reset(y, link.restart_power_w(), setpoint_c=SETPOINT)
         out = ctl.update(y, SETPOINT)
         if restart_at is not None and k == restart_at:
@@ -177,3 +178,26 @@ def test_controller_restart_after_converter_watchdog():
     assert applied == 0.0
     assert max(temps) - SETPOINT <= 0.05, max(temps)
     assert abs(temps[-1] - SETPOINT) < 0.02 * SETPOINT
+
+
+def test_restart_history_before_the_start_is_not_a_restart():
+    # a restarted controller receives the converter's last reports as history: its
+    # watchdog intervals from before the start must not re-initialise it again
+    # (seen at 20x under a hog: that restart filled the delay line with the first
+    # request "applied for ever" on a cold pipe, and it overshot to 152 C)
+    link = ConverterLink('converter')
+    for k in range(10):
+        link.on_report(k * H, 0.0, 0.0, 10.0, watchdog=True, command_received=False)
+    assert not link.take_restart(since_ns=10 * H)
+    link.on_report(12 * H, 0.0, 0.0, 10.0, watchdog=True)
+    assert link.take_restart(since_ns=10 * H)
+    assert not link.take_restart(since_ns=10 * H)      # once
+
+
+def test_cold_restart_with_late_watchdog_history_no_overshoot():
+    """The 20x failure in-process: the controller was away long enough for the pipe to
+    cool to ambient, the new one starts from 0 W; the converter's watchdog reports from
+    before the start arrive after the first sample. No overshoot."""
+    temps, first, applied = _loop(200, cut=range(100, 140), restart_at=140)
+    assert applied == 0.0
+    assert max(temps) - SETPOINT <= 0.05, max(temps)
