@@ -84,6 +84,8 @@ def test_wait_link_then_controller_restart_from_converter_power(tmp_path):
         assert first.link_ready and first.converter_feedback
         assert first.applied_power_w == 0.0            # the converter was idle
         # every interval the plant applied is reported, with the power PlantState has
+        wait_for(lambda: all((k, True) in applied for k in range(50)), 10.0, spin=spin,
+                 what="the converter's reports of intervals 0-49")
         for k in range(50):
             rep = applied[(k, True)]
             assert rep.power_w == pytest.approx(states[k].applied_power_w, rel=0, abs=1e-9)
@@ -95,6 +97,9 @@ def test_wait_link_then_controller_restart_from_converter_power(tmp_path):
         ctl.proc.send_signal(signal.SIGKILL)
         ctl.proc.wait(10)
         k_kill = max(states)
+        # (its report and its state travel on different topics: either may come first)
+        wait_for(lambda: (k_kill, True) in applied, 10.0, spin=spin,
+                 what=f"the converter's report of interval {k_kill}")
         p_conv = applied[(k_kill, True)].power_w
         n_before = len(ctl_states)
         restarted = NodeProcess('skintrace_control', 'ladrc_controller', env, tmp_path,
