@@ -23,12 +23,13 @@ def schemas():
     """executable -> NodeSchema of every skintrace node (imports the schema modules)."""
     from skintrace_control.commander_params import FREQUENCY_COMMANDER
     from skintrace_control.controller_params import LADRC_CONTROLLER
+    from skintrace_control.exciter_params import EXCITER
     from skintrace_plant.plant_params import PIPE_PLANT
 
     from .bag_params import BAG_PLAYER, BAG_RECORDER
     from .foxglove_params import FOXGLOVE_BRIDGE
     return {s.executable: s for s in (PIPE_PLANT, LADRC_CONTROLLER, FREQUENCY_COMMANDER,
-                                      BAG_RECORDER, BAG_PLAYER, FOXGLOVE_BRIDGE)}
+                                      EXCITER, BAG_RECORDER, BAG_PLAYER, FOXGLOVE_BRIDGE)}
 
 
 def _derived(executable, variant):

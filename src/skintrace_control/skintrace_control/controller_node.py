@@ -10,26 +10,26 @@ per sample, ``~/state`` (ControllerState) and ``/diagnostics``.
 
 Start/restart protocol (:class:`skintrace_control.converter_link.ConverterLink`):
 no sample is acted on before the path to the converter is matched both ways
-(mode ``wait_link`` in ControllerState, ``link_ready`` false); every start and
-restart (first sample, return from a sensor failure or a trip, link regained)
-initialises the observer from the power the converter reported applied
-(``converter_feedback`` parameter: 'auto', 'converter', 'commander').
+(mode ``wait_link`` in ControllerState, ``link_ready`` false); the first start
+initialises the controller from the power the converter reports applied, and a
+report that the converter's own watchdog acted, or a regained link, asks the
+loop for a bumpless restart from it (``converter_feedback``: 'auto',
+'converter', 'commander').
 
-Per sample k the node does what :func:`skintrace_control.closed_loop.simulate`
-does: ``update(y_k, r)``, publish, and when the FrequencyCommand stamped t_k
-comes back, ``set_applied_power(expected_power_w)``. A temperature sample k+1
-that overtakes that command waits for it (at most ``applied_power_timeout_s`` of
-wall time; then the request is taken as applied and a warning logged), so the
-observer sees the same inputs in the same order as in-process, whatever the
-delivery order between topics. A repeated sample (same stamp) is answered with
-the cached request; an older one is ignored.
+The data path is :class:`skintrace_control.supervised_loop.SupervisedLoop`,
+the object :func:`skintrace_control.closed_loop.simulate` drives in-process:
+the node hands it each sample (``on_sample``), each FrequencyCommand's
+``expected_power_w`` (``on_applied``, the power applied over that sample),
+its wall timer (``poll``: the applied-power timeout, and the wall-clock stale
+check ``on_data_stale``) and its sim-time stale timer (``on_tick``), and
+publishes what comes back. Every event the loop files (alarm edges, sensor
+failure and recovery, trip with value and cause, mode changes, restarts,
+applied-power timeouts) is logged once, unthrottled; per-sample rejections
+are logged throttled. This node keeps only I/O, QoS and timing.
 """
 
-from collections import deque
 from dataclasses import replace
-import math
 
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -39,7 +39,7 @@ from skintrace_msgs.srv import ResetTrip
 from skintrace_infra.node_main import run_node
 from skintrace_infra.params import ParameterValidator, declare, declare_all
 from skintrace_infra.qos import COMMAND_PUB_QOS, LATEST_QOS, STATE_QOS
-from skintrace_infra.stamps import time_to_ns
+from skintrace_infra.stamps import ns_to_time, time_to_ns
 from skintrace_infra.diagnostics import controller_status
 from skintrace_infra.diagnostics_ros import DiagnosticsPublisher
 from skintrace_plant.simulator import PlantConfig
@@ -49,6 +49,7 @@ from .converter_link import ConverterLink
 from .controller_params import LADRC_CONTROLLER, LADRC_TUNABLE, LIMITS, PID_TUNABLE
 from .ladrc import Ladrc
 from .pid import Pid
+from .supervised_loop import SupervisedLoop
 from .supervision import SupervisionConfig, Supervisor
 
 
@@ -63,12 +64,13 @@ class HeatingController(Node):
         self.kind, tuning, h = v['controller_type'], v['tuning'], v['sample_period_s']
         self.setpoint_c = v['setpoint_c']
         self.applied_timeout_s = v['applied_power_timeout_s']
-
         self.link = ConverterLink(declare(self, P, 'converter_feedback'))
-        self.trip_cause = ''
-        self.trip_temperature_c = float('nan')
-        self.last_state = None
+        self.started = False           # the controller has been initialised once
+        self.first_acted_ns = None     # stamp of the first sample it acted on
+        self.restart_pending = False   # the link was lost: restart when it is back
         self.wait_reported_stamp = None
+        self.last_state = None
+
         ctl, _ = build(self.kind, tuning, PlantConfig(preset=v['plant_preset'],
                                                       sample_period_s=h, f_max_hz=v['f_max_hz']))
         base = ctl.config
@@ -99,18 +101,17 @@ class HeatingController(Node):
 
         sup = declare_all(self, P, ('valid_min_c', 'valid_max_c', 'stale_periods', 'low_alarm_c',
                                     'high_alarm_c', 'alarm_hysteresis_c', 'trip_c', 'safe_mode',
-                                    'recovery_samples'))
+                                    'recovery_samples', 'low_alarm_below_setpoint_k',
+                                    'high_alarm_above_setpoint_k'))
         sup['hysteresis_c'] = sup.pop('alarm_hysteresis_c')
         self.supervisor = Supervisor(SupervisionConfig(sample_period_s=h, **sup))
         self.stale_wall_s = declare(self, P, 'stale_wall_s')
+        self.loop = SupervisedLoop(self.controller, self.supervisor, setpoint_c=self.setpoint_c,
+                                   applied_power_timeout_s=self.applied_timeout_s)
         self.last_sample_wall_ns = None
         self.wall_stale_reported_ns = None
-        self.stale_failure = False   # the last sensor failure was stale data
-        self.last_good_power_w = 0.0
-        self.applied_power_w = 0.0
-        self.started = False         # the controller has been initialised once
-        self.first_acted_ns = None   # stamp of the first sample it acted on
-        self.updated_last = False   # did the last answered sample update the controller?
+        self.frame_id = ''
+        self.last_power = None         # the last HeatingPower (re-sent for a repeated sample)
         ParameterValidator(self, P, cross_check=self._cross_check, apply=self._apply,
                            variant=self.variant)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -122,12 +123,7 @@ class HeatingController(Node):
                                                  self._on_frequency, LATEST_QOS)
         self.applied_sub = self.create_subscription(AppliedHeating, 'heating/applied',
                                                     self._on_applied, LATEST_QOS)
-        self.restart_pending = False   # the link was lost: restart from the converter's power
         self.diagnostics = DiagnosticsPublisher(self, self._diagnostic_status)
-        self.last_stamp_ns = None      # stamp of the last processed sample
-        self.last_power = None         # its HeatingPower (re-sent for a repeated sample)
-        self.awaiting_applied = None   # stamp whose applied power has not come back yet
-        self.buffered = deque()        # (stamp_ns, msg, wall_ns) samples waiting for that
         self.timer = self.create_timer(0.05, self._check_timeout, clock=self.wall)
         # stale-data detection on the node clock (sim time under use_sim_time): a
         # retriggerable timer, restarted by every valid sample, so it costs no callback
@@ -161,19 +157,61 @@ class HeatingController(Node):
                                       for k, v in tune.items()})   # ValueError -> rejected
         if 'setpoint_c' in changes:
             self.setpoint_c = float(changes['setpoint_c'])
+            self.loop.setpoint_c = self.setpoint_c
         if 'applied_power_timeout_s' in changes:
             self.applied_timeout_s = float(changes['applied_power_timeout_s'])
+            self.loop.applied_power_timeout_s = self.applied_timeout_s
         if 'stale_wall_s' in changes:
             self.stale_wall_s = float(changes['stale_wall_s'])
 
-    # --- data path ---------------------------------------------------------------------
+    # --- data path: everything goes through self.loop --------------------------------------
+    def _wall_ns(self):
+        return self.wall.now().nanoseconds
+
+    def _on_temperature(self, msg):
+        try:
+            stamp = time_to_ns(msg.header.stamp)
+        except (TypeError, ValueError, OverflowError):
+            return
+        self.last_sample_wall_ns = self._wall_ns()
+        self.wall_stale_reported_ns = None
+        self.frame_id = msg.header.frame_id
+        if not self.link.ready:
+            self._update_link()
+            if not self.link.ready:
+                self._wait_link(msg, stamp)
+                return
+        if not self.started:
+            self._first_start(stamp, msg.temperature)
+        elif self.link.using_converter and self.link.take_restart(self.first_acted_ns):
+            self.loop.request_restart("the converter's own watchdog acted")
+        if self.restart_pending:
+            self.loop.request_restart('the link to the converter was lost and is back')
+            self.restart_pending = False
+        self._send(self.loop.on_sample(stamp, msg.temperature, self.last_sample_wall_ns))
+
+    def _first_start(self, stamp, temperature):
+        """Initialise the controller from the power the converter reports applied (0 W
+        at a cold start, as closed_loop.simulate does; the converter's power when this
+        controller was restarted beside a heating converter)."""
+        try:
+            y = float(temperature)
+        except (TypeError, ValueError, OverflowError):
+            return
+        cfg = self.supervisor.config
+        if not (y == y and cfg.valid_min_c <= y <= cfg.valid_max_c):
+            return   # a bad first sample: the supervisor deals with it
+        self.controller.reset(y, self.link.restart_power_w())
+        self.started = True
+        self.first_acted_ns = stamp
+        self.link.take_restart()   # the history from before this start is no restart
+
     def _on_frequency(self, msg):
-        stamp = time_to_ns(msg.header.stamp)
-        self.link.on_echo(stamp, msg.expected_power_w)   # a watchdog notice too: 0 W now
-        if msg.watchdog:
-            return          # not the echo of a request
-        if not self.link.using_converter:
-            self._resolve_applied(stamp)
+        self.link.on_echo(time_to_ns(msg.header.stamp), msg.expected_power_w)
+        if self.link.using_converter:
+            return   # the converter's report is the applied power, not this echo
+        self._send(self.loop.on_applied(time_to_ns(msg.header.stamp), msg.expected_power_w,
+                                        source='echo', requested_power_w=msg.requested_power_w))
 
     def _on_applied(self, msg):
         """The converter's report of what it applied over the interval at its stamp."""
@@ -189,21 +227,8 @@ class HeatingController(Node):
             return
         if not self.link.ready:
             self._update_link()
-        if self.link.using_converter:
-            self._resolve_applied(stamp)
-
-    def _resolve_applied(self, stamp):
-        """The applied power of the awaited sample has come (from the source in use)."""
-        if self.awaiting_applied is None or stamp != self.awaiting_applied:
-            return
-        p = self.link.applied_w(stamp)
-        if p is None:
-            return
-        self.applied_power_w = p
-        if self.updated_last:
-            self.controller.set_applied_power(p)
-        self.awaiting_applied = None
-        self._process_buffered()
+        if self.link.using_converter and rep.sample_period_s > 0:
+            self._send(self.loop.on_applied(stamp, rep.power_w, source='converter'))
 
     def _update_link(self):
         """Matched counts -> the link's state; log its edges."""
@@ -216,163 +241,13 @@ class HeatingController(Node):
             self.get_logger().info(f'link to the converter matched both ways; applied power '
                                    f'from {src}, restart power {self.link.restart_power_w():g} W')
         elif edge == 'lost':
-            self.restart_pending = True
+            self.restart_pending = self.started
             self.get_logger().warn(f'link to the converter lost ({self.link.why_waiting()}); '
                                    'samples wait (mode wait_link)')
         return edge
 
-    def _process_buffered(self):
-        """Process waiting samples in order while no applied power is outstanding."""
-        while self.buffered and self.awaiting_applied is None:
-            _, tmsg, _ = self.buffered.popleft()
-            self._process(tmsg)
-
-    def _check_timeout(self):
-        self._update_link()
-        self._check_wall_stale()
-        if not self.buffered or self.awaiting_applied is None:
-            return
-        waited = (self.wall.now().nanoseconds - self.buffered[0][2]) * 1e-9
-        if waited >= self.applied_timeout_s:
-            if self.link.using_converter and self.link.newest is not None:
-                # not a guess: the newest power the converter said it applies
-                p = self.link.converter_power_w
-                what = f'the converter\'s newest report ({p:g} W)'
-                self.applied_power_w = p
-                if self.updated_last:
-                    self.controller.set_applied_power(p)
-            else:
-                what = 'the requested power'
-            self.get_logger().warn(
-                f'no applied power for t = {self.awaiting_applied * 1e-9:g} s within '
-                f'{self.applied_timeout_s:g} s; taking {what} as applied',
-                throttle_duration_sec=10.0)
-            self.awaiting_applied = None
-            self._process_buffered()
-
-    def _on_temperature(self, msg):
-        try:
-            stamp = time_to_ns(msg.header.stamp)
-        except (TypeError, ValueError, OverflowError):
-            return
-        self.last_sample_wall_ns = self.wall.now().nanoseconds
-        self.wall_stale_reported_ns = None
-        if self.last_stamp_ns is not None:
-            if stamp == self.last_stamp_ns:
-                self.power_pub.publish(self.last_power)   # repeated sample: same answer
-                return
-            if stamp < self.last_stamp_ns:
-                return                                    # out of order: ignored
-        if self.buffered and stamp <= self.buffered[-1][0]:
-            return                                        # repeated while waiting
-        if not self.link.ready:
-            self._update_link()
-            if not self.link.ready:
-                self._wait_link(msg)
-                return
-        if self.awaiting_applied is not None:
-            if self.applied_timeout_s > 0:
-                self.buffered.append((stamp, msg, self.wall.now().nanoseconds))
-                return
-            self.awaiting_applied = None
-        self._process(msg)
-
-    def _process(self, msg):
-        stamp = time_to_ns(msg.header.stamp)
-        verdict = self.supervisor.check_sample(stamp, msg.temperature)
-        if verdict.kind in ('duplicate', 'out_of_order'):
-            return
-        if verdict.use_measurement:
-            self._retrigger_stale_timer()
-        if verdict.message:
-            self.get_logger().warn(verdict.message, throttle_duration_sec=5.0)
-        self._note_trip(verdict)
-        out = None
-        if verdict.use_measurement and self.supervisor.mode == 'run':
-            restart = (self.link.take_restart(self.first_acted_ns)
-                       if self.link.using_converter and self.started else False)
-            if verdict.reinit or self.restart_pending or restart or not self.started:
-                # every start and restart from what the converter reports it applies
-                # (its watchdog may have taken the heater to 0 Hz meanwhile)
-                applied = self.link.restart_power_w()
-                if self.stale_failure and not self.link.using_converter:
-                    applied = 0.0   # no report: the far side's watchdog has acted
-                self.applied_power_w = applied
-                if self.started:   # bumpless: the first request equals the applied power
-                    self.controller.reset(verdict.measurement_c, applied,
-                                          setpoint_c=self.setpoint_c)
-                else:              # first start: as closed_loop.simulate does
-                    self.controller.reset(verdict.measurement_c, applied)
-                if not self.started:
-                    self.first_acted_ns = stamp
-                    self.link.take_restart()   # the history before this start: not a restart
-                self.started = True
-                self.restart_pending = False
-                self.stale_failure = False
-            out = self.controller.update(verdict.measurement_c, self.setpoint_c)
-            requested = out.power_w
-        else:
-            requested = self.last_good_power_w
-        power, mode = self.supervisor.power_override(requested, self.last_good_power_w)
-        if mode == 'run':
-            self.last_good_power_w = power
-        self.updated_last = out is not None
-        self._answer(msg.header, power, out, mode, verdict)
-        self.last_stamp_ns = stamp
-        self.awaiting_applied = stamp
-
-    def _answer(self, header, power, out, mode, verdict):
-        hp = HeatingPower()
-        hp.header = header
-        hp.power_w = float(power)
-        hp.unlimited_power_w = float(out.unlimited_power_w) if out is not None else float(power)
-        hp.limited = bool(out.limited) if out is not None else True
-        hp.mode = mode
-        self.last_power = hp
-        self.power_pub.publish(hp)
-        st = ControllerState()
-        st.header = header
-        st.controller_type = self.kind
-        st.mode = mode
-        st.setpoint_c = self.setpoint_c
-        st.measurement_c = float(verdict.measurement_c)
-        if out is not None:
-            st.predicted_c = float(out.predicted_c)
-            st.observer_states = [float(z) for z in out.observer_states]
-            st.total_disturbance = float(out.total_disturbance)
-            st.proportional_term_w = float(out.proportional_term_w)
-            st.integral_term_w = float(out.integral_term_w)
-            st.derivative_term_w = float(out.derivative_term_w)
-            st.disturbance_term_w = float(out.disturbance_term_w)
-        else:
-            nan = float('nan')
-            st.predicted_c = st.total_disturbance = nan
-        st.power_w = float(power)
-        st.applied_power_w = float(self.applied_power_w)
-        a = verdict.alarms
-        st.alarm_low_temperature = bool(a.low)
-        st.alarm_high_temperature = bool(a.high)
-        st.alarm_sensor_failure = bool(a.sensor_failure)
-        st.trip_over_temperature = bool(a.trip)
-        self._fill_link(st)
-        self.last_state = st
-        self.state_pub.publish(st)
-        self.diagnostics.update()
-
-    def _fill_link(self, st):
-        st.link_ready = bool(self.link.ready)
-        st.converter_feedback = bool(self.link.using_converter)
-        st.converter_power_w = float(self.link.converter_power_w)
-        st.trip_cause = self.trip_cause if self.supervisor.alarms.trip else ''
-        st.trip_temperature_c = (float(self.trip_temperature_c) if self.supervisor.alarms.trip
-                                 else float('nan'))
-
-    def _wait_link(self, msg):
+    def _wait_link(self, msg, stamp):
         """A sample while the link is not ready: not acted on; said once per sample."""
-        try:
-            stamp = time_to_ns(msg.header.stamp)
-        except (TypeError, ValueError, OverflowError):
-            return
         if stamp == self.wait_reported_stamp:
             return
         first = self.wait_reported_stamp is None
@@ -384,67 +259,68 @@ class HeatingController(Node):
         st.header = msg.header
         st.controller_type = self.kind
         st.mode = 'wait_link'
-        st.setpoint_c = self.setpoint_c
-        st.measurement_c = float(msg.temperature) if isinstance(msg.temperature, float) else float('nan')
-        st.predicted_c = st.total_disturbance = float('nan')
-        st.power_w = float('nan')
-        st.applied_power_w = float(self.applied_power_w)
-        a = self.supervisor.alarms
-        st.alarm_low_temperature = bool(a.low)
-        st.alarm_high_temperature = bool(a.high)
-        st.alarm_sensor_failure = bool(a.sensor_failure)
-        st.trip_over_temperature = bool(a.trip)
+        st.mode_reason = self.link.why_waiting()
+        st.setpoint_c = float(self.setpoint_c)
+        t = msg.temperature
+        st.measurement_c = float(t) if isinstance(t, float) else float('nan')
+        st.predicted_c = st.total_disturbance = st.power_w = float('nan')
+        st.applied_power_w = float(self.loop.applied_power_w)
+        al = self.supervisor.alarms
+        st.alarm_low_temperature = bool(al.low)
+        st.alarm_high_temperature = bool(al.high)
+        st.alarm_sensor_failure = bool(al.sensor_failure)
+        st.trip_over_temperature = bool(al.trip)
+        st.trip_temperature_c = float(self.supervisor.trip_value_c)
+        st.trip_cause = self.supervisor.trip_cause
+        low, high = self.supervisor.alarm_limits_c
+        st.low_alarm_limit_c, st.high_alarm_limit_c = float(low), float(high)
         self._fill_link(st)
         self.last_state = st
         self.state_pub.publish(st)
         self.diagnostics.update()
 
-    def _note_trip(self, verdict):
-        """Remember what latched the trip (a real measurement) and log it, unthrottled."""
-        tripped = bool(verdict.alarms.trip)
-        if tripped and not self.trip_cause:
-            t = float(verdict.measurement_c)
-            limit = float(self.supervisor.config.trip_c)
-            self.trip_temperature_c = t
-            self.trip_cause = f'over-temperature: measured {t:g} degC >= trip_c {limit:g} degC'
-            self.get_logger().error(f'TRIP latched: {self.trip_cause}; 0 W until ~/reset_trip')
-        elif not tripped and self.trip_cause:
-            self.trip_cause = ''
-            self.trip_temperature_c = float('nan')
+    def _fill_link(self, st):
+        st.link_ready = bool(self.link.ready)
+        st.converter_feedback = bool(self.link.using_converter)
+        st.converter_power_w = float(self.link.converter_power_w)
 
     def _diagnostic_status(self):
         st = self.last_state
-        a = self.supervisor.alarms
-        mode = st.mode if st is not None else ('wait_link' if not self.link.ready else
-                                               self.supervisor.mode)
+        al = self.supervisor.alarms
         stamp = (st.header.stamp.sec + st.header.stamp.nanosec * 1e-9) if st is not None \
             else float('nan')
         return controller_status(
-            self.get_name(), self.diagnostics.circuit, mode=mode,
+            self.get_name(), self.diagnostics.circuit,
+            mode=st.mode if st is not None else ('wait_link' if not self.link.ready
+                                                 else self.supervisor.mode),
             measurement_c=st.measurement_c if st is not None else float('nan'),
-            setpoint_c=self.setpoint_c, alarm_low=a.low, alarm_high=a.high,
-            sensor_failure=a.sensor_failure, trip=a.trip, trip_cause=self.trip_cause,
-            trip_temperature_c=self.trip_temperature_c,
+            setpoint_c=self.setpoint_c, alarm_low=al.low, alarm_high=al.high,
+            sensor_failure=al.sensor_failure, trip=al.trip,
+            trip_cause=self.supervisor.trip_cause, trip_temperature_c=self.supervisor.trip_value_c,
             power_w=st.power_w if st is not None else float('nan'),
-            applied_power_w=self.applied_power_w, converter_power_w=self.link.converter_power_w,
+            applied_power_w=self.loop.applied_power_w,
+            converter_power_w=self.link.converter_power_w,
             converter_feedback=self.link.using_converter, link_ready=self.link.ready,
-            stale_data=self.stale_failure, stamp_s=stamp)
+            stale_data='stale' in (st.mode_reason if st is not None else ''), stamp_s=stamp)
+
+    def _check_timeout(self):
+        self._update_link()
+        self._check_wall_stale()
+        self._send(self.loop.poll(self._wall_ns()))
 
     def _check_wall_stale(self):
-        """No sample for stale_wall_s of wall time: tell the supervisor the data is stale
-        (at the sim time the stamps would have reached), once per stale_wall_s."""
+        """No sample for stale_wall_s of wall time: the data is stale, whatever sim time
+        says (a cut link also stops /clock); a notice once per stale_wall_s."""
         if not self.stale_wall_s or self.last_sample_wall_ns is None or not self.link.ready:
-            return   # (while the link waits, no sample is acted on: nothing goes stale)
-        now = self.wall.now().nanoseconds
+            return   # (while the link waits no sample is acted on: nothing goes stale)
+        now = self._wall_ns()
         since = self.wall_stale_reported_ns or self.last_sample_wall_ns
         if (now - since) * 1e-9 < self.stale_wall_s:
             return
         self.wall_stale_reported_ns = now
-        stamp = self.supervisor.last_valid_stamp_ns
-        if stamp is None:
-            stamp = self.last_stamp_ns or 0
-        self._on_stale(self.supervisor.tick(stamp + self.supervisor.config.stale_after_ns + 1),
-                       f'no temperature sample for {self.stale_wall_s:g} s of wall time')
+        self._send([self.loop.on_data_stale(
+            f'no temperature sample for {self.stale_wall_s:g} s of wall time',
+            now_ns=self.get_clock().now().nanoseconds)])
 
     def _retrigger_stale_timer(self):
         if self.stale_polling:
@@ -453,7 +329,7 @@ class HeatingController(Node):
         self.stale_timer.reset()
 
     def _tick(self):
-        """Stale data: no valid sample for stale_periods -> safe mode, said on ~/state."""
+        """Sim-time stale check (no valid sample for stale_periods): safe mode, on ~/state."""
         if not self.link.ready:
             return   # waiting for the link: samples are not acted on, nothing goes stale
         if not self.stale_polling:
@@ -461,27 +337,92 @@ class HeatingController(Node):
             self.stale_timer.timer_period_ns = int(self.h * 1e9) // 2
             self.stale_timer.reset()   # next call h/2 from now (not one old period)
             self.stale_polling = True
-        self._on_stale(self.supervisor.tick(self.get_clock().now().nanoseconds))
+        self._send([self.loop.on_tick(self.get_clock().now().nanoseconds)])
 
-    def _on_stale(self, verdict, why=''):
-        if verdict is None or verdict.kind != 'stale':
-            return
-        self.stale_failure = True
-        if verdict.message or why:
-            self.get_logger().warn(f'{why or verdict.message}: {self.supervisor.mode}')
-        power, mode = self.supervisor.power_override(self.last_good_power_w,
-                                                     self.last_good_power_w)
+    def _send(self, answers):
+        """Publish the loop's answers and log its events."""
+        for a in answers:
+            if a is None:
+                continue
+            if a.repeated:
+                if self.last_power is not None:
+                    self.power_pub.publish(self.last_power)   # repeated sample: same answer
+                continue
+            v = a.verdict
+            if v.use_measurement:
+                self._retrigger_stale_timer()
+            edges = {e.message for e in v.events}
+            rest = '; '.join(m for m in v.message.split('; ') if m and m not in edges)
+            if rest and not a.notice:
+                self.get_logger().warn(rest, throttle_duration_sec=5.0)
+            self._publish(a)
+        self._log_events()
+
+    def _log_events(self):
+        """The loop's events, each once, never throttled (one call site per severity:
+        rclpy fixes the severity of a call site)."""
+        log = self.get_logger()
+        for ev in self.loop.take_events():
+            if ev.level == 'error':
+                log.error(ev.message)
+            elif ev.level == 'warn':
+                log.warn(ev.message)
+            else:
+                log.info(ev.message)
+
+    def _publish(self, a):
         header = HeatingPower().header
-        header.stamp = self.get_clock().now().to_msg()
-        # a notice, not the answer to a sample: the applied power of the sample being
-        # waited on (if any) still goes to the controller
-        self._answer(header, power, None, mode, verdict)
+        header.stamp = ns_to_time(a.stamp_ns)
+        header.frame_id = '' if a.notice else self.frame_id
+        out = a.output
+        hp = HeatingPower()
+        hp.header = header
+        hp.power_w = float(a.power_w)
+        hp.unlimited_power_w = float(out.unlimited_power_w) if out is not None else float(a.power_w)
+        hp.limited = bool(out.limited) if out is not None else True
+        hp.mode = a.mode
+        if not a.notice:
+            self.last_power = hp
+        self.power_pub.publish(hp)
+        st = ControllerState()
+        st.header = header
+        st.controller_type = self.kind
+        st.mode = a.mode
+        st.setpoint_c = float(a.setpoint_c)
+        st.measurement_c = float(a.verdict.measurement_c)
+        if out is not None:
+            st.predicted_c = float(out.predicted_c)
+            st.observer_states = [float(z) for z in out.observer_states]
+            st.total_disturbance = float(out.total_disturbance)
+            st.proportional_term_w = float(out.proportional_term_w)
+            st.integral_term_w = float(out.integral_term_w)
+            st.derivative_term_w = float(out.derivative_term_w)
+            st.disturbance_term_w = float(out.disturbance_term_w)
+        else:
+            st.predicted_c = st.total_disturbance = float('nan')
+        st.power_w = float(a.power_w)
+        st.applied_power_w = float(a.applied_power_w)
+        al = a.verdict.alarms
+        st.alarm_low_temperature = bool(al.low)
+        st.alarm_high_temperature = bool(al.high)
+        st.alarm_sensor_failure = bool(al.sensor_failure)
+        st.trip_over_temperature = bool(al.trip)
+        st.mode_reason = a.mode_reason
+        st.trip_temperature_c = float(a.trip_value_c)
+        st.trip_cause = a.trip_cause
+        st.low_alarm_limit_c = float(a.low_alarm_limit_c)
+        st.high_alarm_limit_c = float(a.high_alarm_limit_c)
+        self._fill_link(st)
+        self.last_state = st
+        self.state_pub.publish(st)
+        self.diagnostics.update()
 
     def _on_reset_trip(self, request, response):
-        ok, message = self.supervisor.reset_trip(request.reason)
+        ok, message = self.loop.reset_trip(request.reason)
         response.success = bool(ok)
         response.message = message
         self.get_logger().info(f'reset_trip ({request.reason!r}): {message}')
+        self._log_events()
         return response
 
 

@@ -92,8 +92,18 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
     ParamSpec('stale_periods', 'int', _SUP.stale_periods,
               'Sample periods without a valid sample before sensor failure', 'periods',
               1, 1000, read_only=True),
-    _t('low_alarm_c', 'Low-temperature alarm (self-clearing)'),
-    _t('high_alarm_c', 'High-temperature alarm (self-clearing)'),
+    _t('low_alarm_c', 'Low-temperature alarm (self-clearing); used only when '
+                      'low_alarm_below_setpoint_k is 0'),
+    _t('high_alarm_c', 'High-temperature alarm (self-clearing); used only when '
+                       'high_alarm_above_setpoint_k is 0'),
+    ParamSpec('low_alarm_below_setpoint_k', 'float', _SUP.low_alarm_below_setpoint_k,
+              'Low-temperature alarm this far below the setpoint (follows setpoint changes); '
+              '0: the absolute low_alarm_c applies', 'K', 0.0, 1000.0, read_only=True,
+              reference='relative to setpoint_c'),
+    ParamSpec('high_alarm_above_setpoint_k', 'float', _SUP.high_alarm_above_setpoint_k,
+              'High-temperature alarm this far above the setpoint (follows setpoint changes); '
+              '0: the absolute high_alarm_c applies', 'K', 0.0, 1000.0, read_only=True,
+              reference='relative to setpoint_c'),
     ParamSpec('alarm_hysteresis_c', 'float', _SUP.hysteresis_c,
               'Hysteresis of alarms and of the trip reset', 'K', 0.0, 100.0, read_only=True),
     _t('trip_c', 'Over-temperature trip: power 0, latched until ~/reset_trip'),
@@ -110,8 +120,11 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
            '/heating/power and ~/state out, ~/reset_trip service.',
    variants={'ladrc': 'LADRC (controller_type ladrc or ladrc-paper)',
              'pid': 'PID baseline (controller_type pid)'},
-   notes=('The supervision thresholds (valid_*, *_alarm_c, trip_c) are absolute '
-          'temperatures, not offsets from the setpoint; the supervisor requires '
+   notes=('The low and high alarms follow the setpoint: low at setpoint_c - '
+          'low_alarm_below_setpoint_k (20 K), high at setpoint_c + high_alarm_above_setpoint_k '
+          '(15 K), i.e. 60 C and 95 C at 80 C; a relative limit of 0 selects the absolute '
+          'low_alarm_c / high_alarm_c. The trip (trip_c) and the plausibility range '
+          '(valid_*) are always absolute temperatures; the supervisor requires '
           'valid_min_c < low_alarm_c < high_alarm_c < trip_c <= valid_max_c.',
           'power_max_w must stay greater than power_min_w (a set that breaks this is '
           'rejected).'))

@@ -27,11 +27,14 @@ bool alarm_high_temperature   # measurement above the high alarm limit [-]
 bool alarm_sensor_failure     # NaN/inf, out-of-range, stale or out-of-order samples [-]
 bool trip_over_temperature   # latched: frequency held at 0 until ResetTrip is called
 
+# Why the controller is in its present mode, and the latched trip (added fields)
+string mode_reason            # cause of the last mode change, e.g. "stale: no valid sample for 40 s" [-]
+float64 trip_temperature_c    # the valid measurement that latched the trip [degC]; NaN while no trip is latched
+string trip_cause             # what latched the trip, e.g. "over-temperature 112.5 >= 110 degC"; "" while none
+float64 low_alarm_limit_c     # low alarm limit in force (setpoint-relative or absolute) [degC]
+float64 high_alarm_limit_c    # high alarm limit in force (setpoint-relative or absolute) [degC]
+
 # Start/restart protocol and converter feedback (/heating/applied)
-bool link_ready              # the power publisher is matched by the commander and the return path (converter feedback, or the commander's echo without a converter) is matched here [-]
+bool link_ready              # the commander is matched both ways and the return path (the converter's reports, or the commander's echo without a converter) is matched here [-]
 bool converter_feedback      # applied_power_w is the converter's measured value (/heating/applied), not the commander's echo [-]
 float64 converter_power_w    # newest power the converter reported applied [W] (NaN before any report)
-
-# Latched trip: what latched it (always a real measurement)
-string trip_cause            # why the trip latched ("" when none), with the value and the limit [-]
-float64 trip_temperature_c   # the measured temperature that latched the trip [degC] (NaN when none)
