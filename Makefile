@@ -14,7 +14,7 @@ PYTEST_ARGS ?= -n 2
 # launch_testing files and the real-CLI tests run too. Empty: the tools the environment
 # has (an apt Jazzy has them; the PyPI wheels do not), and those tests say why they skip.
 UPSTREAM_ROS ?=
-UPSTREAM_ENV := $(if $(UPSTREAM_ROS),$(TOP)/scripts/upstream-ros.sh $(abspath $(UPSTREAM_ROS)) >/dev/null && source $(TOP)/build/upstream-ros/env.sh &&,)
+UPSTREAM_ENV := $(if $(UPSTREAM_ROS),$(TOP)/scripts/upstream-ros.sh $(abspath $(UPSTREAM_ROS)) >/dev/null && set +u && source $(TOP)/build/upstream-ros/env.sh && set -u &&,)
 
 .PHONY: bootstrap build test unit-test integration-test demo bench clean lock doctor
 

@@ -76,7 +76,9 @@ class Harness:
         sent = [0]
 
         def answered():
-            if stamp in self.freq and stamp in self.state:
+            # (a sample that came before the controller's link to the converter was
+            # matched both ways is not acted on: its state says 'wait_link')
+            if stamp in self.freq and stamp in self.state and self.state[stamp].mode != 'wait_link':
                 return True
             sent[0] += 1
             if sent[0] % 25 == 1:   # best effort: re-send (a duplicate is answered from cache)
@@ -175,6 +177,9 @@ def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
     h = 0.2
     ctl = NodeProcess('skintrace_control', 'ladrc_controller', ros_env(did), tmp_path,
                       params={'sample_period_s': h, 'applied_power_timeout_s': 0.0})
+    # the controller acts only with its commander matched both ways (start protocol)
+    cmd = NodeProcess('skintrace_control', 'frequency_commander', ros_env(did), tmp_path,
+                      params={'sample_period_s': h})
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=did)
     node = rclpy.create_node('stale_tester', context=ctx)
@@ -187,8 +192,22 @@ def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
     spin = lambda: ex.spin_once(0.01)  # noqa: E731
     try:
         wait_for(lambda: pub.get_subscription_count() >= 1 and
-                 node.count_publishers('/ladrc_controller/state') >= 1, 30.0, spin=spin,
-                 what='the controller to be discovered')
+                 node.count_publishers('/ladrc_controller/state') >= 1 and
+                 node.count_publishers('/heating/frequency') >= 1, 30.0, spin=spin,
+                 what='the controller and the commander to be discovered')
+        # the start protocol: samples before the controller's own matching with the
+        # commander finished are not acted on (mode wait_link); pace until one is
+        next_due = time.monotonic()
+        deadline = time.monotonic() + 30.0
+        while not any(s.mode == 'run' for s in states) and time.monotonic() < deadline:
+            if time.monotonic() >= next_due:
+                msg = Temperature()
+                msg.header.stamp = ns_to_time(time.time_ns())
+                msg.temperature = 70.0
+                pub.publish(msg)
+                next_due += h
+            spin()
+        n_wait = len(states)
         t_end = time.monotonic() + 3.0
         next_due = time.monotonic()
         sent = []
@@ -204,10 +223,12 @@ def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
         # a controller that waited long for its first sample (a loaded machine) has
         # rightly reported the silent sensor as stale before it: those notices are
         # stamped before the first sample and are not "while samples flow"
-        since_first = lambda: [s for s in states if time_to_ns(s.header.stamp) >= sent[0]]  # noqa: E731
+        since_first = lambda: [s for s in states[n_wait:]  # noqa: E731
+                               if time_to_ns(s.header.stamp) >= sent[0]]
         wait_for(lambda: len(since_first()) >= len(sent) - 2, 10.0, spin=spin,
                  what='the answers to the samples')
-        before = [s for s in states if time_to_ns(s.header.stamp) < sent[0]]
+        before = [s for s in states[:n_wait] if s.mode != 'wait_link' and s.mode != 'run'] + [
+            s for s in states[n_wait:] if time_to_ns(s.header.stamp) < sent[0]]
         assert all(s.mode == 'safe_hold' and s.alarm_sensor_failure for s in before), before
         flowing = since_first()
         assert len(flowing) >= 10
@@ -224,6 +245,7 @@ def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
         code = ctl.stop()
+        cmd.stop()
     assert code == 0, ctl.output()[-2000:]
 
 

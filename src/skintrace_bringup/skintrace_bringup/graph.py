@@ -28,6 +28,7 @@ def circuit_expectations(recording=True):
         'heating/frequency': (1, 2 + rec),   # plant and controller (applied power) listen
         'pipe/state': (1, rec),
         'ladrc_controller/state': (1, rec),
+        'heating/applied': (1, 2 + rec),     # the converter's reports: controller, commander
     }
 
 

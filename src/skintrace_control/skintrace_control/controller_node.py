@@ -1,10 +1,20 @@
 """``ladrc_controller``: the heating controller as a ROS 2 node, a thin shell over
 the pure controllers built by :func:`skintrace_control.closed_loop.build`.
 
-Subscribes ``/pipe/temperature`` (sensor_msgs/Temperature, sensor-data QoS) and
-``/heating/frequency`` (FrequencyCommand: the power actually applied, for the
-observer). Publishes ``/heating/power`` (HeatingPower, reliable) once per sample
-and ``~/state`` (ControllerState).
+Subscribes ``/pipe/temperature`` (sensor_msgs/Temperature, sensor-data QoS),
+``/heating/applied`` (AppliedHeating: what the converter really applied over
+each interval, the observer's input) and ``/heating/frequency``
+(FrequencyCommand: the commander's echo, the observer's input only where no
+converter reports). Publishes ``/heating/power`` (HeatingPower, reliable) once
+per sample, ``~/state`` (ControllerState) and ``/diagnostics``.
+
+Start/restart protocol (:class:`skintrace_control.converter_link.ConverterLink`):
+no sample is acted on before the path to the converter is matched both ways
+(mode ``wait_link`` in ControllerState, ``link_ready`` false); the first start
+initialises the controller from the power the converter reports applied, and a
+report that the converter's own watchdog acted, or a regained link, asks the
+loop for a bumpless restart from it (``converter_feedback``: 'auto',
+'converter', 'commander').
 
 The data path is :class:`skintrace_control.supervised_loop.SupervisedLoop`,
 the object :func:`skintrace_control.closed_loop.simulate` drives in-process:
@@ -24,15 +34,18 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Temperature
-from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower
+from skintrace_msgs.msg import AppliedHeating, ControllerState, FrequencyCommand, HeatingPower
 from skintrace_msgs.srv import ResetTrip
 from skintrace_infra.node_main import run_node
 from skintrace_infra.params import ParameterValidator, declare, declare_all
 from skintrace_infra.qos import COMMAND_PUB_QOS, LATEST_QOS, STATE_QOS
 from skintrace_infra.stamps import ns_to_time, time_to_ns
+from skintrace_infra.diagnostics import controller_status
+from skintrace_infra.diagnostics_ros import DiagnosticsPublisher
 from skintrace_plant.simulator import PlantConfig
 
 from .closed_loop import build
+from .converter_link import ConverterLink
 from .controller_params import LADRC_CONTROLLER, LADRC_TUNABLE, LIMITS, PID_TUNABLE
 from .ladrc import Ladrc
 from .pid import Pid
@@ -51,6 +64,12 @@ class HeatingController(Node):
         self.kind, tuning, h = v['controller_type'], v['tuning'], v['sample_period_s']
         self.setpoint_c = v['setpoint_c']
         self.applied_timeout_s = v['applied_power_timeout_s']
+        self.link = ConverterLink(declare(self, P, 'converter_feedback'))
+        self.started = False           # the controller has been initialised once
+        self.first_acted_ns = None     # stamp of the first sample it acted on
+        self.restart_pending = False   # the link was lost: restart when it is back
+        self.wait_reported_stamp = None
+        self.last_state = None
 
         ctl, _ = build(self.kind, tuning, PlantConfig(preset=v['plant_preset'],
                                                       sample_period_s=h, f_max_hz=v['f_max_hz']))
@@ -100,8 +119,11 @@ class HeatingController(Node):
         self.state_pub = self.create_publisher(ControllerState, '~/state', STATE_QOS)
         self.create_subscription(Temperature, 'pipe/temperature', self._on_temperature,
                                  qos_profile_sensor_data)
-        self.create_subscription(FrequencyCommand, 'heating/frequency', self._on_frequency,
-                                 LATEST_QOS)
+        self.freq_sub = self.create_subscription(FrequencyCommand, 'heating/frequency',
+                                                 self._on_frequency, LATEST_QOS)
+        self.applied_sub = self.create_subscription(AppliedHeating, 'heating/applied',
+                                                    self._on_applied, LATEST_QOS)
+        self.diagnostics = DiagnosticsPublisher(self, self._diagnostic_status)
         self.timer = self.create_timer(0.05, self._check_timeout, clock=self.wall)
         # stale-data detection on the node clock (sim time under use_sim_time): a
         # retriggerable timer, restarted by every valid sample, so it costs no callback
@@ -154,21 +176,143 @@ class HeatingController(Node):
         self.last_sample_wall_ns = self._wall_ns()
         self.wall_stale_reported_ns = None
         self.frame_id = msg.header.frame_id
+        if not self.link.ready:
+            self._update_link()
+            if not self.link.ready:
+                self._wait_link(msg, stamp)
+                return
+        if not self.started:
+            self._first_start(stamp, msg.temperature)
+        elif self.link.using_converter and self.link.take_restart(self.first_acted_ns):
+            self.loop.request_restart("the converter's own watchdog acted")
+        if self.restart_pending:
+            self.loop.request_restart('the link to the converter was lost and is back')
+            self.restart_pending = False
         self._send(self.loop.on_sample(stamp, msg.temperature, self.last_sample_wall_ns))
 
+    def _first_start(self, stamp, temperature):
+        """Initialise the controller from the power the converter reports applied (0 W
+        at a cold start, as closed_loop.simulate does; the converter's power when this
+        controller was restarted beside a heating converter)."""
+        try:
+            y = float(temperature)
+        except (TypeError, ValueError, OverflowError):
+            return
+        cfg = self.supervisor.config
+        if not (y == y and cfg.valid_min_c <= y <= cfg.valid_max_c):
+            return   # a bad first sample: the supervisor deals with it
+        self.controller.reset(y, self.link.restart_power_w())
+        self.started = True
+        self.first_acted_ns = stamp
+        self.link.take_restart()   # the history from before this start is no restart
+
     def _on_frequency(self, msg):
+        self.link.on_echo(time_to_ns(msg.header.stamp), msg.expected_power_w)
+        if self.link.using_converter:
+            return   # the converter's report is the applied power, not this echo
         self._send(self.loop.on_applied(time_to_ns(msg.header.stamp), msg.expected_power_w,
                                         source='echo', requested_power_w=msg.requested_power_w))
 
+    def _on_applied(self, msg):
+        """The converter's report of what it applied over the interval at its stamp."""
+        try:
+            stamp = time_to_ns(msg.header.stamp)
+        except (TypeError, ValueError, OverflowError):
+            return
+        rep = self.link.on_report(stamp, msg.power_w, msg.frequency_hz, msg.sample_period_s,
+                                  msg.watchdog, msg.command_received)
+        if rep is None:
+            self.get_logger().warn(f'ignoring converter report at {stamp * 1e-9:g} s: power '
+                                   f'{msg.power_w!r} W', throttle_duration_sec=5.0)
+            return
+        if not self.link.ready:
+            self._update_link()
+        if self.link.using_converter and rep.sample_period_s > 0:
+            self._send(self.loop.on_applied(stamp, rep.power_w, source='converter'))
+
+    def _update_link(self):
+        """Matched counts -> the link's state; log its edges."""
+        edge = self.link.set_matched(
+            self.power_pub.get_subscription_count(), self.applied_sub.get_publisher_count(),
+            self.freq_sub.get_publisher_count(), self.count_publishers(self.applied_sub.topic_name))
+        if edge == 'ready':
+            src = 'the converter (heating/applied)' if self.link.using_converter else \
+                "the commander's echo (no converter reports)"
+            self.get_logger().info(f'link to the converter matched both ways; applied power '
+                                   f'from {src}, restart power {self.link.restart_power_w():g} W')
+        elif edge == 'lost':
+            self.restart_pending = self.started
+            self.get_logger().warn(f'link to the converter lost ({self.link.why_waiting()}); '
+                                   'samples wait (mode wait_link)')
+        return edge
+
+    def _wait_link(self, msg, stamp):
+        """A sample while the link is not ready: not acted on; said once per sample."""
+        if stamp == self.wait_reported_stamp:
+            return
+        first = self.wait_reported_stamp is None
+        self.wait_reported_stamp = stamp
+        if first:
+            self.get_logger().info(f'sample at {stamp * 1e-9:g} s not acted on: '
+                                   f'{self.link.why_waiting()} (mode wait_link)')
+        st = ControllerState()
+        st.header = msg.header
+        st.controller_type = self.kind
+        st.mode = 'wait_link'
+        st.mode_reason = self.link.why_waiting()
+        st.setpoint_c = float(self.setpoint_c)
+        t = msg.temperature
+        st.measurement_c = float(t) if isinstance(t, float) else float('nan')
+        st.predicted_c = st.total_disturbance = st.power_w = float('nan')
+        st.applied_power_w = float(self.loop.applied_power_w)
+        al = self.supervisor.alarms
+        st.alarm_low_temperature = bool(al.low)
+        st.alarm_high_temperature = bool(al.high)
+        st.alarm_sensor_failure = bool(al.sensor_failure)
+        st.trip_over_temperature = bool(al.trip)
+        st.trip_temperature_c = float(self.supervisor.trip_value_c)
+        st.trip_cause = self.supervisor.trip_cause
+        low, high = self.supervisor.alarm_limits_c
+        st.low_alarm_limit_c, st.high_alarm_limit_c = float(low), float(high)
+        self._fill_link(st)
+        self.last_state = st
+        self.state_pub.publish(st)
+        self.diagnostics.update()
+
+    def _fill_link(self, st):
+        st.link_ready = bool(self.link.ready)
+        st.converter_feedback = bool(self.link.using_converter)
+        st.converter_power_w = float(self.link.converter_power_w)
+
+    def _diagnostic_status(self):
+        st = self.last_state
+        al = self.supervisor.alarms
+        stamp = (st.header.stamp.sec + st.header.stamp.nanosec * 1e-9) if st is not None \
+            else float('nan')
+        return controller_status(
+            self.get_name(), self.diagnostics.circuit,
+            mode=st.mode if st is not None else ('wait_link' if not self.link.ready
+                                                 else self.supervisor.mode),
+            measurement_c=st.measurement_c if st is not None else float('nan'),
+            setpoint_c=self.setpoint_c, alarm_low=al.low, alarm_high=al.high,
+            sensor_failure=al.sensor_failure, trip=al.trip,
+            trip_cause=self.supervisor.trip_cause, trip_temperature_c=self.supervisor.trip_value_c,
+            power_w=st.power_w if st is not None else float('nan'),
+            applied_power_w=self.loop.applied_power_w,
+            converter_power_w=self.link.converter_power_w,
+            converter_feedback=self.link.using_converter, link_ready=self.link.ready,
+            stale_data='stale' in (st.mode_reason if st is not None else ''), stamp_s=stamp)
+
     def _check_timeout(self):
+        self._update_link()
         self._check_wall_stale()
         self._send(self.loop.poll(self._wall_ns()))
 
     def _check_wall_stale(self):
         """No sample for stale_wall_s of wall time: the data is stale, whatever sim time
         says (a cut link also stops /clock); a notice once per stale_wall_s."""
-        if not self.stale_wall_s or self.last_sample_wall_ns is None:
-            return
+        if not self.stale_wall_s or self.last_sample_wall_ns is None or not self.link.ready:
+            return   # (while the link waits no sample is acted on: nothing goes stale)
         now = self._wall_ns()
         since = self.wall_stale_reported_ns or self.last_sample_wall_ns
         if (now - since) * 1e-9 < self.stale_wall_s:
@@ -186,6 +330,8 @@ class HeatingController(Node):
 
     def _tick(self):
         """Sim-time stale check (no valid sample for stale_periods): safe mode, on ~/state."""
+        if not self.link.ready:
+            return   # waiting for the link: samples are not acted on, nothing goes stale
         if not self.stale_polling:
             # first expiry after the last valid sample: poll every h/2 from now on
             self.stale_timer.timer_period_ns = int(self.h * 1e9) // 2
@@ -266,7 +412,10 @@ class HeatingController(Node):
         st.trip_cause = a.trip_cause
         st.low_alarm_limit_c = float(a.low_alarm_limit_c)
         st.high_alarm_limit_c = float(a.high_alarm_limit_c)
+        self._fill_link(st)
+        self.last_state = st
         self.state_pub.publish(st)
+        self.diagnostics.update()
 
     def _on_reset_trip(self, request, response):
         ok, message = self.loop.reset_trip(request.reason)

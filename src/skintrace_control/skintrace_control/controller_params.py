@@ -48,8 +48,15 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
                              'P(f_max))'),
     ParamSpec('setpoint_c', 'float', 80.0, 'Temperature setpoint', 'degC', -20.0, 200.0),
     ParamSpec('applied_power_timeout_s', 'float', 2.0,
-              'Wall time a sample waits for the FrequencyCommand of the previous sample (its '
-              'applied power) before the request is taken as applied', 's', 0.0, 60.0),
+              'Wall time a sample waits for the applied power of the previous sample (the '
+              "converter's report, or the commander's echo without a converter) before the "
+              "converter's newest report (else the request) is taken as applied", 's', 0.0,
+              60.0),
+    ParamSpec('converter_feedback', 'str', 'auto',
+              "Source of the applied power for the observer and every restart: 'converter' "
+              "(wait for /heating/applied), 'auto' (the converter when one publishes, else the "
+              "commander's echo), 'commander' (the echo only)",
+              choices=('auto', 'converter', 'commander'), read_only=True),
     # --- LADRC ---
     ParamSpec('order', 'int', None, 'ESO order (1 or 2)', '', 1, 2, read_only=True,
               default_doc='from the tuning', variant='ladrc'),

@@ -220,6 +220,7 @@ class SupervisedLoop:
         self.mode_changes = []
         self.trips = 0
         self.events = []
+        self._restart_requested = ''    # request_restart(): the reason, '' when none
 
     # --- settings ------------------------------------------------------------
     @property
@@ -359,8 +360,11 @@ class SupervisedLoop:
         out = None
         restart = None
         if verdict.use_measurement and self.supervisor.mode == 'run':
-            if verdict.reinit:
+            if verdict.reinit or self._restart_requested:
                 restart, why = self._restart_power()
+                if self._restart_requested and not verdict.reinit:
+                    why = f'{self._restart_requested}; {why}'
+                self._restart_requested = ''
                 self.controller.reset(verdict.measurement_c, restart, setpoint_c=self._setpoint_c)
                 self._event('restart', 'info', f'bumpless restart at t = {stamp * 1e-9:g} s from '
                             f'{verdict.measurement_c:g} degC and {restart:g} W ({why})', stamp,
@@ -407,6 +411,12 @@ class SupervisedLoop:
         if a.stamp_ns is None:
             return 0.0, 'assumed: no applied power reported yet'
         return a.power_w, f'{a.source} of the command for t = {a.stamp_ns * 1e-9:g} s'
+
+    def request_restart(self, reason):
+        """Re-initialise the controller bumplessly on the next valid sample in 'run', from
+        :meth:`_restart_power` (the converter's measured power when it reported): e.g. the
+        converter's own watchdog acted, or the link to it was lost and regained."""
+        self._restart_requested = str(reason) or 'restart requested'
 
     # --- applied power -------------------------------------------------------------
     def on_applied(self, stamp_ns, power_w, source='echo', requested_power_w=None):

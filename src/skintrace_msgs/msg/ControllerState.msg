@@ -3,7 +3,7 @@
 std_msgs/Header header       # stamp: sim time of the temperature sample [s, ns]; frame_id: circuit
 
 string controller_type       # "ladrc" or "pid"
-string mode                  # "run", "safe_hold", "safe_zero", "tripped", "init"
+string mode                  # "run", "safe_hold", "safe_zero", "tripped", "init", "wait_link" (start/restart: the path to the converter is not yet matched both ways; no sample is acted on)
 float64 setpoint_c           # temperature setpoint [degC]
 float64 measurement_c        # temperature measurement used [degC] (NaN if rejected)
 float64 predicted_c          # dead-time-compensated (predicted) output fed to the observer [degC]
@@ -33,3 +33,8 @@ float64 trip_temperature_c    # the valid measurement that latched the trip [deg
 string trip_cause             # what latched the trip, e.g. "over-temperature 112.5 >= 110 degC"; "" while none
 float64 low_alarm_limit_c     # low alarm limit in force (setpoint-relative or absolute) [degC]
 float64 high_alarm_limit_c    # high alarm limit in force (setpoint-relative or absolute) [degC]
+
+# Start/restart protocol and converter feedback (/heating/applied)
+bool link_ready              # the commander is matched both ways and the return path (the converter's reports, or the commander's echo without a converter) is matched here [-]
+bool converter_feedback      # applied_power_w is the converter's measured value (/heating/applied), not the commander's echo [-]
+float64 converter_power_w    # newest power the converter reported applied [W] (NaN before any report)

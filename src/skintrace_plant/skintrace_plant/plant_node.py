@@ -33,7 +33,7 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Temperature
-from skintrace_msgs.msg import FrequencyCommand, PlantState
+from skintrace_msgs.msg import AppliedHeating, FrequencyCommand, PlantState
 
 from skintrace_infra.node_main import run_node
 from skintrace_infra.params import ParameterValidator, declare, declare_all
@@ -44,6 +44,8 @@ from .plant_params import PIPE_PLANT
 from .presets import get_preset
 from .simulator import PlantConfig, PlantSimulator
 from .stepper import Emit, Finished, Log, PlantStepper, Record
+from skintrace_infra.diagnostics import converter_status
+from skintrace_infra.diagnostics_ros import DiagnosticsPublisher
 
 
 class PipePlant(Node):
@@ -69,9 +71,13 @@ class PipePlant(Node):
         self.min_temp_subs = v['min_temperature_subscribers']
         self.cmd_watchdog = v['command_watchdog_periods']
         self.paused = v['paused']
+        self.sensor_nan_samples = v['sensor_nan_samples']
+        self._nan_stamp = None
 
         self.config = PlantConfig.from_node_parameters(dict(v, preset=self.preset_name))
         self.sim = PlantSimulator(self.config, preset=preset)
+        if v['resume_step'] >= 0:   # a plant restarted beside a live loop goes on
+            self.sim.resume(v['resume_step'], v['resume_temperature_c'], v['resume_power_w'])
         self.h_ns = seconds_to_ns(self.h)
         self.max_steps = int(round(self.duration_s / self.h)) if self.duration_s > 0 else None
         self.stepper = PlantStepper(self.sim, self.h_ns, self.mode, self.timeout_s,
@@ -84,6 +90,10 @@ class PipePlant(Node):
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS) if self.publish_clock else None
         self.temp_pub = self.create_publisher(Temperature, 'pipe/temperature', qos_profile_sensor_data)
         self.state_pub = self.create_publisher(PlantState, 'pipe/state', STATE_QOS)
+        self.applied_pub = self.create_publisher(AppliedHeating, 'heating/applied', STATE_QOS)
+        self.last_applied = None
+        self.diagnostics = DiagnosticsPublisher(self, self._diagnostic_status)
+        self._publish_applied(None)         # the converter's idle state, before any interval
         self.cmd_sub = self.create_subscription(FrequencyCommand, 'heating/frequency',
                                                 self._on_command, COMMAND_QOS)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -125,6 +135,8 @@ class PipePlant(Node):
             self.stepper.command_watchdog_periods = self.cmd_watchdog
         if 'min_temperature_subscribers' in changes:
             self.min_temp_subs = int(changes['min_temperature_subscribers'])
+        if 'sensor_nan_samples' in changes:
+            self.sensor_nan_samples = int(changes['sensor_nan_samples'])
         if 'paused' in changes:
             self.paused = bool(changes['paused'])
             self.stepper.set_paused(self.paused)
@@ -156,6 +168,7 @@ class PipePlant(Node):
             if isinstance(act, Emit):
                 self._emit(act)
             elif isinstance(act, Record):
+                self._publish_applied(act)
                 self.state_pub.publish(self._plant_state(act))
             elif isinstance(act, Log):   # one call site per severity and throttle (rclpy)
                 log = self.get_logger()
@@ -179,8 +192,51 @@ class PipePlant(Node):
         msg.header.stamp = t
         msg.header.frame_id = 'pipe'
         msg.temperature = act.measurement_c
+        if self.sensor_nan_samples > 0:     # fault injection: a failed sensor
+            if act.stamp_ns != self._nan_stamp:
+                self._nan_stamp = act.stamp_ns
+                self.sensor_nan_samples -= 1
+            msg.temperature = float('nan')
         msg.variance = float(self.config.noise_std_c) ** 2
         self.temp_pub.publish(msg)
+
+    def _publish_applied(self, act):
+        """``/heating/applied`` for the interval a Record covers (None: the idle state
+        at construction, before any interval: 0 Hz, ``sample_period_s`` 0)."""
+        msg = AppliedHeating()
+        msg.header.frame_id = 'pipe'
+        if act is None:
+            msg.header.stamp = ns_to_time(self.stamp_ns())
+            msg.step = self.sim.step_index
+            msg.power_w = float(self.sim.nonlinearity.power_w(0.0))
+            msg.commanded_frequency_hz = float('nan')
+        else:
+            rec = act.record
+            msg.header.stamp = ns_to_time(act.stamp_ns)
+            msg.step = rec.step
+            msg.sample_period_s = float(self.h)
+            msg.frequency_hz = float(rec.frequency_hz)
+            msg.power_w = float(rec.power_w)
+            msg.commanded_frequency_hz = float(rec.commanded_frequency_hz)
+            msg.limited = bool(rec.clipped)
+            msg.command_received = act.command_stamp_ns is not None
+            msg.command_stamp_ns = int(act.command_stamp_ns or 0)
+            msg.watchdog = bool(act.watchdog)
+        self.applied_pub.publish(msg)
+        self.last_applied = msg
+        if act is not None:
+            self.diagnostics.update()
+
+    def _diagnostic_status(self):
+        a = self.last_applied
+        return converter_status(
+            self.get_name(), self.diagnostics.circuit, started=self.stepper.started,
+            watchdog=self.stepper.watchdog_tripped, waiting_command=self.stepper._warned,
+            frequency_hz=a.frequency_hz if a is not None else 0.0,
+            power_w=a.power_w if a is not None else 0.0,
+            temperature_c=self.sim.true_temperature_c(),
+            limited=bool(a.limited) if a is not None else False,
+            command_timeouts=self.stepper.timeouts, stamp_s=self.stamp_ns() * 1e-9)
 
     def _plant_state(self, act):
         rec = act.record

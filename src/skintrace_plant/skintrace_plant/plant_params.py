@@ -77,6 +77,19 @@ PIPE_PLANT = NodeSchema('pipe_plant', 'pipe_plant', (
     ParamSpec('command_watchdog_periods', 'float', 2.0,
               'Real-time mode: sample periods without a new frequency command after which the '
               'converter falls back to 0 Hz (its own safe state)', 'periods', 1.0, 1000.0),
+    ParamSpec('sensor_nan_samples', 'int', 0,
+              'Fault injection: the next this many samples carry a NaN measurement (a failed '
+              'sensor); counts down to 0', 'samples', 0, 1000000),
+    ParamSpec('resume_step', 'int', -1,
+              'Restart beside a live loop: continue at this sample index with the pipe at '
+              'resume_temperature_c and resume_power_w in the dead-time history (-1: start '
+              'at sample 0)', 'samples', -1, 2**40, read_only=True),
+    ParamSpec('resume_temperature_c', 'float', 0.0,
+              'Pipe temperature to resume from (with resume_step >= 0)', 'degC', -50.0, 1000.0,
+              read_only=True),
+    ParamSpec('resume_power_w', 'float', 0.0,
+              'Power of the intervals in flight to resume with (with resume_step >= 0)', 'W',
+              0.0, 1e9, read_only=True),
     ParamSpec('paused', 'bool', False,
               'Hold the plant: no samples are published and sim time stands still. Start '
               'with paused:=true and set it false once the graph is discovered, so that no '

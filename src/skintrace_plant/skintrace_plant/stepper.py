@@ -31,7 +31,7 @@ periods the converter falls back to 0 Hz (its own safe state), and steps
 without a fresh command are recorded ``timed_out``.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .simulator import StepRecord
 
@@ -49,6 +49,9 @@ class Record:
     record: StepRecord
     stamp_ns: int
     timed_out: bool
+    # what /heating/applied reports besides the record (not part of the step's identity)
+    command_stamp_ns: int = field(default=None, compare=False)   # command applied (None: none)
+    watchdog: bool = field(default=False, compare=False)         # its own watchdog held 0 Hz
 
 
 @dataclass(frozen=True)
@@ -98,6 +101,7 @@ class PlantStepper:
         self.pending = {}                 # lockstep: stamp_ns -> frequency of a later step
         self.last_command = None          # real time: newest frequency received
         self.last_command_step = 0
+        self.last_command_stamp_ns = None  # real time: stamp of the newest command
         self.watchdog_tripped = False
         self._waiting_since_ns = None
         self._last_publish_ns = None
@@ -117,9 +121,10 @@ class PlantStepper:
         self._warned = False
         return self._emit(wall_ns)
 
-    def _advance(self, frequency_hz, wall_ns, timed_out):
+    def _advance(self, frequency_hz, wall_ns, timed_out, command_stamp_ns=None, watchdog=False):
         rec = self.sim.step(frequency_hz)
-        record = Record(rec, rec.step * self.h_ns, bool(timed_out))
+        record = Record(rec, rec.step * self.h_ns, bool(timed_out), command_stamp_ns,
+                        bool(watchdog))
         out = []
         if rec.clipped:
             out.append(Log('warn', f'command {rec.commanded_frequency_hz:g} Hz clipped to '
@@ -159,8 +164,14 @@ class PlantStepper:
                                 'its sample)', 10.0)]
         if self.mode == 'realtime':
             self.last_command = frequency_hz
-            self.last_command_step = self.sim.step_index
-            if self.watchdog_tripped:
+            self.last_command_stamp_ns = stamp_ns
+            # the watchdog counts from the sample the command answers, not from its
+            # arrival: 0 Hz within command_watchdog_periods of the controller's last
+            # answer, however late the answers come (a watchdog notice: on arrival)
+            self.last_command_step = (self.sim.step_index if watchdog else
+                                      min(self.sim.step_index, stamp_ns // self.h_ns))
+            fresh = self.sim.step_index - self.last_command_step < self.command_watchdog_periods
+            if self.watchdog_tripped and fresh:
                 self.watchdog_tripped = False
                 return [Log('info', 'frequency commands are back')]
             return []
@@ -171,10 +182,11 @@ class PlantStepper:
             return []
         out = []
         if stamp_ns == current:
-            out += self._advance(frequency_hz, wall_ns, self._warned)
+            out += self._advance(frequency_hz, wall_ns, self._warned, stamp_ns)
             # a command for the next step may already be waiting (re-ordering)
             while not self.finished and self.stamp_ns() in self.pending:
-                out += self._advance(self.pending.pop(self.stamp_ns()), wall_ns, False)
+                k_ns = self.stamp_ns()
+                out += self._advance(self.pending.pop(k_ns), wall_ns, False, k_ns)
         elif stamp_ns > current:
             self.pending[stamp_ns] = frequency_hz
         # stamps < current are duplicates of answered samples: ignored
@@ -185,7 +197,8 @@ class PlantStepper:
         if self.finished or self.paused or not self.started or self.mode != 'lockstep':
             return []
         if self.stamp_ns() in self.pending:  # arrived while paused
-            return self._advance(self.pending.pop(self.stamp_ns()), wall_ns, self._warned)
+            k_ns = self.stamp_ns()
+            return self._advance(self.pending.pop(k_ns), wall_ns, self._warned, k_ns)
         out = []
         waited_s = (wall_ns - self._waiting_since_ns) * 1e-9
         if waited_s > self.command_timeout_s and not self._warned:
@@ -212,7 +225,10 @@ class PlantStepper:
                                        'converter to 0 Hz'))
                 self.watchdog_tripped = True
             f = 0.0
-        return out + self._advance(f, wall_ns, self.last_command is None or stale)
+        fresh = self.last_command is not None and not stale
+        return out + self._advance(f, wall_ns, not fresh,
+                                   self.last_command_stamp_ns if fresh else None,
+                                   self.last_command is not None and stale)
 
 
 __all__ = ['PlantStepper', 'Emit', 'Record', 'Log', 'Finished', 'MODES']

@@ -84,7 +84,9 @@ def test_realtime_newest_command_and_watchdog():
     assert acts[2] == Record(twin.step(0.0), 3 * H, True)
     assert [a for a in st.tick(6) if isinstance(a, Log)] == []   # logged once
     twin.step(0.0)
-    (back,) = st.on_command(0, 70.0, 7)
+    # the watchdog counts from the sample a command answers (its stamp): the answer to
+    # the current sample (t = 5 h) brings the converter back
+    (back,) = st.on_command(5 * H, 70.0, 7)
     assert back.level == 'info' and 'back' in back.message
 
 
