@@ -184,7 +184,7 @@ def test_every_runtime_import_is_declared_in_package_xml(pkg):
 #: install test-only tools from there). scripts/bootstrap.sh still cites one in a
 #: comment: its text is hashed into the shared venv's bootstrap stamp, so the edit
 #: is left to the integrator (one re-bootstrap for every checkout at once).
-OUTSIDE_PATHS_ALLOWED = {'.ci/run', 'scripts/bootstrap.sh'}
+OUTSIDE_PATHS_ALLOWED = {'.ci/run'}
 
 
 def test_the_repository_cites_only_itself():
