@@ -166,7 +166,7 @@ class Observer:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from diagnostic_msgs.msg import DiagnosticArray
-        from skintrace_infra.qos import STATE_QOS
+        from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS  # every sample
         from skintrace_infra.stamps import time_to_ns
         from skintrace_msgs.msg import (AppliedHeating, ControllerState, FrequencyCommand,
                                         HeatingPower, PlantState)

@@ -16,7 +16,7 @@ pytest.importorskip('diagnostic_msgs.msg', reason='diagnostic_msgs is not instal
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from skintrace_infra.qos import STATE_QOS  # noqa: E402
+from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS  # noqa: E402  (every sample)
 from skintrace_infra.stamps import time_to_ns  # noqa: E402
 from skintrace_msgs.msg import AppliedHeating, ControllerState, HeatingPower, PlantState  # noqa: E402
 

@@ -49,7 +49,9 @@ def test_sigkill_controller_watchdog_then_restart_settles(tmp_path):
     restarted = None
     try:
         expect = circuit_expectations(recording=True)
-        expect = {t: (p, s + 1) for t, (p, s) in expect.items() if t != 'pipe/temperature'}
+        mine = ('pipe/state', 'heating/power', 'heating/frequency')   # this test's readers
+        expect = {t: (p, s + (t in mine)) for t, (p, s) in expect.items()
+                  if t != 'pipe/temperature'}
         wait_for(lambda: graph_ready(node, expect), 60.0, spin=spin, what='graph discovery')
         plant = ParamClient(node, ex, '/pipe_plant', timeout_s=30)
         plant.set({'min_temperature_subscribers': 2})

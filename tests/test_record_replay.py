@@ -122,7 +122,8 @@ def test_bag_decodes_message_by_message_with_two_independent_readers(recorded):
     pick = {'/pipe/temperature': ('temperature',), '/heating/power': ('power_w', 'mode'),
             '/heating/frequency': ('frequency_hz', 'watchdog'),
             '/pipe/state': ('step', 'true_temperature_c', 'frequency_hz'),
-            '/ladrc_controller/state': ('setpoint_c', 'mode'), '/clock': ()}
+            '/ladrc_controller/state': ('setpoint_c', 'mode'), '/clock': (),
+            '/heating/applied': ('frequency_hz', 'power_w')}
 
     def stamp(topic, msg):
         st = msg.clock if topic == '/clock' else msg.header.stamp
@@ -141,8 +142,9 @@ def test_bag_decodes_message_by_message_with_two_independent_readers(recorded):
                 fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
             b.setdefault(channel.topic, []).append((stamp(channel.topic, msg),
                                                     fields(msg, pick[channel.topic])))
-    assert set(a) == set(GRAPH_TOPICS) and a == b
-    assert all(len(v) == STEPS for v in a.values())
+    # the converter's reports too (one idle report before sample 0, then one per interval)
+    assert set(a) == set(GRAPH_TOPICS) | {'/heating/applied'} and a == b
+    assert all(len(a[t]) == STEPS for t in GRAPH_TOPICS)
 
 
 def test_whatif_replay_into_another_tuning(recorded, tmp_path):

@@ -83,6 +83,7 @@ launch:
     - {name: output_dir, value: "$(var record_dir)", type: str}
     # respawned after a kill: a new bag beside the first (record_dir.1, ...)
     - {name: if_exists, value: next}
+    - {name: subscribe_last, value: pipe/temperature}
 
 - node:
     pkg: skintrace_bringup

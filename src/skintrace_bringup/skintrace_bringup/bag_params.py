@@ -52,6 +52,16 @@ BAG_RECORDER = NodeSchema('bag_recorder', 'bag_recorder', (
               'into the first free output_dir.1, .2, ... (what a respawned recorder does: its '
               'first bag stays as the killed process left it)', read_only=True,
               choices=('fail', 'next')),
+    ParamSpec('subscribe_last', 'str', '',
+              "A recorded topic subscribed to only once every other recorded graph topic has "
+              "a matched publisher (or hold_timeout_s passed): a plant that waits for its "
+              "temperature readers (min_temperature_subscribers) then starts only when the bag "
+              "can hold every topic from its first sample. '' = subscribe to all at once",
+              read_only=True),
+    ParamSpec('hold_timeout_s', 'float', 10.0,
+              'Longest wait (wall time) for subscribe_last before it is subscribed anyway, '
+              'with a warning naming the topics not matched', 's', 0.0, 3600.0,
+              read_only=True),
 ), summary='Records topics into a rosbag2 MCAP bag (no rosbag2 needed).')
 
 BAG_PLAYER = NodeSchema('bag_player', 'bag_player', (

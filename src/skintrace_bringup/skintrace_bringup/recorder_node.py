@@ -23,6 +23,7 @@ and hands the CDR bytes to the writer.
 
 import datetime
 import os
+import time
 import sys
 
 from rclpy.clock import Clock, ClockType
@@ -81,6 +82,10 @@ class BagRecorder(Node):
         self.topics = {}
         for name in topics:
             self._want(name)
+        # subscribe_last: held back until the other graph topics are matched
+        self.hold = self._want(v['subscribe_last']) if v['subscribe_last'] else None
+        self.hold_timeout_s = v['hold_timeout_s']
+        self.hold_since_ns = time.monotonic_ns()
         path = self.output_dir or default_output_dir()
         if self.if_exists == 'next' and os.path.isdir(path) and os.listdir(path):
             n = 1
@@ -123,10 +128,28 @@ class BagRecorder(Node):
                 for name, _types in self.get_topic_names_and_types():
                     if name not in self.topics and name not in IGNORED:
                         self._want(name)
+            if self.hold is not None and self._may_release():
+                self.hold = None
             for topic in self.topics.values():
-                self._update(topic)
+                if topic is not self.hold:
+                    self._update(topic)
         except Exception as exc:  # noqa: BLE001 - the graph poll must never kill the node
             self.get_logger().error(f'graph poll failed: {exc}')
+
+    def _may_release(self):
+        """May ``subscribe_last`` be subscribed now? Once every other recorded graph
+        topic has a matched publisher, or after ``hold_timeout_s`` (then a warning)."""
+        waiting = [t.name for t in self.topics.values() if t is not self.hold
+                   and t.convention is not None
+                   and (t.sub is None or t.sub.get_publisher_count() < 1)]
+        if not waiting:
+            return True
+        if (time.monotonic_ns() - self.hold_since_ns) * 1e-9 >= self.hold_timeout_s:
+            self.get_logger().warning(
+                f'{self.hold.name}: subscribed after {self.hold_timeout_s:g} s although '
+                f'{", ".join(waiting)} had no matched publisher: the bag may miss their start')
+            return True
+        return False
 
     def _update(self, topic):
         infos = self.get_publishers_info_by_topic(topic.name)

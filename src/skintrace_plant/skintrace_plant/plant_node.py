@@ -37,7 +37,7 @@ from skintrace_msgs.msg import AppliedHeating, FrequencyCommand, PlantState
 
 from skintrace_infra.node_main import run_node
 from skintrace_infra.params import ParameterValidator, declare, declare_all
-from skintrace_infra.qos import CLOCK_QOS, COMMAND_QOS, STATE_QOS
+from skintrace_infra.qos import CLOCK_QOS, COMMAND_PUB_QOS, COMMAND_QOS, STATE_QOS
 from skintrace_infra.stamps import ns_to_time, seconds_to_ns, time_to_ns
 
 from .plant_params import PIPE_PLANT
@@ -90,7 +90,7 @@ class PipePlant(Node):
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS) if self.publish_clock else None
         self.temp_pub = self.create_publisher(Temperature, 'pipe/temperature', qos_profile_sensor_data)
         self.state_pub = self.create_publisher(PlantState, 'pipe/state', STATE_QOS)
-        self.applied_pub = self.create_publisher(AppliedHeating, 'heating/applied', STATE_QOS)
+        self.applied_pub = self.create_publisher(AppliedHeating, 'heating/applied', COMMAND_PUB_QOS)
         self.last_applied = None
         self.diagnostics = DiagnosticsPublisher(self, self._diagnostic_status)
         self._publish_applied(None)         # the converter's idle state, before any interval
