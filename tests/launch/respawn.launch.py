@@ -8,7 +8,7 @@ Post-shutdown: every process (the respawned controller included) exits 0 on SIGI
 
 import os
 import signal
-import time
+import sys
 import unittest
 
 from ament_index_python.packages import get_package_share_directory
@@ -20,6 +20,9 @@ import launch_testing.actions
 import launch_testing.asserts
 import psutil
 import pytest
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from rosgraph import wait_for  # noqa: E402  (the one test harness)
 
 
 @pytest.mark.launch_test
@@ -68,12 +71,7 @@ class TestRespawn(unittest.TestCase):
         cls.rclpy.try_shutdown(context=cls.ctx)
 
     def wait(self, pred, timeout_s, what):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if pred():
-                return
-            self.ex.spin_once(timeout_sec=0.05)
-        self.fail(f'timed out after {timeout_s:g} s waiting for {what}')
+        wait_for(pred, timeout_s, spin=lambda: self.ex.spin_once(timeout_sec=0.05), what=what)
 
     def test_sigkill_controller_is_respawned_and_the_loop_goes_on(self):
         self.wait(lambda: len(self.ctrl) >= 5 and controller_pids(), 120,

@@ -16,6 +16,7 @@ import os
 import re
 import subprocess
 import time
+import sys
 import unittest
 
 from ament_index_python.packages import get_package_share_directory
@@ -26,6 +27,9 @@ import launch_testing
 import launch_testing.actions
 import launch_testing.asserts
 import pytest
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from rosgraph import wait_for  # noqa: E402  (the one test harness)
 
 
 @pytest.mark.launch_test
@@ -81,12 +85,7 @@ class TestTuning(unittest.TestCase):
         cls.rclpy.try_shutdown(context=cls.ctx)
 
     def spin_until(self, pred, timeout_s, what):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if pred():
-                return
-            self.ex.spin_once(timeout_sec=0.05)
-        self.fail(f'timed out after {timeout_s:g} s waiting for {what}')
+        wait_for(pred, timeout_s, spin=lambda: self.ex.spin_once(timeout_sec=0.05), what=what)
 
     def test_1_node_list(self):
         want = {'/pipe_plant', '/ladrc_controller', '/frequency_commander'}
