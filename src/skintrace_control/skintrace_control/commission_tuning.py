@@ -217,12 +217,18 @@ class SmithPredictorPi:
     def config(self):
         return self._config
 
-    def reset(self, measurement_c, applied_power_w=0.0, setpoint_c=None):
+    def reset(self, measurement_c, applied_power_w=0.0, setpoint_c=None, earlier_power_w=()):
+        """Bumpless start; ``earlier_power_w`` [W] (oldest first) drives the model's
+        history as in :class:`~skintrace_control.dead_time.SmithPredictor`."""
         from collections import deque
         m = self._config.model
         u = float(applied_power_w)
-        self._ym = m.gain_k_per_w * u
+        earlier = [float(p) for p in earlier_power_w]
+        self._ym = m.gain_k_per_w * (earlier[0] if earlier else u)
         self._hist = deque([self._ym] * (int(m.d) + 1), maxlen=int(m.d) + 1)
+        for p in earlier:
+            self._ym = -m.a1 * self._ym + m.b1 * p
+            self._hist.append(self._ym)
         self._i = u
         self._u = u
         self._last = None          # (e, v) of the last update

@@ -38,7 +38,7 @@ from skintrace_msgs.msg import AppliedHeating, ControllerState, FrequencyCommand
 from skintrace_msgs.srv import ResetTrip
 from skintrace_infra.node_main import run_node
 from skintrace_infra.params import ParameterValidator, declare, declare_all
-from skintrace_infra.qos import COMMAND_PUB_QOS, LATEST_QOS, STATE_QOS
+from skintrace_infra.qos import COMMAND_PUB_QOS, HISTORY_QOS, LATEST_QOS, STATE_QOS
 from skintrace_infra.stamps import ns_to_time, time_to_ns
 from skintrace_infra.diagnostics import controller_status
 from skintrace_infra.diagnostics_ros import DiagnosticsPublisher
@@ -122,7 +122,7 @@ class HeatingController(Node):
         self.freq_sub = self.create_subscription(FrequencyCommand, 'heating/frequency',
                                                  self._on_frequency, LATEST_QOS)
         self.applied_sub = self.create_subscription(AppliedHeating, 'heating/applied',
-                                                    self._on_applied, LATEST_QOS)
+                                                    self._on_applied, HISTORY_QOS)
         self.diagnostics = DiagnosticsPublisher(self, self._diagnostic_status)
         self.timer = self.create_timer(0.05, self._check_timeout, clock=self.wall)
         # stale-data detection on the node clock (sim time under use_sim_time): a
@@ -201,7 +201,7 @@ class HeatingController(Node):
         cfg = self.supervisor.config
         if not (y == y and cfg.valid_min_c <= y <= cfg.valid_max_c):
             return   # a bad first sample: the supervisor deals with it
-        self.controller.reset(y, self.link.restart_power_w())
+        self.loop.initialise(stamp, y, self.link.restart_power_w())
         self.started = True
         self.first_acted_ns = stamp
         self.link.take_restart()   # the history from before this start is no restart
@@ -225,6 +225,10 @@ class HeatingController(Node):
             self.get_logger().warn(f'ignoring converter report at {stamp * 1e-9:g} s: power '
                                    f'{msg.power_w!r} W', throttle_duration_sec=5.0)
             return
+        if rep.sample_period_s > 0 and self.link.source != 'commander':
+            # every report goes into the history a (re)start fills the dead time from,
+            # the ones from before this controller and from a cut link included
+            self.loop.note_applied(stamp, rep.power_w, 'converter')
         if not self.link.ready:
             self._update_link()
         if self.link.using_converter and rep.sample_period_s > 0:

@@ -22,7 +22,10 @@ the ``dead_time_handling`` parameter); :func:`make_strategy` builds the one a
     ``y - ym(k-d)`` makes it a filtered Smith predictor.
 
 Pure Python; the strategies hold their own delay lines and are reset with the
-controller (bumpless start: filled as if ``u`` had been applied for ever).
+controller: filled as if ``u`` had been applied for ever, or, when the powers
+applied over the earlier intervals are known (a restart beside a converter
+that reports what it applied), from that history: a heater gap still on its
+way through the dead time is then expected instead of taken for a disturbance.
 """
 
 from collections import deque
@@ -56,8 +59,14 @@ class NoDeadTimeHandling:
 
     handling = DeadTimeHandling.NONE
 
-    def reset(self, measurement_c, applied_power_w):
-        """Bumpless start at ``measurement_c`` [degC] with ``applied_power_w`` [W] held."""
+    def reset(self, measurement_c, applied_power_w, earlier_power_w=()):
+        """Bumpless start at ``measurement_c`` [degC]; ``applied_power_w`` [W] was
+        applied over the last interval, ``earlier_power_w`` [W] over the ones
+        before it (oldest first; empty: ``applied_power_w`` for ever)."""
+
+    def eso_start(self, measurement_c, applied_power_w):
+        """(measurement [degC], input [W]) the ESO starts at equilibrium with, after reset."""
+        return measurement_c, applied_power_w
 
     def eso_inputs(self, measurement_c, applied_power_w):
         """(measurement [degC], input [W]) for the ESO update of this sample."""
@@ -83,9 +92,14 @@ class DelayedInput(NoDeadTimeHandling):
         self.delay_samples = int(delay_samples)
         self._inputs = deque([0.0] * (self.delay_samples + 1), maxlen=self.delay_samples + 1)
 
-    def reset(self, measurement_c, applied_power_w):
+    def reset(self, measurement_c, applied_power_w, earlier_power_w=()):
         d = self.delay_samples
-        self._inputs = deque([applied_power_w] * (d + 1), maxlen=d + 1)
+        past = _padded(earlier_power_w, d + 1, applied_power_w)
+        self._inputs = deque(past, maxlen=d + 1)   # [u(k-2-d) ... u(k-2)]
+
+    def eso_start(self, measurement_c, applied_power_w):
+        # the measurement now shows the input the next update feeds: u(k-1-d)
+        return measurement_c, self.next_eso_input(applied_power_w)
 
     def eso_inputs(self, measurement_c, applied_power_w):
         inputs = self._inputs
@@ -123,12 +137,30 @@ class SmithPredictor(NoDeadTimeHandling):
         self._ym_hist = deque([0.0] * n, maxlen=n)       # ym(k-d) ... ym(k-1)
         self._err = 0.0                                  # (filtered) y - ym(k-d)
 
-    def reset(self, measurement_c, applied_power_w):
-        self._ym = self.model.gain_k_per_w * applied_power_w
+    def reset(self, measurement_c, applied_power_w, earlier_power_w=()):
         n = max(self.delay_samples, 1)
-        self._ym_hist = deque([self._ym] * n, maxlen=n)
+        earlier = [float(u) for u in earlier_power_w]
+        if not earlier:
+            self._ym = self.model.gain_k_per_w * applied_power_w
+            self._ym_hist = deque([self._ym] * n, maxlen=n)
+        else:
+            # the model at rest with the oldest known power, then driven by the rest:
+            # ym(k-1) and [ym(k-d) ... ym(k-1)] as if it had run through them
+            ym = self.model.gain_k_per_w * earlier[0]
+            hist = deque([ym] * n, maxlen=n)
+            for u in earlier:
+                ym = self._ma * ym + self._mb * u
+                hist.append(ym)
+            self._ym, self._ym_hist = ym, hist
         # the measurement already holds whatever the model does not explain
-        self._err = measurement_c - self._ym
+        self._err = measurement_c - (self._ym_hist[0] if self.delay_samples > 0 else self._ym)
+
+    def eso_start(self, measurement_c, applied_power_w):
+        # the ESO observes the prediction y + ym - ym(k-d): the part of the past
+        # inputs still on its way through the dead time
+        if self.delay_samples > 0:
+            return measurement_c + self._ym - self._ym_hist[0], applied_power_w
+        return measurement_c, applied_power_w
 
     def eso_inputs(self, measurement_c, applied_power_w):
         ym = self._ma * self._ym + self._mb * applied_power_w
@@ -145,6 +177,13 @@ class SmithPredictor(NoDeadTimeHandling):
             err = a * self._err + (1.0 - a) * err
         self._err = err
         return ym + err, applied_power_w
+
+
+def _padded(values, n, default):
+    """The last ``n`` of ``values`` (floats), front-padded with the oldest (or ``default``)."""
+    vals = [float(v) for v in values][-n:] if n > 0 else []
+    fill = vals[0] if vals else float(default)
+    return [fill] * (n - len(vals)) + vals
 
 
 def make_strategy(config):

@@ -102,10 +102,16 @@ class Ladrc:
         return self._eso.state
 
     # --- state ---------------------------------------------------------------
-    def reset(self, measurement_c, applied_power_w=0.0, setpoint_c=None):
+    def reset(self, measurement_c, applied_power_w=0.0, setpoint_c=None, earlier_power_w=()):
         """Start bumplessly: the ESO at equilibrium at ``measurement_c`` with
         ``applied_power_w`` applied (f = -b0 P), the delay line and the
         predictor model filled as if that power had been applied for ever.
+
+        ``earlier_power_w`` [W]: the powers applied over the intervals before the
+        last one, oldest first (a converter's reports): the delay line and the
+        predictor model are filled from them instead, so that a change of the
+        heating still inside the dead time (a converter's 0 Hz while the
+        controller was away) is expected, not taken for a disturbance.
 
         With ``setpoint_c`` given, the disturbance estimate is then chosen so
         that the next ``update(measurement_c, setpoint_c)`` returns
@@ -114,9 +120,10 @@ class Ladrc:
         """
         y = finite('measurement_c', measurement_c)
         u = finite('applied_power_w', applied_power_w)
-        self._eso.initialise(y, u)
+        earlier = [finite('earlier_power_w', p) for p in earlier_power_w]
         self._u_applied = u
-        self._dead_time.reset(y, u)
+        self._dead_time.reset(y, u, earlier)
+        self._eso.initialise(*self._dead_time.eso_start(y, u))
         self._last_unlimited = None
         self._last_setpoint = None
         self._initialised = True

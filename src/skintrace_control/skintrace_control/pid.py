@@ -160,8 +160,11 @@ class Pid:
         """Integrator state I [W]."""
         return self._i
 
-    def reset(self, measurement_c, applied_power_w=0.0, setpoint_c=None):
+    def reset(self, measurement_c, applied_power_w=0.0, setpoint_c=None, earlier_power_w=()):
         """Start bumplessly: I = applied power, D = 0, y(k-1) = measurement.
+
+        ``earlier_power_w`` (the powers before the last interval) is accepted for
+        the controllers' common interface; a PID has no model to fill with it.
 
         With ``setpoint_c`` given, I = applied - kp (r - y), so that the next
         output at the same error equals the applied power (no proportional kick).

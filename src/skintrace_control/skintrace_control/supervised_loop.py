@@ -49,6 +49,14 @@ re-initialised from on its bumpless return after a sensor failure or a trip):
   the event);
 * else the power of the newest applied-power report (echo or assumed).
 
+With the power it also hands the controller the history of the powers applied
+over the intervals before (:meth:`SupervisedLoop.earlier_power_w`, from every
+report it was given, :meth:`SupervisedLoop.note_applied` included), so that
+a dead-time compensator expects a heater gap that is still inside the dead
+time (the converter's 0 Hz while the controller was away or the link was
+cut) instead of answering it, d samples later, as a disturbance (seen: a
+bumpless restart after a 50 s link cut, then 132 C and a trip).
+
 Events (:attr:`SupervisedLoop.events`, emptied by :meth:`take_events`): every
 supervision edge (alarm set/cleared, sensor failure/recovery, trip latched and
 reset, with cause and value), every mode change and every restart and
@@ -192,11 +200,21 @@ class SupervisedLoop:
     applied_power_timeout_s : float >= 0
         Wall time a sample waits for the previous sample's applied power [s];
         0: never wait (the request is taken as applied).
+    sample_period_s : float > 0, optional
+        h [s], for the applied-power history of a restart; default the
+        controller's ``config.sample_period_s`` (None: no history is used).
+    history_samples : int >= 1
+        Intervals of applied power a restart hands the controller.
     """
 
     def __init__(self, controller, supervision=None, setpoint_c=80.0,
-                 applied_power_timeout_s=2.0):
+                 applied_power_timeout_s=2.0, sample_period_s=None, history_samples=32):
         self.controller = controller
+        if sample_period_s is None:
+            sample_period_s = getattr(getattr(controller, 'config', None), 'sample_period_s', None)
+        self._h_ns = None if sample_period_s is None else int(round(float(sample_period_s) * 1e9))
+        self.history_samples = int(history_samples)
+        self._reported = {}             # stamp -> (rank, power): every applied-power report
         if isinstance(supervision, (Supervisor, Unsupervised)):
             self.supervisor = supervision
         else:
@@ -365,10 +383,14 @@ class SupervisedLoop:
                 if self._restart_requested and not verdict.reinit:
                     why = f'{self._restart_requested}; {why}'
                 self._restart_requested = ''
-                self.controller.reset(verdict.measurement_c, restart, setpoint_c=self._setpoint_c)
+                earlier = self.earlier_power_w(stamp)
+                self.controller.reset(verdict.measurement_c, restart, setpoint_c=self._setpoint_c,
+                                      earlier_power_w=earlier)
+                hist = (f'; the {len(earlier)} intervals before from the applied history, '
+                        f'{min(earlier):g} to {max(earlier):g} W' if earlier else '')
                 self._event('restart', 'info', f'bumpless restart at t = {stamp * 1e-9:g} s from '
-                            f'{verdict.measurement_c:g} degC and {restart:g} W ({why})', stamp,
-                            restart)
+                            f'{verdict.measurement_c:g} degC and {restart:g} W ({why}{hist})',
+                            stamp, restart)
                 self._stale_since = None
             out = self.controller.update(verdict.measurement_c, self._setpoint_c)
             requested = out.power_w
@@ -440,6 +462,7 @@ class SupervisedLoop:
             p = float(power_w)
         except (TypeError, ValueError):
             p = math.nan
+        self._note(stamp_ns, p, source)
         awaited = self._awaiting is not None and stamp_ns == self._awaiting
         if (awaited and requested_power_w is not None and stamp_ns == self._notice_stamp
                 and self._last_answer is not None
@@ -460,6 +483,64 @@ class SupervisedLoop:
             self._awaiting = None
             return self._release()
         return []
+
+    def note_applied(self, stamp_ns, power_w, source='converter'):
+        """Keep a report of the power applied over the interval at ``stamp_ns`` for
+        the history of a restart only (a report that is not an answer in the
+        protocol: the converter's history received after a restart, reports
+        while the link is not ready)."""
+        if source not in APPLIED_SOURCES:
+            raise ValueError(f'source must be one of {APPLIED_SOURCES}, got {source!r}')
+        try:
+            p = float(power_w)
+        except (TypeError, ValueError):
+            return
+        self._note(stamp_ns, p, source)
+
+    def _note(self, stamp_ns, p, source):
+        if not (isinstance(stamp_ns, int) and math.isfinite(p) and p >= 0.0):
+            return
+        rank = APPLIED_SOURCES.index(source)
+        old = self._reported.get(stamp_ns)
+        if old is None or rank >= old[0]:
+            self._reported[stamp_ns] = (rank, p)
+        limit = 4 * max(self.history_samples, 1)
+        if len(self._reported) > limit:
+            for s in sorted(self._reported)[:len(self._reported) - limit]:
+                del self._reported[s]
+
+    def earlier_power_w(self, stamp_ns):
+        """Powers applied over the intervals before the last one ahead of the sample
+        at ``stamp_ns`` [W], oldest first: t_k - M h ... t_k - 2 h (M =
+        ``history_samples``), from the reports kept, from the oldest one on; an
+        interval without a report is taken as 0 W (nothing reached the converter,
+        its watchdog held 0 Hz; a report merely late makes the controller expect
+        a dip that does not come: it answers with less heating, the safe side).
+        Empty without a sample period or reports."""
+        if self._h_ns is None or not self._reported:
+            return []
+        h = self._h_ns
+        known = [s for s in self._reported if s < stamp_ns - h // 2]
+        if not known:
+            return []
+        first = min(known)
+        out = []
+        for j in range(self.history_samples, 1, -1):
+            s = stamp_ns - j * h
+            if s < first - h // 2:
+                continue
+            rep = self._reported.get(s)
+            if rep is None:   # stamps are multiples of h; tolerate a rounded stamp
+                near = [t for t in known if abs(t - s) <= h // 2]
+                rep = self._reported[near[0]] if near else None
+            out.append(rep[1] if rep is not None else 0.0)
+        return out
+
+    def initialise(self, stamp_ns, measurement_c, applied_power_w):
+        """First start of the controller at the sample ``stamp_ns`` from ``applied_power_w``
+        [W] (a node restarted beside a heating converter), with the history kept."""
+        self.controller.reset(measurement_c, applied_power_w,
+                              earlier_power_w=self.earlier_power_w(stamp_ns))
 
     def _release(self):
         out = []

@@ -69,8 +69,14 @@ def test_stale_safe_hold_then_bumpless_return(kind, notice_echoed):
     assert again.mode == 'safe_hold'
     # data back: recovered, re-initialised from (y, restart power), then the law
     y = 48.0
+    earlier = loop.earlier_power_w(15 * H)
+    # the history: the echoes of samples 0..9, nothing reached the far side for
+    # 10..12 (taken as 0 W), sample 13's notice (echoed or not: 0 W)
+    assert len(earlier) == 14 and all(p > 0.0 for p in earlier[:10])
+    assert len(earlier) == 14 and earlier[10:13] == [0.0, 0.0, 0.0]
+    assert earlier[13] == (restart if notice_echoed else 0.0)
     (ans,) = loop.on_sample(15 * H, y)
-    twin.reset(y, restart, setpoint_c=R)
+    twin.reset(y, restart, setpoint_c=R, earlier_power_w=earlier)
     ref = twin.update(y, R)
     assert ans.mode == 'run' and ans.power_w == ref.power_w
     assert ans.restart_power_w == restart
@@ -94,8 +100,9 @@ def test_trip_latches_on_the_measured_value_and_resets():
     loop.on_applied(ans.stamp_ns, 0.0)
     ok, msg = loop.reset_trip('test')
     assert ok and '115' in msg and loop.mode == 'run'
+    earlier = loop.earlier_power_w(5 * H)
     (ans,) = loop.on_sample(5 * H, 75.0)
-    twin.reset(75.0, 0.0, setpoint_c=R)                  # the trip's 0 W was applied
+    twin.reset(75.0, 0.0, setpoint_c=R, earlier_power_w=earlier)   # the trip's 0 W was applied
     assert ans.mode == 'run' and ans.power_w == twin.update(75.0, R).power_w
     assert math.isnan(ans.trip_value_c) and ans.trip_cause == ''
     assert loop.trips == 1 and modes(loop) == ['run', 'tripped', 'run']
@@ -125,8 +132,10 @@ def test_restart_from_the_converter_measurement():
     assert loop.applied_power_w == 1234.5 and loop.applied_source == 'converter'
     loop.on_applied(bad.stamp_ns, 999.0)    # a later echo does not override the measurement
     assert loop.applied_power_w == 1234.5
+    earlier = loop.earlier_power_w(4 * H)
+    assert len(earlier) == 3 and 1234.5 not in earlier   # samples 0..2; 3's is the restart power
     (ans,) = loop.on_sample(4 * H, 56.0)
-    twin.reset(56.0, 1234.5, setpoint_c=R)
+    twin.reset(56.0, 1234.5, setpoint_c=R, earlier_power_w=earlier)
     assert ans.restart_power_w == 1234.5 and ans.power_w == twin.update(56.0, R).power_w
 
 
@@ -225,3 +234,47 @@ def test_fault_parsing_and_injection():
     seen = [inj.sensor(t, float(t)) for t in range(0, 70, 10)]
     assert seen == [(True, 0.0), (True, 10.0), (True, 10.0), (True, 10.0), (True, 40.0),
                     (True, 115.0), (True, 60.0)]
+
+
+@pytest.mark.parametrize('with_history', [True, False])
+def test_restart_expects_a_heater_gap_still_inside_the_dead_time(with_history):
+    """Issue 14, seen through the graph (a link cut between two network namespaces,
+    tests/test_distributed.py): the converter held 0 Hz for 5 samples while neither
+    the samples nor its reports crossed the link; the link came back, the reports of
+    the gap arrived late (reliable re-sends), said the converter's watchdog had acted,
+    and the controller restarted, while the gap was still inside the paper plant's
+    dead time (d = 6 plus the hold). Restarted from the newest power as if it had
+    been applied for ever, it took the dip, samples later, for a disturbance and drove
+    the pipe to 132 C (trip). Restarted with the reported history it rides through."""
+    from skintrace_plant.simulator import PlantSimulator
+    pc = PlantConfig(disturbance='input')
+    ctl, cmd = build('ladrc', 'robust', pc)
+    loop = SupervisedLoop(ctl, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0,
+                          history_samples=32 if with_history else 1)
+    sim = PlantSimulator(pc)
+    ctl.reset(sim.measurement(), 0.0)
+    temps, late = [], []
+    for k in range(90):
+        stamp = k * H
+        if 40 <= k < 45:                  # cut: nothing crosses, the converter holds 0 Hz;
+            if k == 40:                   # /clock does not cross either: the wall watchdog
+                loop.on_data_stale('no temperature sample for 1 s of wall time')
+            rec = sim.step(0.0)
+            late.append((stamp, rec.power_w))
+        else:
+            if k == 47:                   # the gap's reports arrive; its watchdog acted
+                for st, p in late:
+                    loop.on_applied(st, p, source='converter')
+                loop.request_restart("the converter's own watchdog acted")
+            (ans,) = loop.on_sample(stamp, sim.measurement())
+            rec = sim.step(cmd.command(ans.power_w).frequency_hz)
+            loop.on_applied(stamp, rec.power_w, source='converter')
+        temps.append(rec.true_temperature_c)
+    restarts = [e for e in loop.take_events() if e.kind == 'restart']
+    assert [e.stamp_ns for e in restarts] == [45 * H, 47 * H]
+    peak = max(temps[45:])
+    if with_history:
+        assert peak <= R + 2.0, peak
+        assert abs(temps[-1] - R) <= 0.02 * R
+    else:
+        assert peak > R + 10.0, peak     # the failure the history removes

@@ -37,5 +37,13 @@ COMMAND_PUB_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
 LATEST_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: The controller's subscription to the converter's reports (/heating/applied):
+#: reliable, transient-local, depth 64: a controller (re)started beside a running
+#: converter receives the last 64 intervals it applied, the history its dead-time
+#: compensation is filled from (d + 1 of them at least; the plants here have
+#: d <= 10).
+HISTORY_QOS = QoSProfile(depth=64, reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: /clock: as the state topics (its current value is the sim time now).
 CLOCK_QOS = STATE_QOS
