@@ -74,18 +74,100 @@ if _TESTS not in sys.path:
     sys.path.insert(0, _TESTS)
 
 
-def pytest_collection_modifyitems(session, config, items):
-    """Under pytest-xdist (``make test`` runs ``-n 2``): the longest tests first
-    (``slow``, then the other ``graph`` tests, then the rest; stable within each),
-    so that the soak starts at once on one worker while the other takes the many
-    short tests, instead of ending the run alone. Every worker sorts the same way,
-    as xdist requires; a run in one process keeps the file order."""
+#: measured wall seconds (set-up + call + tear-down) of the tests that take more than a
+#: fraction of a second, written by ``python bench/bench_suite.py``; only the order of
+#: the tests under pytest-xdist depends on it (nothing is asserted from it)
+_DURATIONS = os.path.join(_TESTS, 'durations.json')
+
+
+def _load_durations():
+    import json
+    try:
+        with open(_DURATIONS, encoding='utf-8') as fh:
+            return {k: float(v) for k, v in json.load(fh).items()}
+    except (OSError, ValueError, AttributeError):
+        return {}
+
+
+def plain_nodeid(nodeid):
+    """``nodeid`` without the ``@group`` suffix pytest-xdist's loadgroup adds."""
+    at = nodeid.rfind('@')
+    return nodeid[:at] if at > nodeid.rfind(']') else nodeid
+
+
+def _unit(item):
+    """The work unit ``item`` belongs to: its ``xdist_group`` name, else its module when
+    it uses a module- or class-scoped fixture (one start-up shared by the module's
+    tests), else None (a unit of its own)."""
+    mark = item.get_closest_marker('xdist_group')
+    if mark is not None:
+        return str(mark.args[0] if mark.args else mark.kwargs.get('name', 'default'))
+    info = getattr(item, '_fixtureinfo', None)
+    for defs in (info.name2fixturedefs.values() if info is not None else ()):
+        if defs and defs[-1].scope in ('module', 'class'):
+            return item.nodeid.split('::', 1)[0]
+    return None
+
+
+@pytest.hookimpl(tryfirst=True, specname='pytest_collection_modifyitems')
+def pytest_collection_modifyitems_group(items):
+    """Group the tests that share a module-scoped start-up: each gets the mark
+    ``xdist_group(<module>)`` (runs before pytest-xdist reads the marks), so that with
+    ``--dist loadgroup`` (``make test``) one worker runs them all and the start-up
+    happens once."""
+    for item in items:
+        if item.get_closest_marker('xdist_group') is None:
+            unit = _unit(item)
+            if unit is not None:
+                item.add_marker(pytest.mark.xdist_group(unit))
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_collection_modifyitems(items):
+    """Under pytest-xdist (``make test``: ``-n 2 --dist loadgroup``): the longest work
+    units first, by the measured seconds of tests/durations.json (a test not listed:
+    10 s if marked ``slow``, 3 s if ``graph``, else 0.05 s), so the soak and the long
+    graph tests start at once and the many short tests fill the gaps; a worker takes
+    the next unit when it is nearly idle, so both end together. A unit (an
+    ``xdist_group``, e.g. a module sharing one start-up) stays together. Every
+    worker sorts the same way, as xdist requires; a run in one process keeps the
+    file order."""
     if not os.environ.get('PYTEST_XDIST_WORKER'):
         return
+    measured = _load_durations()
 
-    def rank(item):
+    def cost(item):
+        s = measured.get(plain_nodeid(item.nodeid))
+        if s is not None:
+            return s
         if item.get_closest_marker('slow'):
-            return 0
-        return 1 if item.get_closest_marker('graph') else 2
+            return 10.0
+        return 3.0 if item.get_closest_marker('graph') else 0.05
 
-    items.sort(key=rank)
+    units, first = {}, {}
+    for index, item in enumerate(items):
+        key = _unit(item) or item.nodeid
+        units[key] = units.get(key, 0.0) + cost(item)
+        first.setdefault(key, index)
+    order = {id(item): index for index, item in enumerate(items)}
+    items.sort(key=lambda it: (-units[_unit(it) or it.nodeid], first[_unit(it) or it.nodeid],
+                               order[id(it)]))
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    """``SKINTRACE_TEST_TIMELINE=FILE``: one JSON line per test (worker, nodeid, wall
+    start and end of its set-up + call + tear-down), for bench/bench_suite.py."""
+    path = os.environ.get('SKINTRACE_TEST_TIMELINE')
+    if not path:
+        yield
+        return
+    import json
+    import time
+    t0 = time.time()
+    yield
+    t1 = time.time()
+    line = json.dumps({'worker': os.environ.get('PYTEST_XDIST_WORKER', 'main'),
+                       'nodeid': plain_nodeid(item.nodeid), 'start': t0, 'end': t1})
+    with open(path, 'a', encoding='utf-8') as fh:
+        fh.write(line + '\n')
