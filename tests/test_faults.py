@@ -29,12 +29,13 @@ H_NS = 10_000_000_000
 class Harness:
     """Controller + commander as processes; the test plays the sensor."""
 
-    def __init__(self, tmp_path, controller_params=None):
+    def __init__(self, tmp_path, controller_params=None, commander_params=None):
         self.did = fresh_domain_id()
         env = ros_env(self.did)
         self.ctl = NodeProcess('skintrace_control', 'ladrc_controller', env, tmp_path,
                                params=dict(applied_power_timeout_s=1.0, **(controller_params or {})))
-        self.cmd = NodeProcess('skintrace_control', 'frequency_commander', env, tmp_path)
+        self.cmd = NodeProcess('skintrace_control', 'frequency_commander', env, tmp_path,
+                               params=commander_params)
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=self.did)
         self.node = rclpy.create_node('fault_tester', context=self.ctx)
@@ -96,11 +97,30 @@ class Harness:
         return codes
 
 
-@pytest.fixture
-def harness(tmp_path):
-    h = Harness(tmp_path)
+@pytest.fixture(scope='module')
+def shared_harness(tmp_path_factory):
+    """One controller + commander for the bad-measurement and trip tests: each test
+    starts from the state the one before left (mode run: each ends recovered), so
+    together they also check that the node recovers from fault after fault; the
+    graph start-up (~4 s) is paid once, not six times."""
+    h = Harness(tmp_path_factory.mktemp('faults'))
     yield h
     assert h.close() == (0, 0), (h.ctl.output()[-2000:], h.cmd.output()[-2000:])
+
+
+@pytest.fixture
+def harness(shared_harness):
+    h = shared_harness
+    assert h.ctl.poll() is None and h.cmd.poll() is None, (h.ctl.output()[-2000:],
+                                                           h.cmd.output()[-2000:])
+    _, _, st = h.sample(70.0)
+    if st.mode == 'tripped':          # a failed trip test before this one: not our fault
+        client = h.node.create_client(ResetTrip, '/ladrc_controller/reset_trip')
+        wait_for(client.service_is_ready, 20.0, spin=h.spin, what='the reset_trip service')
+        fut = client.call_async(ResetTrip.Request(reason='next test'))
+        wait_for(fut.done, 20.0, spin=h.spin, what='the reset_trip answer')
+        h.node.destroy_client(client)
+    return h
 
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e6, -300.0])
@@ -145,15 +165,19 @@ def test_over_temperature_trip_latches_until_reset(harness):
 
 
 def test_commander_watchdog_zeroes_frequency_when_requests_stop(tmp_path):
-    h = Harness(tmp_path)
+    # the commander's sample period 2 s (its watchdog: 1.5 periods = 3 s of wall time
+    # here, no /clock) instead of the paper's 10 s: the same timer, 5x sooner
+    h = Harness(tmp_path, commander_params={'sample_period_s': 2.0})
     try:
         for _ in range(3):
             _, f, _ = h.sample(40.0)
         assert f.frequency_hz > 0.0
+        assert not any(m.watchdog for m in h.freq.values())   # requests flow: it is quiet
+        n_before = len(h.freq)
         h.ctl.stop(signal.SIGKILL)                  # the controller dies mid-run
-        # the commander runs on wall time here (no /clock): 2 periods = 20 s
         wait_for(lambda: any(m.watchdog and m.frequency_hz == 0.0 for m in h.freq.values()),
-                 35.0, spin=h.spin, what='the watchdog command f = 0')
+                 20.0, spin=h.spin, what='the watchdog command f = 0')
+        assert len(h.freq) > n_before
     finally:
         h.ctl.stop()
         code = h.cmd.stop()
@@ -357,9 +381,15 @@ def test_fault_scenario_graph_gives_the_in_process_mode_sequence(tmp_path):
         codes = (ctl.stop(), cmd.stop())
     log = open(ctl.log_path, encoding='utf-8', errors='replace').read()
     assert codes == (0, 0), (log[-3000:], open(cmd.log_path).read()[-2000:])
-    # the mode sequence the graph went through, in the order the states arrived
+    # the mode sequence the graph went through, in the order the states arrived; a
+    # first sample that came before the controller's link to the commander was matched
+    # both ways is not acted on (wait_link, the start protocol: no command, so it is
+    # re-sent and answered): those states are all at t = 0, before the first run
+    start = next(i for i, s in enumerate(states) if s.mode != 'wait_link')
+    assert all(time_to_ns(s.header.stamp) == 0 for s in states[:start]), states[:start]
+    assert not any(s.mode == 'wait_link' for s in states[start:])
     seq = []
-    for s in states:
+    for s in states[start:]:
         if not seq or seq[-1][1] != s.mode:
             seq.append((time_to_ns(s.header.stamp) * 1e-9, s.mode))
     assert seq == [(c['t_s'], c['mode']) for c in ref.mode_changes], (seq, ref.mode_changes)
