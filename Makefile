@@ -3,15 +3,20 @@ SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export FASTDDS_BUILTIN_TRANSPORTS ?= UDPv4
+# Bytecode caches are written (into __pycache__/, ignored by git) even where the
+# environment sets PYTHONDONTWRITEBYTECODE: without them every test process (pytest's
+# rewritten test modules: ~5 s of CPU per xdist worker) and every node process
+# compiles the project's modules again.
+unexport PYTHONDONTWRITEBYTECODE
 TOP := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 ENV := set +u; source $(TOP)/scripts/env.sh; set -u;
 # the test suite on both cores (pytest-xdist; each worker its own slice of the
 # test ROS domains, tests/rosgraph.py); PYTEST_ARGS= runs it in one process.
-# --dist loadgroup: a worker takes the next test when it is nearly idle, and the tests
-# that share a module-scoped start-up stay on one worker (root conftest.py groups them);
-# --no-loadscope-reorder: in the order conftest.py sorts them (longest first, by the
-# measured seconds in tests/durations.json), so both workers end together
-PYTEST_ARGS ?= -n 2 --dist loadgroup --no-loadscope-reorder
+# --dist loadfile: a worker takes the next test file when it is nearly idle, a file's
+# tests stay together (a module-scoped start-up happens once); --no-loadscope-reorder:
+# the files in the order conftest.py sorts them (longest first, by the measured seconds
+# in tests/durations.json), so that both workers end together
+PYTEST_ARGS ?= -n 2 --dist loadfile --no-loadscope-reorder
 # A folder with the upstream ROS 2 tools' sources and their install.sh (ros2 launch,
 # launch_testing, ros2 param/topic/node): `make test UPSTREAM_ROS=DIR` installs them into
 # build/upstream-ros (scripts/upstream-ros.sh) and runs the tests with them, so the

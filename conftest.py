@@ -90,48 +90,25 @@ def _load_durations():
 
 
 def plain_nodeid(nodeid):
-    """``nodeid`` without the ``@group`` suffix pytest-xdist's loadgroup adds."""
+    """``nodeid`` without an ``@group`` suffix (pytest-xdist's loadgroup)."""
     at = nodeid.rfind('@')
     return nodeid[:at] if at > nodeid.rfind(']') else nodeid
 
 
-def _unit(item):
-    """The work unit ``item`` belongs to: its ``xdist_group`` name, else its module when
-    it uses a module- or class-scoped fixture (one start-up shared by the module's
-    tests), else None (a unit of its own)."""
-    mark = item.get_closest_marker('xdist_group')
-    if mark is not None:
-        return str(mark.args[0] if mark.args else mark.kwargs.get('name', 'default'))
-    info = getattr(item, '_fixtureinfo', None)
-    for defs in (info.name2fixturedefs.values() if info is not None else ()):
-        if defs and defs[-1].scope in ('module', 'class'):
-            return item.nodeid.split('::', 1)[0]
-    return None
-
-
-@pytest.hookimpl(tryfirst=True, specname='pytest_collection_modifyitems')
-def pytest_collection_modifyitems_group(items):
-    """Group the tests that share a module-scoped start-up: each gets the mark
-    ``xdist_group(<module>)`` (runs before pytest-xdist reads the marks), so that with
-    ``--dist loadgroup`` (``make test``) one worker runs them all and the start-up
-    happens once."""
-    for item in items:
-        if item.get_closest_marker('xdist_group') is None:
-            unit = _unit(item)
-            if unit is not None:
-                item.add_marker(pytest.mark.xdist_group(unit))
-
-
 @pytest.hookimpl(trylast=True)
 def pytest_collection_modifyitems(items):
-    """Under pytest-xdist (``make test``: ``-n 2 --dist loadgroup``): the longest work
-    units first, by the measured seconds of tests/durations.json (a test not listed:
-    10 s if marked ``slow``, 3 s if ``graph``, else 0.05 s), so the soak and the long
-    graph tests start at once and the many short tests fill the gaps; a worker takes
-    the next unit when it is nearly idle, so both end together. A unit (an
-    ``xdist_group``, e.g. a module sharing one start-up) stays together. Every
-    worker sorts the same way, as xdist requires; a run in one process keeps the
-    file order."""
+    """Under pytest-xdist (``make test``: ``-n 2 --dist loadfile --no-loadscope-reorder``):
+    the test files in the order of their measured seconds, longest first
+    (tests/durations.json; a test not listed counts 10 s if marked ``slow``, 3 s if
+    ``graph``, else 0.05 s), each file's tests together in pytest's order. loadfile
+    gives a worker one whole file at a time when it is nearly idle, so a file's
+    module-scoped start-up (a shared graph, a recorded bag) happens once, the long
+    files start at once and the many short ones fill the gaps: both workers end
+    together. (Finer groups, ``--dist loadgroup``, do not work with pytest 9:
+    pytest-xdist 3.8 renames the node ids to group them, which pytest 9 ignores, so
+    every test would be scheduled on its own and the start-ups repeated.)
+    Every worker sorts the same way, as xdist requires; a run in one process keeps
+    the file order."""
     if not os.environ.get('PYTEST_XDIST_WORKER'):
         return
     measured = _load_durations()
@@ -144,14 +121,17 @@ def pytest_collection_modifyitems(items):
             return 10.0
         return 3.0 if item.get_closest_marker('graph') else 0.05
 
-    units, first = {}, {}
+    files, first = {}, {}
     for index, item in enumerate(items):
-        key = _unit(item) or item.nodeid
-        units[key] = units.get(key, 0.0) + cost(item)
+        key = item.nodeid.split('::', 1)[0]
+        files[key] = files.get(key, 0.0) + cost(item)
         first.setdefault(key, index)
     order = {id(item): index for index, item in enumerate(items)}
-    items.sort(key=lambda it: (-units[_unit(it) or it.nodeid], first[_unit(it) or it.nodeid],
-                               order[id(it)]))
+
+    def key(item):
+        f = item.nodeid.split('::', 1)[0]
+        return -files[f], first[f], order[id(item)]
+    items.sort(key=key)
 
 
 @pytest.hookimpl(hookwrapper=True)

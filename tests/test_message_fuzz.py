@@ -43,9 +43,9 @@ def test_no_message_crashes_a_node_or_yields_a_bad_command(live, batch):
         m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
         m.temperature, m.variance = value, variance
         live.pub.publish(m)
-        live.spin()
-    for _ in range(10):
-        live.spin()
+        live.ex.spin_once(0.0)          # take what has arrived, do not wait
+    for _ in range(10):                 # ~0.2 s for the answers; later ones are checked
+        live.spin()                     # by the next example and the last test
     assert live.ctl.poll() is None, live.ctl.output()[-3000:]
     assert live.cmd.poll() is None, live.cmd.output()[-3000:]
     for p in live.power.values():
@@ -59,3 +59,8 @@ def test_still_answers_after_the_fuzz(live):
     live.k = (2**31 - 1000) // 10
     power, freq, state = live.sample(70.0)
     assert math.isfinite(freq.frequency_hz) and state.mode in ('run', 'safe_hold', 'tripped')
+    # and every answer to the fuzz, also those that came after its last example's checks
+    for p in live.power.values():
+        assert math.isfinite(p.power_w) and p.power_w >= 0.0, p
+    for f in live.freq.values():
+        assert math.isfinite(f.frequency_hz) and 0.0 <= f.frequency_hz <= 300.0, f
