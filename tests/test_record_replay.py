@@ -47,14 +47,36 @@ def rosbags_counts(bag):
     for path in sorted(MSG_DIR.glob('*.msg')):
         add.update(get_types_from_msg(path.read_text(), f'skintrace_msgs/msg/{path.stem}'))
     store.register(add)
-    counts, types, temps = {}, {}, []
+    counts, types, temps, stamps = {}, {}, [], {}
     with AnyReader([pathlib.Path(bag)], default_typestore=store) as reader:
         for conn, _t, raw in reader.messages():
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
             types[conn.topic] = conn.msgtype
+            msg = reader.deserialize(raw, conn.msgtype)
+            st = msg.clock if conn.topic == '/clock' else getattr(msg, 'header', None)
+            st = getattr(st, 'stamp', st)
+            if st is not None:
+                stamps.setdefault(conn.topic, []).append((st.sec * 10**9 + st.nanosec, raw))
             if conn.topic == '/pipe/temperature':
-                temps.append(reader.deserialize(raw, conn.msgtype).temperature)
-    return counts, types, temps
+                temps.append(msg.temperature)
+    return counts, types, temps, stamps
+
+
+def first_per_stamp(msgs, stamp=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)):
+    """``msgs`` without the repeats of a stamp already seen, which must equal the first.
+
+    Lockstep, the plant re-publishes the sample it waits on every republish_period_s
+    of wall time (a loaded machine: the answer took longer), and the controller
+    re-sends its answer to a repeated sample: the recorder records both copies."""
+    out, seen = [], {}
+    for m in msgs:
+        k = stamp(m)
+        if k in seen:
+            assert m == seen[k], (m, seen[k])
+            continue
+        seen[k] = m
+        out.append(m)
+    return out
 
 
 @pytest.fixture(scope='module')
@@ -72,21 +94,30 @@ def recorded(tmp_path_factory):
 def test_recorded_bag_has_every_topic_type_and_count(recorded):
     bag, summary, tmp = recorded
     assert summary['bag'] == str(bag) and set(summary['exit_codes'].values()) == {0}
-    counts, types, temps = rosbags_counts(bag)
+    counts, types, temps, stamps = rosbags_counts(bag)
     for topic, type_name in GRAPH_TOPICS.items():
         assert types.get(topic) == type_name, topic
+    want = [k * 10 * 10**9 for k in range(STEPS)]
     for topic in ('/pipe/temperature', '/pipe/state', '/heating/power', '/heating/frequency',
                   '/ladrc_controller/state'):
-        assert counts[topic] == STEPS, (topic, counts)
+        # every sample time once, and a repeat (see first_per_stamp) only as an exact
+        # copy (the controller's state of a repeat may carry newer converter feedback)
+        assert sorted({t for t, _ in stamps[topic]}) == want, (topic, counts)
+        first = {}
+        for t, raw in stamps[topic]:
+            assert (first.setdefault(t, raw) == raw
+                    or topic == '/ladrc_controller/state'), (topic, t)
     # rclpy deserialization of the same bytes agrees with rosbags and with the run's CSV
     reader = open_bag(str(bag))
-    ours = [deserialize_message(m.data, Temperature).temperature
-            for m in reader.messages(['/pipe/temperature'])]
+    ours_msgs = [deserialize_message(m.data, Temperature)
+                 for m in reader.messages(['/pipe/temperature'])]
     reader.close()
+    ours = [m.temperature for m in ours_msgs]
     assert ours == temps
     import csv
     csv_meas = [float(r['measured_c']) for r in csv.DictReader(open(tmp / 'up.csv'))]
-    assert ours == pytest.approx(csv_meas, abs=1e-12)
+    assert [m.temperature for m in first_per_stamp(ours_msgs)] == pytest.approx(csv_meas,
+                                                                              abs=1e-12)
     info = subprocess.run([SKINTRACE, 'bag', 'info', str(bag), '--json', '--stamp-lag'],
                           capture_output=True, text=True, env=ros_env(fresh_domain_id()),
                           timeout=60)
@@ -94,7 +125,7 @@ def test_recorded_bag_has_every_topic_type_and_count(recorded):
     # how far from its sample time the recorder logged each message (the reason the
     # what-if replay paces by stamp): every stamped topic, every message counted
     lag = json.loads(info.stdout)['stamp_lag_s']
-    assert lag['/pipe/temperature']['messages'] == STEPS
+    assert lag['/pipe/temperature']['messages'] == counts['/pipe/temperature'] >= STEPS
     assert {'/pipe/temperature', '/heating/power', '/heating/frequency',
             '/pipe/state'} <= set(lag)
     assert all(d['min_s'] <= d['max_s'] for d in lag.values())
@@ -144,7 +175,8 @@ def test_bag_decodes_message_by_message_with_two_independent_readers(recorded):
                                                     fields(msg, pick[channel.topic])))
     # the converter's reports too (one idle report before sample 0, then one per interval)
     assert set(a) == set(GRAPH_TOPICS) | {'/heating/applied'} and a == b
-    assert all(len(a[t]) == STEPS for t in GRAPH_TOPICS)
+    # every sample time once (and a re-published sample as an exact copy: first_per_stamp)
+    assert all(len(first_per_stamp(a[t], stamp=lambda m: m[0])) == STEPS for t in GRAPH_TOPICS)
 
 
 def test_whatif_replay_into_another_tuning(recorded, tmp_path):
@@ -157,12 +189,16 @@ def test_whatif_replay_into_another_tuning(recorded, tmp_path):
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert set(summary['exit_codes'].values()) == {0}
     reader = open_bag(str(out))
-    powers = [deserialize_message(m.data, HeatingPower) for m in reader.messages(['/heating/power'])]
+    # (a repeated sample, replayed as recorded, is answered again with the same power:
+    # first_per_stamp checks the copies are equal)
+    powers = first_per_stamp(deserialize_message(m.data, HeatingPower)
+                             for m in reader.messages(['/heating/power']))
     reader.close()
     src = open_bag(str(bag))
-    temps = [deserialize_message(m.data, Temperature) for m in src.messages(['/pipe/temperature'])]
-    original = [deserialize_message(m.data, HeatingPower).power_w
-                for m in src.messages(['/heating/power'])]
+    temps = first_per_stamp(deserialize_message(m.data, Temperature)
+                            for m in src.messages(['/pipe/temperature']))
+    original = [m.power_w for m in first_per_stamp(deserialize_message(m.data, HeatingPower)
+                                                   for m in src.messages(['/heating/power']))]
     src.close()
     assert len(temps) == STEPS
     # one answer per replayed sample and nothing else: the player presents each sample

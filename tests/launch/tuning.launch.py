@@ -89,7 +89,9 @@ class TestTuning(unittest.TestCase):
 
     def test_1_node_list(self):
         want = {'/pipe_plant', '/ladrc_controller', '/frequency_commander'}
-        ros2_until(['node', 'list', '--no-daemon', '--spin-time', '2'],
+        # (--spin-time is how long the CLI's own node discovers before it answers: a
+        # fixed wait in ros2cli's DirectNode; short, since ros2_until retries anyway)
+        ros2_until(['node', 'list', '--no-daemon', '--spin-time', '1'],
                    lambda r: r.returncode == 0 and want <= set(r.stdout.split()), 90,
                    'the three nodes in ros2 node list')
 
@@ -118,7 +120,7 @@ class TestTuning(unittest.TestCase):
         for topic, field in (('/ladrc_controller/state', 'header.stamp'), ('/clock', 'clock')):
             self.spin_until(lambda: len(self.states) > 30, 120, '30 samples')
             before = max(self.states)
-            res = ros2_until(['topic', 'echo', '--once', '--no-daemon', '--spin-time', '5',
+            res = ros2_until(['topic', 'echo', '--once', '--no-daemon', '--spin-time', '1.5',
                               '--field', field, topic],
                              lambda r: r.returncode == 0 and 'nanosec' in r.stdout, 60,
                              f'one {topic} message')
