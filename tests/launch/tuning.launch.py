@@ -97,16 +97,15 @@ class TestTuning(unittest.TestCase):
 
     def test_2_param_set_integer_refused_double_accepted(self):
         self.spin_until(lambda: len(self.states) > 20, 120, '20 samples')
-        ros2_until(['param', 'get', '--no-daemon', '/ladrc_controller', 'setpoint_c'],
-                   lambda r: r.returncode == 0 and 'Double value is: 80.0' in r.stdout, 60,
-                   'setpoint_c 80.0')
         get = ['param', 'get', '--no-daemon', '/ladrc_controller', 'setpoint_c']
         answered = lambda r: 'value is' in r.stdout  # noqa: E731 (a run that found the node)
         res = ros2_until(['param', 'set', '--no-daemon', '/ladrc_controller', 'setpoint_c', '60'],
                          lambda r: 'Set' in r.stdout + r.stderr, 60, 'set 60')
         self.assertIn('Setting parameter failed', res.stdout + res.stderr)
         res = ros2_until(get, answered, 60, 'get')
-        self.assertIn('Double value is: 80.0', res.stdout)   # nothing changed
+        # nothing changed: still the launch file's 80.0 (each ros2 call starts Python and
+        # the CLI, ~2-4 s: no separate get before the set, which retries to a deadline)
+        self.assertIn('Double value is: 80.0', res.stdout)
         res = ros2_until(['param', 'set', '--no-daemon', '/ladrc_controller', 'setpoint_c',
                           '60.0'], lambda r: 'Set' in r.stdout + r.stderr, 60,
                          'set 60.0')
