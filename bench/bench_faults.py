@@ -106,8 +106,10 @@ class Circuit:
                          'start_paused': 'true', 'record': 'true', 'record_dir': self.bag})
         self.specs = {s.executable: s for s in specs}
         plant = self.specs['pipe_plant']
-        plant.params.update({'resume_step': '0', 'resume_temperature_c': repr(SETPOINT_C),
-                             'resume_power_w': repr(steady_power_w())})
+        # typed values: the launch layer renders them with their ROS types (a '0'
+        # string for the integer resume_step made the plant exit with a type error)
+        plant.params.update({'resume_step': 0, 'resume_temperature_c': float(SETPOINT_C),
+                             'resume_power_w': float(steady_power_w())})
         self.specs['ladrc_controller'].params['converter_feedback'] = 'converter'
         self.procs = {}
         self.starts = {}
@@ -251,8 +253,9 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
             # the sample the loop had reached: a state or a sample the dead plant sent may
             # not have reached this observer, but the controller's answers tell
             k_next = max(k + 1, max(obs.powers, default=0) // H_NS)
-            extra = {'resume_step': str(k_next), 'resume_temperature_c': repr(st.true_temperature_c),
-                     'resume_power_w': repr(st.applied_power_w), 'paused': 'false'}
+            extra = {'resume_step': int(k_next),
+                     'resume_temperature_c': float(st.true_temperature_c),
+                     'resume_power_w': float(st.applied_power_w), 'paused': False}
         n_ctl, n_cmd = len(obs.ctl_states), len(obs.freqs)
         if exe == 'ladrc_controller':
             cmds = [f for f in obs.freqs if not f.watchdog]
@@ -350,10 +353,13 @@ def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
     settle_timeout = 120.0 + 80 * wall_per_sample
     try:
         circ.start_all()
-        from skintrace_bringup.graph import circuit_expectations, graph_ready
+        from skintrace_bringup.graph import circuit_expectations, graph_ready, missing_endpoints
         expect = circuit_expectations(recording=True)
         expect = {t: (p, s + 1) for t, (p, s) in expect.items() if t != 'pipe/temperature'}
-        obs.wait(lambda: graph_ready(obs.node, expect), 180.0, 'graph discovery')
+        try:
+            obs.wait(lambda: graph_ready(obs.node, expect), 180.0, 'graph discovery')
+        except TimeoutError as e:
+            raise TimeoutError(f'{e}: {"; ".join(missing_endpoints(obs.node, expect))}') from None
         set_param(obs, '/pipe_plant', {'min_temperature_subscribers': 2})
         set_param(obs, '/pipe_plant', {'paused': False})
         # the graph starts unloaded; every fault and the final stop run under the hog
@@ -409,7 +415,14 @@ def verdicts(res):
     return v
 
 
+def _stop_on_sigterm(signum, frame):
+    """SIGTERM (a test's timeout, `kill`) unwinds like ^C: the finally blocks stop the
+    circuit's nodes and the hog (they run in their own sessions and would outlive us)."""
+    raise KeyboardInterrupt(f'signal {signum}')
+
+
 def main(argv=None):
+    signal.signal(signal.SIGTERM, _stop_on_sigterm)
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--quick', action='store_true',
                     help='one mode (rt50): a controller kill, a link cut, a sensor failure, '

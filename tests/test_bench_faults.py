@@ -20,7 +20,6 @@ from rosgraph import TOP, fresh_domain_id, ros_env  # noqa: E402
 pytestmark = [pytest.mark.ros, pytest.mark.graph, pytest.mark.slow]
 
 
-@pytest.mark.xfail(reason='KNOWN FAILURE, issue 14 open: failed in the final integrated make test (-n 2) of 2026-12-16 after the converter-feedback, QoS and loop-core branches met; see the closing note. Runs every time; a pass is reported as XPASS', strict=False)
 def test_quick_fault_campaign_meets_the_targets():
     did = fresh_domain_id()
     res = subprocess.run([sys.executable, os.path.join(TOP, 'bench', 'bench_faults.py'), '--quick',

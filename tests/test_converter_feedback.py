@@ -35,7 +35,6 @@ def steady_power_w():
     return SETPOINT / (m.b1 / (1.0 + m.a1) * sum(DISTURBANCE_COEFFS))
 
 
-@pytest.mark.xfail(reason='KNOWN FAILURE, issue 14 open: failed in the final integrated make test (-n 2) of 2026-12-16 after the converter-feedback, QoS and loop-core branches met; see the closing note. Runs every time; a pass is reported as XPASS', strict=False)
 def test_wait_link_then_controller_restart_from_converter_power(tmp_path):
     did = fresh_domain_id()
     env = ros_env(did)
@@ -107,6 +106,11 @@ def test_wait_link_then_controller_restart_from_converter_power(tmp_path):
                                 params=ctl_params, name='ladrc_controller_restart')
         wait_for(lambda: max(states) >= k_kill + 40, 180.0, spin=spin,
                  what='40 samples after the restart')
+        # the new controller's state reaches this reader only once discovery has matched
+        # them, which under load can come after those 40 lockstep samples (seen in make
+        # test -n 2: no 'run' state yet, 'min() arg is an empty sequence')
+        wait_for(lambda: any(s.mode == 'run' for s in ctl_states[n_before:]), 60.0, spin=spin,
+                 what="the restarted controller's state in mode run")
         new_run = [s for s in ctl_states[n_before:] if s.mode == 'run']
         r0 = min(new_run, key=lambda s: time_to_ns(s.header.stamp))
         # the restart started from what the converter reported (not 0 W, not a guess)

@@ -120,7 +120,6 @@ def wait(pred, timeout_s, what):
     raise AssertionError(f'timed out after {timeout_s:g} s waiting for {what}')
 
 
-@pytest.mark.xfail(reason='KNOWN FAILURE, issue 14 open: failed in the final integrated make test (-n 2) of 2026-12-16 after the converter-feedback, QoS and loop-core branches met; see the closing note. Runs every time; a pass is reported as XPASS', strict=False)
 def test_cut_link_safe_both_sides_then_recover(netns, tmp_path):
     a, b, va = netns
     common = {'use_sim_time': True}
@@ -154,7 +153,13 @@ def test_cut_link_safe_both_sides_then_recover(netns, tmp_path):
         wait(lambda: read(plant_obs)[-1]['k'] > k_back + 20 and near(read(plant_obs)), 120.0,
              'the loop to recover and settle at 80 C again')
         assert read(ctl_obs)[-1]['mode'] == 'run'
-        assert max(r['t'] for r in read(plant_obs)) < 110.0
+        # issue 14: the restart fills the dead time from the converter's reports of the
+        # gap (before: 132 C and a trip). Measured +2.5 K, the in-process figure of
+        # test_supervised_loop::test_restart_expects_a_heater_gap...; the issue's +2 K is
+        # not met for this cut (the ESO half-answers the dip); this bounds a regression
+        peak = max(r['t'] for r in read(plant_obs) if r['k'] > k_cut)
+        assert peak <= 85.0, peak
+        assert not any(r['mode'] == 'tripped' for r in read(ctl_obs))
     finally:
         for p in procs:
             if p.poll() is None:

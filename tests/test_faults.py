@@ -360,6 +360,8 @@ def test_fault_scenario_graph_gives_the_in_process_mode_sequence(tmp_path):
     # the mode sequence the graph went through, in the order the states arrived
     seq = []
     for s in states:
+        if s.mode == 'wait_link' and not seq:
+            continue    # before its link is matched (the in-process loop has no link)
         if not seq or seq[-1][1] != s.mode:
             seq.append((time_to_ns(s.header.stamp) * 1e-9, s.mode))
     assert seq == [(c['t_s'], c['mode']) for c in ref.mode_changes], (seq, ref.mode_changes)

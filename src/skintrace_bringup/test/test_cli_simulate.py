@@ -54,13 +54,16 @@ def test_without_faults_the_keys_are_there_and_nothing_happens(capsys):
     assert math.isfinite(out['max_temperature_c'])
 
 
-def test_sensor_stuck_is_not_detected_and_the_json_shows_the_consequence(capsys):
-    """No stuck-sensor detection exists: the mode stays 'run' and the pipe runs away
-    from the frozen reading; max_temperature_c says how far (trip: the true
-    temperature is not what the supervisor sees)."""
+def test_sensor_stuck_is_caught_by_the_flatline_check(capsys):
+    """A reading frozen at t = 300 s: the controller winds up against it (without the
+    check the true pipe ran to 129.6 C); the flatline check (supervision.py) calls the
+    sensor failed once the heating over the first half of the flat run has changed by
+    stuck_power_change_w (1 kW): safe_hold, the pipe below the high alarm."""
     out = run_json(capsys, '--fault', 'sensor_stuck@300')
-    assert [c['mode'] for c in out['mode_changes']] == ['run']
-    assert out['max_temperature_c'] > 100.0
+    changes = out['mode_changes']
+    assert [c['mode'] for c in changes] == ['run', 'safe_hold']
+    assert 'stuck' in changes[1]['reason'] and changes[1]['t_s'] > 300.0
+    assert out['max_temperature_c'] < 95.0 and out['trips'] == 0
 
 
 @pytest.mark.parametrize('spec', ['boil@10', 'link_cut', 'link_cut@-5', 'sensor_nan@10:0'])

@@ -102,7 +102,8 @@ class HeatingController(Node):
         sup = declare_all(self, P, ('valid_min_c', 'valid_max_c', 'stale_periods', 'low_alarm_c',
                                     'high_alarm_c', 'alarm_hysteresis_c', 'trip_c', 'safe_mode',
                                     'recovery_samples', 'low_alarm_below_setpoint_k',
-                                    'high_alarm_above_setpoint_k'))
+                                    'high_alarm_above_setpoint_k', 'stuck_samples',
+                                    'stuck_band_c', 'stuck_power_change_w'))
         sup['hysteresis_c'] = sup.pop('alarm_hysteresis_c')
         self.supervisor = Supervisor(SupervisionConfig(sample_period_s=h, **sup))
         self.stale_wall_s = declare(self, P, 'stale_wall_s')

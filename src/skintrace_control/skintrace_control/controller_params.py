@@ -112,6 +112,17 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
               choices=SAFE_MODES, read_only=True),
     ParamSpec('recovery_samples', 'int', _SUP.recovery_samples,
               'Good samples before leaving safe mode', 'samples', 1, 1000, read_only=True),
+    ParamSpec('stuck_samples', 'int', _SUP.stuck_samples,
+              'Stuck-sensor (flatline) check: this many consecutive samples within '
+              'stuck_band_c of the first while the power sent over the first half of them '
+              'spanned stuck_power_change_w raise the sensor failure; 0: off',
+              'samples', 0, 100000, read_only=True),
+    ParamSpec('stuck_band_c', 'float', _SUP.stuck_band_c,
+              'Band of the flatline check (0: the value repeats exactly)', 'K', 0.0, 10.0,
+              read_only=True),
+    ParamSpec('stuck_power_change_w', 'float', _SUP.stuck_power_change_w,
+              'Heating change that must show in the measurement within half the flatline '
+              'window', 'W', 1.0, 1.0e7, read_only=True),
     ParamSpec('stale_wall_s', 'float', 10.0,
               'Wall time without any temperature sample after which the sensor counts as '
               'failed even if sim time stands still (a cut link also stops /clock); 0: off',

@@ -55,7 +55,9 @@ report it was given, :meth:`SupervisedLoop.note_applied` included), so that
 a dead-time compensator expects a heater gap that is still inside the dead
 time (the converter's 0 Hz while the controller was away or the link was
 cut) instead of answering it, d samples later, as a disturbance (seen: a
-bumpless restart after a 50 s link cut, then 132 C and a trip).
+bumpless restart after a 50 s link cut, then 132 C and a trip; with the
+history +2.5 K: an observer whose model is not the plant's still half-answers
+a dip it was told of).
 
 Events (:attr:`SupervisedLoop.events`, emptied by :meth:`take_events`): every
 supervision edge (alarm set/cleared, sensor failure/recovery, trip latched and
@@ -215,6 +217,7 @@ class SupervisedLoop:
         self._h_ns = None if sample_period_s is None else int(round(float(sample_period_s) * 1e9))
         self.history_samples = int(history_samples)
         self._reported = {}             # stamp -> (rank, power): every applied-power report
+
         if isinstance(supervision, (Supervisor, Unsupervised)):
             self.supervisor = supervision
         else:
@@ -462,13 +465,16 @@ class SupervisedLoop:
             p = float(power_w)
         except (TypeError, ValueError):
             p = math.nan
-        self._note(stamp_ns, p, source)
         awaited = self._awaiting is not None and stamp_ns == self._awaiting
         if (awaited and requested_power_w is not None and stamp_ns == self._notice_stamp
                 and self._last_answer is not None
                 and requested_power_w != self._last_answer.power_w):
             awaited = False     # the notice's echo, not the answer's
         known = awaited or stamp_ns in (self._last_stamp, self._notice_stamp)
+        if known or source == 'converter':
+            # the history of a restart: the converter's every report, echoes only of
+            # what this loop sent (not a commander's own watchdog 0 Hz at some stamp)
+            self._note(stamp_ns, p, source)
         if math.isfinite(p) and known:
             a = self._applied
             rank, old_rank = APPLIED_SOURCES.index(source), APPLIED_SOURCES.index(a.source)
@@ -503,11 +509,14 @@ class SupervisedLoop:
         rank = APPLIED_SOURCES.index(source)
         old = self._reported.get(stamp_ns)
         if old is None or rank >= old[0]:
-            self._reported[stamp_ns] = (rank, p)
+            self._keep(self._reported, stamp_ns, (rank, p))
+
+    def _keep(self, table, stamp_ns, value):
+        table[stamp_ns] = value
         limit = 4 * max(self.history_samples, 1)
-        if len(self._reported) > limit:
-            for s in sorted(self._reported)[:len(self._reported) - limit]:
-                del self._reported[s]
+        if len(table) > limit:
+            for s in sorted(table)[:len(table) - limit]:
+                del table[s]
 
     def earlier_power_w(self, stamp_ns):
         """Powers applied over the intervals before the last one ahead of the sample
@@ -541,6 +550,7 @@ class SupervisedLoop:
         [W] (a node restarted beside a heating converter), with the history kept."""
         self.controller.reset(measurement_c, applied_power_w,
                               earlier_power_w=self.earlier_power_w(stamp_ns))
+
 
     def _release(self):
         out = []

@@ -32,6 +32,8 @@ Sample kinds (``Verdict.kind``), checked in this order:
 ``'out_of_range'``
     finite but outside [valid_min_c, valid_max_c] (both bounds are valid),
     including numbers too large for a float.
+``'stuck'``
+    a valid value, but the flatline check (below) says the sensor is stuck.
 ``'ok'``
     a valid sample.
 ``'stale'``
@@ -41,7 +43,15 @@ Sample kinds (``Verdict.kind``), checked in this order:
 sample stamped t makes a second sample stamped t a duplicate.
 
 Sensor failure (the ``sensor_failure`` alarm) is raised at once by a 'nan',
-'inf' or 'out_of_range' sample and by stale data. Data is stale when the time
+'inf' or 'out_of_range' sample, by stale data and by a *stuck* sensor: a
+flatline check (``stuck_samples`` > 0) - the valid value has stayed within
+``stuck_band_c`` of the first of the run for at least ``stuck_samples``
+consecutive samples while the power sent over the first half of that run
+spanned at least ``stuck_power_change_w`` (a heating change whose effect must
+have shown by now, for any dead time shorter than half the run; a pipe at
+steady state with steady heating is not stuck, however flat; a controller
+winding up against a frozen reading is caught once its ramp is that large). A stuck sensor stays failed until
+its value leaves the band (it is repaired); then the recovery count starts. Data is stale when the time
 since the last valid sample (or, before any valid sample, since the first
 stamp or tick seen) is **more than** ``stale_periods * sample_period_s``:
 exactly that long is still fresh. It is detected either by ``tick(now_ns)`` or
@@ -108,7 +118,7 @@ import math
 import numbers
 
 MODES = ('init', 'run', 'safe_hold', 'safe_zero', 'tripped')
-KINDS = ('ok', 'duplicate', 'out_of_order', 'nan', 'inf', 'out_of_range', 'stale')
+KINDS = ('ok', 'duplicate', 'out_of_order', 'nan', 'inf', 'out_of_range', 'stale', 'stuck')
 SAFE_MODES = ('hold', 'zero')
 
 
@@ -225,6 +235,12 @@ class SupervisionConfig:
         Power while the sensor has failed: the last good power, or 0 W.
     recovery_samples : int >= 1
         Consecutive valid samples that clear a sensor failure.
+    stuck_samples : int, 0 or >= 2
+        Flatline check: consecutive samples within ``stuck_band_c`` [K] of the
+        run's first while the power sent over the run's first half spanned at
+        least ``stuck_power_change_w`` [W] -> sensor failure ('stuck'); 0: off.
+    stuck_band_c : float >= 0
+    stuck_power_change_w : float > 0
 
     Raises
     ------
@@ -249,6 +265,9 @@ class SupervisionConfig:
     recovery_samples: int = 1
     low_alarm_below_setpoint_k: float = 20.0
     high_alarm_above_setpoint_k: float = 15.0
+    stuck_samples: int = 12
+    stuck_band_c: float = 0.0
+    stuck_power_change_w: float = 1000.0
 
     def __post_init__(self):
         h = _real('sample_period_s', self.sample_period_s)
@@ -293,6 +312,14 @@ class SupervisionConfig:
                              'high alarms overlap')
         _count('stale_periods', self.stale_periods)
         _count('recovery_samples', self.recovery_samples)
+        n = self.stuck_samples
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0 or n == 1:
+            raise ValueError(f'stuck_samples must be 0 (off) or an integer >= 2, got {n!r}')
+        if not _real('stuck_band_c', self.stuck_band_c) >= 0.0:
+            raise ValueError(f'stuck_band_c must be >= 0, got {self.stuck_band_c!r}')
+        if not _real('stuck_power_change_w', self.stuck_power_change_w) > 0.0:
+            raise ValueError(f'stuck_power_change_w must be > 0, got '
+                             f'{self.stuck_power_change_w!r}')
         if self.safe_mode not in SAFE_MODES:
             raise ValueError(f'safe_mode must be one of {SAFE_MODES}, got {self.safe_mode!r}')
 
@@ -437,6 +464,11 @@ class Supervisor:
         self._trip_value_c = math.nan
         self._trip_cause = ''
         self._trip_stamp = None
+        self._flat_c = None          # first value of the present flat run
+        self._flat_powers = []       # power sent after each sample of the run's second half [W]
+        self._flat_span = [math.inf, -math.inf]   # min, max power of the run's first half [W]
+        self._flat_folded = 0        # samples of the run folded into the span
+        self._stuck = False          # flagged stuck; cleared when the value moves
 
     # --- state ----------------------------------------------------------------
     @property
@@ -581,6 +613,8 @@ class Supervisor:
         self._last_valid_c = value
         self._stale = False
         self._started = True
+        if self._flatline(value, stamp, messages):
+            return self._verdict('stuck', messages, value=value)
 
         at = _fmt_stamp(stamp)
         if not self._low and value < self._low_c:
@@ -624,6 +658,37 @@ class Supervisor:
             self._pending_reinit = False
             self._hold_ok = True
         return self._verdict('ok', messages, use=use, reinit=reinit, value=value)
+
+    def _flatline(self, value, stamp, messages):
+        """The stuck-sensor check (module doc); True while the sensor counts as stuck."""
+        cfg = self._config
+        n = int(cfg.stuck_samples)
+        if n == 0:
+            return False
+        if self._flat_c is None or abs(value - self._flat_c) > float(cfg.stuck_band_c):
+            self._flat_c, self._flat_powers = value, []
+            self._flat_span = [math.inf, -math.inf]
+            self._flat_folded = 0
+            self._stuck = False
+            return False
+        if self._stuck:
+            self._fail('stuck', messages, stamp)   # stays failed, no new event
+            return True
+        run = self._flat_folded + len(self._flat_powers) + 1   # samples, this one included
+        # fold the powers of the run's first half into its span (the half only grows)
+        while self._flat_folded < run // 2 and self._flat_powers:
+            p = self._flat_powers.pop(0)
+            self._flat_folded += 1
+            self._flat_span = [min(self._flat_span[0], p), max(self._flat_span[1], p)]
+        change = self._flat_span[1] - self._flat_span[0]
+        if run >= n and change >= float(cfg.stuck_power_change_w):
+            self._stuck = True
+            self._fail(f'stuck: {value:g} degC unchanged (band {float(cfg.stuck_band_c):g} K) '
+                       f'for {run} samples while the heating over the first half of them '
+                       f'changed by {change:g} W', messages, stamp)
+            messages.insert(0, f'stuck sample at {_fmt_stamp(stamp)}: {value:g} degC')
+            return True
+        return False
 
     def tick(self, now_ns):
         """Timer check for stale data at sim time ``now_ns`` [ns]; never raises.
@@ -750,7 +815,11 @@ class Supervisor:
         """
         mode = self.mode
         if mode == 'run':
-            return _sane_power(requested_power_w), mode
-        if mode == 'safe_hold' and self._hold_ok:
-            return _sane_power(last_good_power_w), mode
-        return 0.0, mode
+            p = _sane_power(requested_power_w)
+        elif mode == 'safe_hold' and self._hold_ok:
+            p = _sane_power(last_good_power_w)
+        else:
+            p = 0.0
+        if self._flat_c is not None and int(self._config.stuck_samples) > 0:
+            self._flat_powers.append(p)   # the run's second half (the first is folded)
+        return p, mode

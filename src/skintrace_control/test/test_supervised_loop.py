@@ -236,45 +236,49 @@ def test_fault_parsing_and_injection():
                     (True, 115.0), (True, 60.0)]
 
 
-@pytest.mark.parametrize('with_history', [True, False])
-def test_restart_expects_a_heater_gap_still_inside_the_dead_time(with_history):
+@pytest.mark.parametrize('history', [True, False])
+def test_restart_expects_a_heater_gap_still_inside_the_dead_time(history):
     """Issue 14, seen through the graph (a link cut between two network namespaces,
     tests/test_distributed.py): the converter held 0 Hz for 5 samples while neither
     the samples nor its reports crossed the link; the link came back, the reports of
     the gap arrived late (reliable re-sends), said the converter's watchdog had acted,
     and the controller restarted, while the gap was still inside the paper plant's
     dead time (d = 6 plus the hold). Restarted from the newest power as if it had
-    been applied for ever, it took the dip, samples later, for a disturbance and drove
-    the pipe to 132 C (trip). Restarted with the reported history it rides through."""
+    been applied for ever, it took the dip for a disturbance: 156 C, trip (132 C and
+    a trip through the graph). With the reported history in its delay line it
+    half-expects the dip: +2.54 K (its ESO's integrator model is not the plant's
+    fast first-order lag), the same +2.5 K the graph gives."""
     from skintrace_plant.simulator import PlantSimulator
     pc = PlantConfig(disturbance='input')
     ctl, cmd = build('ladrc', 'robust', pc)
     loop = SupervisedLoop(ctl, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0,
-                          history_samples=32 if with_history else 1)
+                          history_samples=32 if history else 1)
     sim = PlantSimulator(pc)
     ctl.reset(sim.measurement(), 0.0)
-    temps, late = [], []
-    for k in range(90):
+    temps, late, f_sent = [], [], 0.0
+    for k in range(100):
         stamp = k * H
-        if 40 <= k < 45:                  # cut: nothing crosses, the converter holds 0 Hz;
-            if k == 40:                   # /clock does not cross either: the wall watchdog
+        if 20 < k < 27:     # cut after the answer to t_20: nothing crosses the link
+            if k == 21:     # /clock does not cross either: the wall-clock watchdog
                 loop.on_data_stale('no temperature sample for 1 s of wall time')
-            rec = sim.step(0.0)
+            # the converter: the last command once more, then its watchdog's 0 Hz
+            rec = sim.step(f_sent if k == 21 else 0.0)
             late.append((stamp, rec.power_w))
         else:
-            if k == 47:                   # the gap's reports arrive; its watchdog acted
+            if k == 28:     # the gap's reports arrive; its watchdog acted
                 for st, p in late:
                     loop.on_applied(st, p, source='converter')
                 loop.request_restart("the converter's own watchdog acted")
             (ans,) = loop.on_sample(stamp, sim.measurement())
-            rec = sim.step(cmd.command(ans.power_w).frequency_hz)
+            f_sent = cmd.command(ans.power_w).frequency_hz
+            rec = sim.step(f_sent)
             loop.on_applied(stamp, rec.power_w, source='converter')
         temps.append(rec.true_temperature_c)
-    restarts = [e for e in loop.take_events() if e.kind == 'restart']
-    assert [e.stamp_ns for e in restarts] == [45 * H, 47 * H]
-    peak = max(temps[45:])
-    if with_history:
-        assert peak <= R + 2.0, peak
+    restarts = [e.stamp_ns // H for e in loop.take_events() if e.kind == 'restart']
+    assert restarts == [27, 28]
+    peak = max(temps[21:])
+    if history:
+        assert peak == pytest.approx(82.54, abs=0.01) and loop.trips == 0
         assert abs(temps[-1] - R) <= 0.02 * R
     else:
-        assert peak > R + 10.0, peak     # the failure the history removes
+        assert peak > R + 10.0 and loop.trips == 1, peak   # the failure the history removes

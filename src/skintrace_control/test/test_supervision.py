@@ -481,3 +481,59 @@ def test_property_never_raises_and_stays_consistent(ops, safe_mode, recovery):
         assert (sup.mode == 'tripped') is sup.alarms.trip
         assert (sup.mode in ('safe_hold', 'safe_zero')) is (sup.alarms.sensor_failure
                                                             and not sup.alarms.trip)
+
+
+# --- stuck sensor (flatline) ------------------------------------------------------------
+def _feed(sup, values, powers, k0=0):
+    """Samples ``values`` at k0.., each followed by power_override(request) = powers[i]."""
+    kinds = []
+    for i, (y, p) in enumerate(zip(values, powers)):
+        v = sup.check_sample((k0 + i) * H, y)
+        kinds.append(v.kind)
+        sup.power_override(p, p)
+    return kinds
+
+
+def test_flat_reading_with_steady_heating_is_not_stuck():
+    """A noise-free pipe at steady state repeats its value exactly: not a failure."""
+    sup = Supervisor(SupervisionConfig())
+    kinds = _feed(sup, [80.0] * 500, [17_779.7] * 500)
+    assert set(kinds) == {'ok'} and sup.mode == 'run'
+
+
+def test_flat_reading_while_the_heating_ramps_is_stuck_until_the_value_moves():
+    """Hand count (stuck_samples 12, band 0, 1000 W): powers 0, 100, 200 ... W; the
+    first half of a run of r samples holds the powers of samples 0 .. r//2 - 1, whose
+    span is 100 (r//2 - 1) W >= 1000 W first at r//2 = 11, r = 22: the 22nd sample
+    (index 21) is 'stuck'; the sensor stays failed while flat, then recovers."""
+    sup = Supervisor(SupervisionConfig(recovery_samples=1))
+    n = 30
+    kinds = _feed(sup, [76.2] * n, [100.0 * i for i in range(n)])
+    assert kinds[:21] == ['ok'] * 21 and kinds[21:] == ['stuck'] * (n - 21)
+    assert sup.mode == 'safe_hold' and sup.alarms.sensor_failure
+    events = sup.take_events()
+    assert sum(e.kind == 'sensor_failure' for e in events) == 0   # taken by the verdicts
+    # the value moves (the transmitter repaired): valid again, recovered
+    (kind,) = _feed(sup, [75.9], [0.0], k0=n)
+    assert kind == 'ok' and sup.mode == 'run'
+
+
+def test_flatline_window_and_band():
+    """Shorter than stuck_samples never trips however big the change; values inside
+    stuck_band_c count as flat; stuck_samples 0 switches the check off."""
+    sup = Supervisor(SupervisionConfig(stuck_samples=40))
+    assert set(_feed(sup, [50.0] * 39, [1e4 * (i % 2) for i in range(39)])) == {'ok'}
+    assert _feed(sup, [50.0], [0.0], k0=39) == ['stuck']
+    banded = Supervisor(SupervisionConfig(stuck_band_c=0.05))
+    vals = [50.0 + 0.04 * (i % 2) for i in range(30)]
+    assert 'stuck' in _feed(banded, vals, [500.0 * i for i in range(30)])
+    off = Supervisor(SupervisionConfig(stuck_samples=0))
+    assert set(_feed(off, [50.0] * 100, [100.0 * i for i in range(100)])) == {'ok'}
+
+
+@pytest.mark.parametrize('field, bad', [('stuck_samples', 1), ('stuck_samples', -3),
+                                        ('stuck_samples', 2.5), ('stuck_band_c', -0.1),
+                                        ('stuck_power_change_w', 0.0)])
+def test_flatline_config_rejected(field, bad):
+    with pytest.raises(ValueError, match=field):
+        SupervisionConfig(**{field: bad})

@@ -7,21 +7,26 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 # Publishers of commands keep a transient-local history of 1000 samples: a reader
 # that matches late (a recorder whose discovery with this publisher finished after
 # the loop started) still gets every command, the way rosbag2 records
-# transient-local topics. Per-sample state and /clock keep a transient-local
-# history of 1: their current value is what a late reader (`ros2 topic echo
+# transient-local topics. Per-sample state keeps a transient-local history of 3
+# and /clock of 1: their current value is what a late reader (`ros2 topic echo
 # --once`, which adopts the publisher's durability) receives; a complete record of
 # them needs the reader matched before the plant's first sample (the plant waits
 # for its temperature subscribers, the recorder's among them, and the recorder
-# subscribes to all its topics at once). Readers that want every sample keep a
-# deep history of their own (skintrace_bringup.graph.STATE_READER_QOS). Subscribers
+# subscribes to the temperature last). Readers that want every sample keep a deep
+# history of their own (skintrace_bringup.graph.STATE_READER_QOS). Subscribers
 # in the loop use volatile QoS, so a restarted node never acts on stale history.
 
 #: Subscriptions to commands: reliable, volatile.
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
 #: Publishers of per-sample state (PlantState, ControllerState): reliable,
-#: transient-local, depth 1 (the latest sample is the topic's current value).
-STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+#: transient-local, depth 3: the latest samples are the topic's current value (a
+#: late reader such as `ros2 topic echo --once` gets a sample at most 2 old), and
+#: a slow reader (the recorder under a CPU hog) has 3 samples of slack before the
+#: writer drops one it has not acknowledged. (Depth 1 lost a /pipe/state sample
+#: from the bag in 1 of 4 quick fault campaigns under a hog; a deep history would
+#: make `echo --once` print the oldest sample of it.)
+STATE_QOS = QoSProfile(depth=3, reliability=ReliabilityPolicy.RELIABLE,
                        history=HistoryPolicy.KEEP_LAST,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: Publishers of commands (HeatingPower, FrequencyCommand): reliable,
@@ -45,5 +50,9 @@ LATEST_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
 HISTORY_QOS = QoSProfile(depth=64, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-#: /clock: as the state topics (its current value is the sim time now).
-CLOCK_QOS = STATE_QOS
+#: /clock: reliable, transient-local, depth 1: its current value is the sim time
+#: now, which a late reader (a node starting with use_sim_time, `ros2 topic echo
+#: --once /clock`) receives on matching.
+CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       history=HistoryPolicy.KEEP_LAST,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
