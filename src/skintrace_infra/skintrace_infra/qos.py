@@ -16,9 +16,18 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 # history of their own (skintrace_bringup.graph.STATE_READER_QOS). Subscribers
 # in the loop use volatile QoS, so a restarted node never acts on stale history.
 
+
+
+def reliable(depth, latched):
+    """A reliable KEEP_LAST profile of ``depth``, transient-local if ``latched``, else volatile."""
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_LAST,
+                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
+                                  else DurabilityPolicy.VOLATILE))
+
+
 #: Subscriptions to commands: reliable, volatile.
-COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                         history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+COMMAND_QOS = reliable(10, latched=False)
 #: Publishers of per-sample state (PlantState, ControllerState): reliable,
 #: transient-local, depth 3: the latest samples are the topic's current value (a
 #: late reader such as `ros2 topic echo --once` gets a sample at most 2 old), and
@@ -26,33 +35,23 @@ COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
 #: writer drops one it has not acknowledged. (Depth 1 lost a /pipe/state sample
 #: from the bag in 1 of 4 quick fault campaigns under a hog; a deep history would
 #: make `echo --once` print the oldest sample of it.)
-STATE_QOS = QoSProfile(depth=3, reliability=ReliabilityPolicy.RELIABLE,
-                       history=HistoryPolicy.KEEP_LAST,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STATE_QOS = reliable(3, latched=True)
 #: Publishers of commands (HeatingPower, FrequencyCommand): reliable,
 #: transient-local, depth 1000.
-COMMAND_PUB_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                             history=HistoryPolicy.KEEP_LAST,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+COMMAND_PUB_QOS = reliable(1000, latched=True)
 #: Subscriptions of the controller (to FrequencyCommand) and the commander (to
 #: HeatingPower): reliable, transient-local, depth 10. A subscription that
 #: matches late, or after a restart, receives the latest few commands; stale
 #: ones are then ignored by their stamps. (Depth 1 lost a request when two
 #: arrived between two takes.)
-LATEST_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                        history=HistoryPolicy.KEEP_LAST,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATEST_QOS = reliable(10, latched=True)
 #: The controller's subscription to the converter's reports (/heating/applied):
 #: reliable, transient-local, depth 64: a controller (re)started beside a running
 #: converter receives the last 64 intervals it applied, the history its dead-time
 #: compensation is filled from (d + 1 of them at least; the plants here have
 #: d <= 10).
-HISTORY_QOS = QoSProfile(depth=64, reliability=ReliabilityPolicy.RELIABLE,
-                         history=HistoryPolicy.KEEP_LAST,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+HISTORY_QOS = reliable(64, latched=True)
 #: /clock: reliable, transient-local, depth 1: its current value is the sim time
 #: now, which a late reader (a node starting with use_sim_time, `ros2 topic echo
 #: --once /clock`) receives on matching.
-CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                       history=HistoryPolicy.KEEP_LAST,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CLOCK_QOS = reliable(1, latched=True)
