@@ -179,6 +179,7 @@ class Observer:
         self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
         self.states, self.powers, self.ctl_states, self.freqs, self.diags = {}, {}, {}, [], []
+        self.kills = []   # (executable, sample reached) of every SIGKILL
         t = time_to_ns
         n = self.node
         n.create_subscription(PlantState, '/pipe/state', lambda m: self.states.__setitem__(m.step, m),
@@ -242,6 +243,7 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
     if kind.startswith('kill_'):
         exe = {'kill_controller': 'ladrc_controller', 'kill_commander': 'frequency_commander',
                'kill_plant': 'pipe_plant'}[kind]
+        obs.kills.append((exe, obs.newest()))   # the sample reached when it was killed
         circ.kill(exe)
         t_restart = time.monotonic() + respawn_delay_s
         while time.monotonic() < t_restart:
@@ -325,6 +327,15 @@ def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
+#: Which process publishes the recorded topics the loss count checks.
+_OWNER = {'/pipe/state': 'pipe_plant', '/heating/power': 'ladrc_controller',
+          '/ladrc_controller/state': 'ladrc_controller'}
+#: Samples before (and the one after) a SIGKILL of a topic's publisher whose
+#: messages may die with it: not counted as lost (the target is "no sample of a
+#: process that stayed alive"); they are counted apart, under 'at_kills'.
+_KILL_WINDOW = (3, 1)
+
+
 def _lost(bag, obs):
     from skintrace_bringup.bag.decode import deserialize
     from skintrace_bringup.bag.reader import open_bag
@@ -338,7 +349,16 @@ def _lost(bag, obs):
                 got[m.topic].add(msg.step)
             else:
                 got[m.topic].add(_ns(msg.header.stamp))
-    return {t: len(seen[t] - got[t]) for t in seen}
+    out, at_kills = {}, 0
+    for t in seen:
+        missing = seen[t] - got[t]
+        step = (lambda k: k) if t == '/pipe/state' else (lambda ns: ns // H_NS)
+        dying = {s for s in missing for exe, k in obs.kills
+                 if exe == _OWNER[t] and k - _KILL_WINDOW[0] <= step(s) <= k + _KILL_WINDOW[1]}
+        at_kills += len(dying)
+        out[t] = len(missing - dying)
+    out['at_kills'] = at_kills
+    return out
 
 
 def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
@@ -506,7 +526,10 @@ def main(argv=None):
                                                  'trips': sum(r['trip'] for r in rs),
                                                  'max_zero_hz_periods': max(zs) if zs else None,
                                                  'max_recover_s': rec_max, 'not_recovered': bad}
-    lines += ['', '| mode | samples lost from the bag | slowest stop after SIGINT [s] | '
+    lines += ['', 'Samples lost from the bag: per topic, of processes that stayed alive; '
+              "'at_kills' = samples of a killed publisher within 3 samples before (1 after) "
+              'its SIGKILL, which may die with it (not counted against the target).',
+              '', '| mode | samples lost from the bag | slowest stop after SIGINT [s] | '
               'targets missed | error |', '| --- | --- | --- | --- | --- |']
     for res in results:
         v = summary[res['mode']]['verdicts']

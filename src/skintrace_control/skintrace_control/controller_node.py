@@ -221,7 +221,8 @@ class HeatingController(Node):
         except (TypeError, ValueError, OverflowError):
             return
         rep = self.link.on_report(stamp, msg.power_w, msg.frequency_hz, msg.sample_period_s,
-                                  msg.watchdog, msg.command_received)
+                                  msg.watchdog, msg.command_received, msg.limited,
+                                  int(msg.command_stamp_ns) if msg.command_received else None)
         if rep is None:
             self.get_logger().warn(f'ignoring converter report at {stamp * 1e-9:g} s: power '
                                    f'{msg.power_w!r} W', throttle_duration_sec=5.0)
@@ -229,11 +230,12 @@ class HeatingController(Node):
         if rep.sample_period_s > 0 and self.link.source != 'commander':
             # every report goes into the history a (re)start fills the dead time from,
             # the ones from before this controller and from a cut link included
-            self.loop.note_applied(stamp, rep.power_w, 'converter')
+            self.loop.note_applied(stamp, self.link.observer_power_w(rep), 'converter')
         if not self.link.ready:
             self._update_link()
         if self.link.using_converter and rep.sample_period_s > 0:
-            self._send(self.loop.on_applied(stamp, rep.power_w, source='converter'))
+            self._send(self.loop.on_applied(stamp, self.link.observer_power_w(rep),
+                                            source='converter'))
 
     def _update_link(self):
         """Matched counts -> the link's state; log its edges."""

@@ -57,6 +57,8 @@ class Report:
     sample_period_s: float
     watchdog: bool = False
     command_received: bool = True
+    limited: bool = False
+    command_stamp_ns: int = None     # stamp of the command it applied (None: not said)
 
 
 def _finite(x):
@@ -162,7 +164,7 @@ class ConverterLink:
 
     # --- reports ----------------------------------------------------------------
     def on_report(self, stamp_ns, power_w, frequency_hz=math.nan, sample_period_s=0.0,
-                  watchdog=False, command_received=True):
+                  watchdog=False, command_received=True, limited=False, command_stamp_ns=None):
         """A converter report; returns the :class:`Report` kept, or None when it
         was rejected (power not a finite number >= 0, stamp not an int >= 0)."""
         p = _finite(power_w)
@@ -170,7 +172,8 @@ class ConverterLink:
             return None
         h = _finite(sample_period_s) or 0.0
         rep = Report(int(stamp_ns), p, _finite(frequency_hz) if _finite(frequency_hz) is not None
-                     else math.nan, h, bool(watchdog), bool(command_received))
+                     else math.nan, h, bool(watchdog), bool(command_received), bool(limited),
+                     command_stamp_ns if isinstance(command_stamp_ns, int) else None)
         if h > 0.0:
             self._reports[rep.stamp_ns] = rep
             self._trim(self._reports)
@@ -216,6 +219,28 @@ class ConverterLink:
             rep = self._reports.get(stamp_ns)
             return None if rep is None else rep.power_w
         return self._echoes.get(stamp_ns)
+
+    def observer_power_w(self, rep):
+        """The power the controller's observer is told was applied over ``rep``'s
+        interval [W]: the converter's metered power when it did not apply the
+        command as asked (its watchdog, no command received, its limit), else the
+        commander's echo of that command (its design-model power) when known.
+
+        A converter that applied the command as asked meters the *true* power of
+        the commanded frequency; fed to the observer, a static-curve error of the
+        design model (a few per cent) looked like a power limit to the LADRC, and
+        the integral action it gets through its observer stopped short: the
+        commissioned physical pipe held 73.8 C against 80 C (request 24.1 kW,
+        meter 23.6 kW). Told the echo, the curve error is a gain error the
+        observer absorbs, as in the in-process loop (which is told the echo).
+        A command for another sample (the previous one, held while the answer
+        to this one was late) is not "as asked": the meter then."""
+        if rep.watchdog or not rep.command_received or rep.limited:
+            return rep.power_w
+        if rep.command_stamp_ns is not None and rep.command_stamp_ns != rep.stamp_ns:
+            return rep.power_w
+        echo = self._echoes.get(rep.stamp_ns)
+        return rep.power_w if echo is None else echo
 
     def report(self, stamp_ns):
         """The converter's :class:`Report` for the interval at ``stamp_ns`` (or None)."""

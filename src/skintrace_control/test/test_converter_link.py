@@ -201,3 +201,21 @@ def test_cold_restart_with_late_watchdog_history_no_overshoot():
     temps, first, applied = _loop(200, cut=range(100, 140), restart_at=140)
     assert applied == 0.0
     assert max(temps) - SETPOINT <= 0.05, max(temps)
+
+
+def test_observer_told_the_echo_when_the_command_was_applied_as_asked():
+    """A converter that applied the command answering this very sample meters the true
+    power of the commanded frequency: the observer is told the commander's echo (a
+    design-model curve error becomes a gain error, integral action stays); a watchdog,
+    a missing or held command, or the converter's limit: the meter."""
+    link = ConverterLink('auto')
+    H = 10 * 10 ** 9
+    link.on_echo(3 * H, 24_100.0)
+    asked = link.on_report(3 * H, 23_600.0, 190.0, 10.0, command_stamp_ns=3 * H)
+    assert link.observer_power_w(asked) == 24_100.0
+    for kw in ({'watchdog': True}, {'command_received': False}, {'limited': True},
+               {'command_stamp_ns': 2 * H}):
+        rep = link.on_report(3 * H, 23_600.0, 190.0, 10.0, **{'command_stamp_ns': 3 * H, **kw})
+        assert link.observer_power_w(rep) == 23_600.0, kw
+    no_echo = link.on_report(4 * H, 23_600.0, 190.0, 10.0, command_stamp_ns=4 * H)
+    assert link.observer_power_w(no_echo) == 23_600.0
