@@ -18,14 +18,24 @@ controller is scored with (LADRC and PID, same budget):
   the pipe drops by 25 % of the holding power (more heat carried away).
 
 With ``floor = (d + 1) h`` (the earliest a step can settle), ``ts`` the 2 %
-settling time (interpolated), ``os`` the overshoot and ``dip`` the
+settling time (the issue's band; the last crossing interpolated between
+samples so that the search has a slope), ``os`` the overshoot and ``dip`` the
 undershoot (largest fall back below the highest temperature reached after
-the temperature first reached 90 % of the step), both in % of the step::
+the temperature first reached 90 % of the step), both in % of the step, and
+the box scored by its worst case (weights and limits in
+:data:`OBJECTIVE_WEIGHTS`)::
 
-    J = IAE_step / (rise floor) + IAE_load / (dP K floor) + 0.25 max_box ts / floor
-        + 10 max(0, ts_nom / floor - 3) + 3 max(0, max_box ts / floor - 5)
-        + max(0, os_nom - 2) + 3 max(0, max_box os - 8)
-        + 5 max(0, dip_nom - 1) + 2 max(0, max_box dip - 2)
+    J = ts_nom / floor + 0.5 IAE_load / (dP K floor)
+        + 0.5 max(0, os_nom - 2) + 0.5 max(0, dip_nom - 1)
+        + 5 max(0, max_box os - 8) + 5 max(0, max_box ts / floor - 5)
+        + 0.5 max(0, max_box dip - 2)
+
+i.e. the nominal settling time in floors, subject to the perturbed-truth
+targets (overshoot <= 10 %, settling <= 6 floors) with a margin. The searched
+structures have two degrees of freedom: the setpoint prefilter
+(:mod:`skintrace_control.setpoint_filter`, lead and time constant) shapes the
+reference path, the feedback (LADRC: omega_c, omega_o, b0; PID: kp, Ti, Td)
+is searched with it.
 
 Baselines from the same model: :func:`simc_pi` (Skogestad's SIMC PI,
 tau_c = theta), :func:`smith_pi` (a PI around a Smith predictor, IMC-tuned:
@@ -45,6 +55,7 @@ from skintrace_plant.thermal import DiscreteFOPDT
 from .control_output import make_output as _output
 from .ladrc import Ladrc, LadrcConfig
 from .pid import Pid, PidConfig
+from .setpoint_filter import SetpointFilter
 from .tuning import simc_pid
 from .tuning_search import continuous_settling_time_s
 
@@ -52,6 +63,12 @@ GAIN_BOX = (0.8, 1.0, 1.25)
 DELAY_BOX = (-1, 0, 1)
 #: load disturbance of the objective, as a fraction of the holding power
 LOAD_FRACTION = 0.25
+#: Weights and limits of :func:`commissioning_objective` (module doc): the box limits sit
+#: inside the targets (perturbed truth: overshoot <= 10 %, settling <= 6 floors) by a margin
+#: for what the identified model does not hold (D(z), noise, the static curve's error)
+OBJECTIVE_WEIGHTS = dict(load_iae=0.5, nominal_overshoot=0.5, nominal_overshoot_pct=2.0,
+                         nominal_dip=0.5, nominal_dip_pct=1.0, box=5.0, box_overshoot_pct=8.0,
+                         box_settling_floors=5.0, box_dip=0.5, box_dip_pct=2.0)
 
 
 def floor_s(model):
@@ -127,7 +144,7 @@ def commissioning_objective(make_controller, model, rise_k, power_min_w, power_m
     Parameters
     ----------
     make_controller : callable () -> controller
-        A fresh controller per run (Ladrc, Pid, SmithPredictorPi).
+        A fresh controller per run (Ladrc, Pid, SmithPredictorPi, Prefiltered).
     model : DiscreteFOPDT
         Identified linear part (power in W, rise in K).
     rise_k : float > 0
@@ -164,10 +181,14 @@ def commissioning_objective(make_controller, model, rise_k, power_min_w, power_m
     ts_box = max(m['settling_time_s'] for m in box.values())
     os_box = max(m['overshoot_pct'] for m in box.values())
     dip_box = max(m['undershoot_pct'] for m in box.values())
-    j = (nom['iae'] / (rise_k * fl) + load_iae / (dp * k_gain * fl) + 0.25 * ts_box / fl
-         + 10.0 * max(0.0, nom['settling_time_s'] / fl - 3.0) + 3.0 * max(0.0, ts_box / fl - 5.0)
-         + max(0.0, nom["overshoot_pct"] - 2.0) + 3.0 * max(0.0, os_box - 8.0)
-         + 5.0 * max(0.0, nom['undershoot_pct'] - 1.0) + 2.0 * max(0.0, dip_box - 2.0))
+    w = OBJECTIVE_WEIGHTS
+    j = (nom['settling_time_s'] / fl
+         + w['load_iae'] * load_iae / (dp * k_gain * fl)
+         + w['nominal_overshoot'] * max(0.0, nom['overshoot_pct'] - w['nominal_overshoot_pct'])
+         + w['nominal_dip'] * max(0.0, nom['undershoot_pct'] - w['nominal_dip_pct'])
+         + w['box'] * max(0.0, os_box - w['box_overshoot_pct'])
+         + w['box'] * max(0.0, ts_box / fl - w['box_settling_floors'])
+         + w['box_dip'] * max(0.0, dip_box - w['box_dip_pct']))
     if not math.isfinite(j):
         j = 1e6
     if not details:
@@ -258,7 +279,60 @@ class SmithPredictorPi:
         return _output(p, v, p != v, c.kp * e, self._i, 0.0, 0.0, (), 0.0, yp)
 
 
-# --- baselines -----------------------------------------------------------------------
+# --- the setpoint prefilter for any controller ------------------------------------------
+@dataclass(frozen=True)
+class PrefilteredConfig:
+    """A controller configuration (``inner``: PidConfig, ...) behind the setpoint prefilter
+    :class:`~skintrace_control.setpoint_filter.SetpointFilter` (what ``setpoint_lead`` and
+    ``setpoint_filter_s`` give the LADRC: the searched PID gets the same freedom)."""
+
+    inner: object
+    setpoint_lead: float = 1.0
+    setpoint_filter_s: float = 0.0
+
+    @property
+    def sample_period_s(self):
+        return self.inner.sample_period_s
+
+    @property
+    def name(self):
+        return self.inner.name
+
+    def describe(self):
+        return dict(self.inner.describe(), setpoint_lead=self.setpoint_lead,
+                    setpoint_filter_s=self.setpoint_filter_s)
+
+
+class Prefiltered:
+    """``controller`` fed the prefiltered setpoint; the filter starts at the measurement
+    (at the setpoint after a reset with ``setpoint_c``), as in the LADRC."""
+
+    def __init__(self, config):
+        self._config = config
+        self._inner = controller_from_config(config.inner)
+        self._filter = SetpointFilter(config.setpoint_lead, config.setpoint_filter_s,
+                                      config.sample_period_s)
+        self._started = False
+
+    @property
+    def config(self):
+        return self._config
+
+    def reset(self, measurement_c, applied_power_w=0.0, setpoint_c=None, earlier_power_w=()):
+        self._filter.reset(measurement_c if setpoint_c is None else setpoint_c)
+        self._started = True
+        return self._inner.reset(measurement_c, applied_power_w, setpoint_c=setpoint_c,
+                                 earlier_power_w=earlier_power_w)
+
+    def set_applied_power(self, applied_power_w):
+        self._inner.set_applied_power(applied_power_w)
+
+    def update(self, measurement_c, setpoint_c):
+        if not self._started:
+            self.reset(measurement_c, 0.0)
+        return self._inner.update(measurement_c, self._filter.filter(setpoint_c))
+
+
 def simc_pi(model, power_min_w, power_max_w):
     """SIMC PI (tau_c = theta) of the model, as a :class:`Pid`-ready PidConfig."""
     base = simc_pid(model)
@@ -285,45 +359,66 @@ def controller_from_config(cfg):
         return Pid(cfg)
     if isinstance(cfg, SmithPiConfig):
         return SmithPredictorPi(cfg)
+    if isinstance(cfg, PrefilteredConfig):
+        return Prefiltered(cfg)
     raise ValueError(f'unknown controller configuration {type(cfg).__name__}')
 
 
 # --- searches ------------------------------------------------------------------------
 #: The differential-evolution budget of both searches (LADRC and PID).
-SEARCH_BUDGET = dict(popsize=6, maxiter=12, polish_evaluations=40)
+SEARCH_BUDGET = dict(popsize=8, maxiter=20, polish_evaluations=60)
+
+
+def _prefilter_of(x, h):
+    """(setpoint_lead, setpoint_filter_s) from x[3:5] = (log10 lead, log10 T / h); none if absent."""
+    if len(x) < 5:
+        return 1.0, 0.0
+    return 10 ** x[3], 10 ** x[4] * h
 
 
 def ladrc_from_vector(x, model, power_min_w, power_max_w):
-    """x = (log10 omega_c h, log10 omega_o / omega_c, log10 b0 h / b1) -> LadrcConfig.
+    """x = (log10 omega_c h, log10 omega_o / omega_c, log10 b0 h / b1[, log10 lead,
+    log10 T / h]) -> LadrcConfig.
 
     Order 1 with the Smith predictor on the identified model (the structure the
-    controller node builds from ``tuning: fast`` on a model file). The
+    controller node builds from ``tuning: fast`` on a model file), with the
+    setpoint prefilter (``setpoint_lead``, ``setpoint_filter_s``) when x has 5
+    entries: the reference path tuned apart from the feedback. The
     delayed-input ESO was tried first: on the paper plant its best point in the
-    same budget scored J = 117 against 17 for the Smith structure, because a
-    plant one sample *faster* than the model (d - 1 in the box) sets it
-    oscillating (measured with ``commissioning_objective``).
+    same budget scored J = 117 against 17 for the Smith structure (the objective
+    of 2026-12-16 02:00), because a plant one sample *faster* than the model
+    (d - 1 in the box) sets it oscillating.
     """
     h = model.sample_period_s
     wc = 10 ** x[0] / h
+    lead, tf = _prefilter_of(x, h)
     return LadrcConfig(order=1, omega_c=wc, omega_o=wc * 10 ** x[1],
                        b0=10 ** x[2] * model.b1 / h, sample_period_s=h,
                        dead_time_handling='smith', delay_samples=int(model.d), model=model,
-                       power_min_w=power_min_w, power_max_w=power_max_w, name='ladrc-commissioned')
+                       power_min_w=power_min_w, power_max_w=power_max_w,
+                       setpoint_lead=lead, setpoint_filter_s=tf, name='ladrc-commissioned')
 
 
+#: bounds of the prefilter entries: lead 0.3 .. 10, T = h / 3 .. 30 h
+PREFILTER_BOUNDS = [(-0.5, 1.0), (-0.5, 1.5)]
 LADRC_BOUNDS = [(-2.0, math.log10(30.0)), (math.log10(0.1), math.log10(30.0)),
-                (math.log10(0.3), 2.0)]
+                (math.log10(0.3), 2.0)] + PREFILTER_BOUNDS
 
 
 def pid_from_vector(x, model, power_min_w, power_max_w):
-    """x = (log10 kp K, log10 Ti / h, Td / h) -> PidConfig (D on the measurement)."""
+    """x = (log10 kp K, log10 Ti / h, Td / h[, log10 lead, log10 T / h]) -> PidConfig (D on
+    the measurement), behind the same setpoint prefilter as the LADRC when x has 5 entries."""
     h = model.sample_period_s
     kp = 10 ** x[0] / model.gain_k_per_w
-    return PidConfig(kp=kp, ti_s=10 ** x[1] * h, td_s=max(0.0, x[2]) * h, sample_period_s=h,
-                     power_min_w=power_min_w, power_max_w=power_max_w, name='pid-searched')
+    cfg = PidConfig(kp=kp, ti_s=10 ** x[1] * h, td_s=max(0.0, x[2]) * h, sample_period_s=h,
+                    power_min_w=power_min_w, power_max_w=power_max_w, name='pid-searched')
+    if len(x) < 5:
+        return cfg
+    lead, tf = _prefilter_of(x, h)
+    return PrefilteredConfig(cfg, lead, tf)
 
 
-PID_BOUNDS = [(-2.0, 1.0), (math.log10(0.3), 2.0), (0.0, 3.0)]
+PID_BOUNDS = [(-2.0, 1.0), (math.log10(0.3), 2.0), (0.0, 3.0)] + PREFILTER_BOUNDS
 
 
 def _search(from_vector, bounds, model, rise_k, pmin, pmax, seed, budget, seeds_x=()):
@@ -369,8 +464,8 @@ def tune_ladrc(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
     """
     t0 = time.perf_counter()
     # start points: the named robust and fast tunings applied to this model
-    starts = [(math.log10(4.214), math.log10(37.9 / 4.214), math.log10(4.214)),
-              (-0.034, 1.058, 0.717)]
+    starts = [(math.log10(4.214), math.log10(37.9 / 4.214), math.log10(4.214), 0.0, 0.0),
+              (-0.034, 1.058, 0.717, 0.0, 0.0), (0.29, 0.91, 0.79, -0.49, 0.79)]
     cfg, info = _search(ladrc_from_vector, LADRC_BOUNDS, model, rise_k, power_min_w,
                         power_max_w, seed, budget, seeds_x=starts)
     info['seconds'] = time.perf_counter() - t0
@@ -383,7 +478,7 @@ def tune_pid(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
     simc = simc_pid(model)
     h = model.sample_period_s
     starts = [(math.log10(max(simc.kp * model.gain_k_per_w, 1e-2)),
-               math.log10(max(simc.ti_s or h, 0.3 * h) / h), 0.0)]
+               math.log10(max(simc.ti_s or h, 0.3 * h) / h), 0.0, 0.0, 0.0)]
     cfg, info = _search(pid_from_vector, PID_BOUNDS, model, rise_k, power_min_w, power_max_w,
                         seed, budget, seeds_x=starts)
     info['seconds'] = time.perf_counter() - t0
@@ -410,4 +505,5 @@ def compare(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
 __all__ = ['GAIN_BOX', 'DELAY_BOX', 'LOAD_FRACTION', 'floor_s', 'undershoot_pct',
            'simulate_model', 'commissioning_objective', 'SmithPiConfig', 'SmithPredictorPi',
            'simc_pi', 'smith_pi', 'tune_ladrc', 'tune_pid', 'compare', 'controller_from_config',
-           'ladrc_from_vector', 'pid_from_vector', 'SEARCH_BUDGET']
+           'ladrc_from_vector', 'pid_from_vector', 'SEARCH_BUDGET', 'OBJECTIVE_WEIGHTS',
+           'PrefilteredConfig', 'Prefiltered']

@@ -19,7 +19,7 @@ _SUP = SupervisionConfig()
 _ABS = 'absolute'
 _BUILT = 'from the tuning and the design model'
 
-LADRC_TUNABLE = ('omega_c', 'omega_o', 'b0')
+LADRC_TUNABLE = ('omega_c', 'omega_o', 'b0', 'setpoint_lead', 'setpoint_filter_s')
 PID_TUNABLE = ('kp', 'ki', 'kd')
 LIMITS = ('power_min_w', 'power_max_w', 'ramp_limit_w_per_s')
 
@@ -71,6 +71,13 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
               default_doc=_BUILT, variant='ladrc'),
     ParamSpec('b0', 'float', None, 'ESO input gain', 'K/(W s^order)', 1e-12, 1e3,
               default_doc=_BUILT, variant='ladrc'),
+    ParamSpec('setpoint_lead', 'float', 1.0,
+              'Setpoint prefilter (two degrees of freedom): share of a setpoint step the law '
+              'sees at once, the rest over setpoint_filter_s; 1: no prefilter', '', 1e-3, 100.0,
+              variant='ladrc'),
+    ParamSpec('setpoint_filter_s', 'float', 0.0,
+              'Time constant of the setpoint prefilter; 0: no prefilter', 's', 0.0, 1e5,
+              variant='ladrc'),
     # --- PID ---
     ParamSpec('kp', 'float', None, 'Proportional gain', 'W/K', 0.0, 1e9,
               default_doc='SIMC on the design model', variant='pid'),

@@ -32,6 +32,12 @@ power after the frequency limits and the slew limit), never the request; if
 ``set_applied_power`` is not called for a sample, the controller's own limited
 output is used.
 
+Two degrees of freedom: an optional setpoint prefilter
+(:class:`~skintrace_control.setpoint_filter.SetpointFilter`,
+``setpoint_lead`` and ``setpoint_filter_s``) shapes the setpoint before the
+law sees it, so that the reference response is tuned apart from the feedback;
+off by default (the law sees the setpoint itself).
+
 The configuration lives in :mod:`skintrace_control.ladrc_config`, the named
 tunings in :mod:`skintrace_control.ladrc_tunings`; their public names are
 re-exported here.
@@ -49,6 +55,7 @@ from .ladrc_config import RETUNABLE, LadrcConfig, finite
 from .ladrc_tunings import (FAST_DEFAULT_HANDLING, LADRC_PAPER, ROBUST_DEFAULT_HANDLING, TUNINGS,
                             fast_tuning, nominal_model, robust_tuning)
 from .observer import CurrentDiscreteEso
+from .setpoint_filter import SetpointFilter
 
 
 class Ladrc:
@@ -92,6 +99,17 @@ class Ladrc:
         self._pmax = float(cfg.power_max_w)
         self._ramp = (None if cfg.ramp_limit_w_per_s is None
                       else cfg.ramp_limit_w_per_s * cfg.sample_period_s)
+        # the setpoint prefilter (two degrees of freedom); its state survives a retune
+        if getattr(self, '_sp_filter', None) is None:
+            self._sp_filter = SetpointFilter(cfg.setpoint_lead, cfg.setpoint_filter_s,
+                                             cfg.sample_period_s)
+        else:
+            was = self._sp_active
+            self._sp_filter.set_parameters(cfg.setpoint_lead, cfg.setpoint_filter_s,
+                                           cfg.sample_period_s)
+            if not was and self._last_setpoint is not None:
+                self._sp_filter.reset(self._last_setpoint)   # switched on: no step
+        self._sp_active = self._sp_filter.active
 
     @property
     def config(self):
@@ -127,6 +145,9 @@ class Ladrc:
         self._last_unlimited = None
         self._last_setpoint = None
         self._initialised = True
+        # the prefilter starts at the setpoint after a bumpless restart, at the
+        # measurement otherwise (a start away from the setpoint is a shaped step)
+        self._sp_filter.reset(y if setpoint_c is None else finite('setpoint_c', setpoint_c))
         if setpoint_c is not None:
             self._match_next_output(y, finite('setpoint_c', setpoint_c), u)
 
@@ -165,6 +186,8 @@ class Ladrc:
                              f'{setpoint_c!r}')
         if not self._initialised:
             self.reset(y, 0.0)
+        if self._sp_active:
+            r = self._sp_filter.filter(r)
         u_prev = self._u_applied
         y_eso, u_eso = self._dead_time.eso_inputs(y, u_prev)
         z = self._eso.update(y_eso, u_eso)

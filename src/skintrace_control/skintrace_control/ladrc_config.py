@@ -13,7 +13,8 @@ from .control_output import DEFAULT_POWER_MAX_W
 from .dead_time import DEAD_TIME_HANDLING, DeadTimeHandling
 
 #: Fields that :meth:`skintrace_control.ladrc.Ladrc.retune` may change at run time.
-RETUNABLE = ('omega_c', 'omega_o', 'b0', 'power_min_w', 'power_max_w', 'ramp_limit_w_per_s')
+RETUNABLE = ('omega_c', 'omega_o', 'b0', 'power_min_w', 'power_max_w', 'ramp_limit_w_per_s',
+             'setpoint_lead', 'setpoint_filter_s')
 
 
 def finite(name, value, positive=False, allow_zero=True):
@@ -63,6 +64,13 @@ class LadrcConfig:
         Time constant Tf [s] of a first-order low-pass on the Smith
         predictor's model error ``y - ym(k-d)`` (a filtered Smith predictor);
         0 (default) is the plain Smith predictor. Only used by 'smith'.
+    setpoint_lead : float > 0
+        Share of a setpoint step the law sees at once, the lead of the setpoint
+        prefilter :class:`~skintrace_control.setpoint_filter.SetpointFilter`
+        (the reference path of a two-degree-of-freedom controller); 1 (default)
+        is no prefilter.
+    setpoint_filter_s : float >= 0
+        Time constant of that prefilter [s]; 0 (default) is no prefilter.
     name : str
         Label for logs and reports.
     """
@@ -79,6 +87,8 @@ class LadrcConfig:
     ramp_limit_w_per_s: float = None
     model: DiscreteFOPDT = None
     predictor_filter_s: float = 0.0
+    setpoint_lead: float = 1.0
+    setpoint_filter_s: float = 0.0
     name: str = ''
 
     def __post_init__(self):
@@ -100,6 +110,8 @@ class LadrcConfig:
         if self.ramp_limit_w_per_s is not None:
             finite('ramp_limit_w_per_s', self.ramp_limit_w_per_s, positive=True, allow_zero=False)
         finite('predictor_filter_s', self.predictor_filter_s, positive=True)
+        finite('setpoint_lead', self.setpoint_lead, positive=True, allow_zero=False)
+        finite('setpoint_filter_s', self.setpoint_filter_s, positive=True)
         if self.dead_time_handling == 'smith':
             if not isinstance(self.model, DiscreteFOPDT):
                 raise ValueError("dead_time_handling 'smith' needs model=DiscreteFOPDT(...)")

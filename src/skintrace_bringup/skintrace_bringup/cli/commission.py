@@ -67,7 +67,8 @@ def add_arguments(parser):
     parser.add_argument('--timeout-s', type=float, default=120.0,
                         help='wall-clock limit of each graph run [s]')
     parser.add_argument('--apply-live', metavar='NODE', default=None,
-                        help='after verification, set the commissioned omega_c, omega_o, b0 on '
+                        help='after verification, set the commissioned omega_c, omega_o, b0 '
+                             '(and the setpoint prefilter) on '
                              'the running controller NODE (e.g. /ladrc_controller) on this '
                              'ROS_DOMAIN_ID; its retune is bumpless. Refused (nothing changed) '
                              'when its dead-time handling or delay differ')
@@ -278,6 +279,8 @@ def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
             'setpoint_c': float(setpoint_c), 'order': int(cfg.order),
             'dead_time_handling': cfg.dead_time_handling, 'delay_samples': int(cfg.delay_samples),
             'omega_c': float(cfg.omega_c), 'omega_o': float(cfg.omega_o), 'b0': float(cfg.b0),
+            'setpoint_lead': float(cfg.setpoint_lead),
+            'setpoint_filter_s': float(cfg.setpoint_filter_s),
             'power_min_w': float(cfg.power_min_w), 'power_max_w': float(cfg.power_max_w)}},
         '/**/frequency_commander': {'ros__parameters': {
             'use_sim_time': True, 'plant_preset': model_path, 'sample_period_s': float(h),
@@ -318,7 +321,8 @@ def apply_live(node_name, params):
                 raise CliError(f'--apply-live: {node_name} has {key} = {got[key]!r}, the '
                                f'commissioned controller {params[key]!r} (read-only): start it '
                                f'with the parameter file instead; nothing changed')
-        values = {k: params[k] for k in ('b0', 'omega_o', 'omega_c')}
+        values = {k: params[k] for k in ('b0', 'omega_o', 'omega_c', 'setpoint_lead',
+                                         'setpoint_filter_s') if k in params}
         res = client.set(values)
         bad = {k: r for k, (ok, r) in res.items() if not ok}
         if bad:
