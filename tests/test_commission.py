@@ -85,3 +85,49 @@ def test_commission_rejects_a_limit_below_the_setpoint(tmp_path):
                       '--out', str(tmp_path / 'o')], ros_env(fresh_domain_id()), timeout_s=300)
     assert res.returncode == 2
     assert 'must be above' in res.stderr.strip().splitlines()[-1]
+
+
+def test_apply_live_retunes_a_running_controller_and_refuses_another_structure(monkeypatch):
+    """--apply-live against a real ladrc_controller node (in-process, its own domain): the
+    commissioned gains and setpoint prefilter are set on a controller of the same structure
+    (read back from the node's controller), and refused, nothing changed, on another."""
+    import threading
+    rclpy = pytest.importorskip('rclpy', reason='rclpy (ROS 2) is not installed: the '
+                                                '--apply-live test is NOT RUN')
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from skintrace_bringup.cli import CliError
+    from skintrace_bringup.cli.commission import apply_live
+    from skintrace_control.controller_node import HeatingController
+    domain = fresh_domain_id()
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = HeatingController(context=ctx, parameter_overrides=[
+        Parameter('controller_type', value='ladrc'), Parameter('tuning', value='fast')])
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    spin = threading.Thread(target=ex.spin, daemon=True)
+    spin.start()
+    try:
+        cfg0 = node.controller.config
+        assert cfg0.dead_time_handling == 'smith'
+        params = {'controller_type': 'ladrc', 'dead_time_handling': 'smith',
+                  'delay_samples': int(cfg0.delay_samples), 'omega_c': 0.031, 'omega_o': 0.42,
+                  'b0': 2.5e-4, 'setpoint_lead': 0.35, 'setpoint_filter_s': 55.0}
+        other = dict(params, dead_time_handling='delayed_input', omega_c=0.5)
+        with pytest.raises(CliError, match='dead_time_handling'):
+            apply_live('/ladrc_controller', other)
+        assert node.controller.config == cfg0                # nothing changed
+        applied = apply_live('/ladrc_controller', params)
+        assert set(applied) == {'omega_c', 'omega_o', 'b0', 'setpoint_lead',
+                                'setpoint_filter_s'}
+        cfg = node.controller.config
+        for key in applied:
+            assert getattr(cfg, key) == pytest.approx(params[key]), key
+        assert cfg.model == cfg0.model and cfg.delay_samples == cfg0.delay_samples
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        spin.join(5.0)

@@ -51,6 +51,20 @@ def test_bag_read_aligns_by_stamp_and_identifies(tmp_path):
     assert res.k0 == pytest.approx(0.67, rel=0.002)
 
 
+def test_bag_read_gives_the_plant_state_ground_truth(tmp_path):
+    """/pipe/state's true temperature and flow, aligned like the power (write_bag stores the
+    temperature itself as the truth and 0.5 m/s); none without /pipe/state."""
+    path, data = _bag(tmp_path)
+    bag = bagdata.read_bag(path)
+    n = data.power_w.size
+    assert np.array_equal(bag.true_temperature_c[:n], data.temperature_c[:n])
+    assert np.all(np.isnan(bag.true_temperature_c[n:]))   # the last sample has no state
+    assert np.all(bag.flow_velocity_m_s[:n] == 0.5)
+    path, _ = _bag(tmp_path, 'nostate', power_w=None)
+    bag = bagdata.read_bag(path)
+    assert bag.true_temperature_c is None and bag.flow_velocity_m_s is None
+
+
 def test_bag_written_by_the_project_writer(tmp_path):
     """A bag in the recorder's layout (skintrace_bringup.bag.BagWriter on the mcap library)."""
     ts = bagdata.typestore_for()

@@ -49,6 +49,40 @@ def test_objective_is_public_and_evaluable_at_a_stored_tuning():
     assert j_pi > j
 
 
+def test_objective_at_a_stored_two_degree_of_freedom_tuning_by_hand():
+    """J at a stored 5-vector (feedback + setpoint prefilter, the paper plant) equals the
+    module doc's sum rebuilt by hand from its own scenario metrics; the same feedback
+    without the prefilter settles the nominal step twice as fast but overshoots the box
+    by far (the reference path is what the box limits)."""
+    m = PAPER.model
+    x = [0.29, 0.91, 0.79, -0.49, 0.79]
+    cfg = ct.ladrc_from_vector(x, m, 0.0, PMAX)
+    assert cfg.setpoint_lead == pytest.approx(10 ** -0.49)
+    assert cfg.setpoint_filter_s == pytest.approx(10 ** 0.79 * 10.0)
+    j, det = ct.commissioning_objective(lambda: ct.controller_from_config(cfg), m, 80.0, 0.0,
+                                        PMAX, details=True)
+    fl = det['floor_s']
+    assert fl == 70.0
+    nom = det['nominal']
+    k = m.gain_k_per_w
+    hand = (nom['settling_time_s'] / fl
+            + 0.5 * det['load_iae'] / (det['load_power_w'] * k * fl)
+            + 0.5 * max(0.0, nom['overshoot_pct'] - 2.0) + 0.5 * max(0.0, nom['undershoot_pct'] - 1.0)
+            + 5.0 * max(0.0, det['worst_overshoot_pct'] - 8.0)
+            + 5.0 * max(0.0, det['worst_settling_time_s'] / fl - 5.0)
+            + 0.5 * max(0.0, det['worst_undershoot_pct'] - 2.0))
+    assert j == pytest.approx(hand, rel=1e-12)
+    # the value of 2026-12-16 (nominal 302 s = 4.32 floors, box: 7.46 % / 5.72 floors)
+    assert j == pytest.approx(10.3953, abs=1e-3)
+    assert det['load_power_w'] == pytest.approx(0.25 * 80.0 / k)
+    one = ct.ladrc_from_vector(x[:3], m, 0.0, PMAX)
+    j1, d1 = ct.commissioning_objective(lambda: ct.controller_from_config(one), m, 80.0, 0.0,
+                                        PMAX, details=True)
+    assert d1['nominal']['settling_time_s'] < 0.6 * nom['settling_time_s']
+    assert d1['worst_overshoot_pct'] > 30.0 > 10.0 > det['worst_overshoot_pct']
+    assert j1 > j
+
+
 def test_experiment_keeps_the_limit_and_finds_the_step_model():
     for a1, gx, d, dist in ((-0.2308, 1.0, 6, 'none'), (-0.9, 2.5, 10, 'input'),
                             (-0.02, 0.4, 2, 'none')):

@@ -13,7 +13,10 @@ Topics (the project's graph, docs/architecture.md):
   it is f(k);
 - optional ``/pipe/state`` (skintrace_msgs/msg/PlantState): ``applied_power_w``
   stamped t_k is the power over sample k (the measured-power scale), and
-  ``ambient_c`` gives the ambient the rise is measured from. (HeatingPower on
+  ``ambient_c`` gives the ambient the rise is measured from; its
+  ``true_temperature_c`` and ``flow_velocity_m_s`` (the simulated pipe's
+  ground truth, for verification: NaN where a sample has no state) are
+  aligned too. (HeatingPower on
   /heating/power is the controller's *request*, not a measurement, and is
   not used.)
 
@@ -58,6 +61,8 @@ class BagData:
     sample_period_s: float = 10.0
     start_stamp_ns: int = 0
     ambient_c: float = None       # from /pipe/state, if present
+    true_temperature_c: np.ndarray = None   # /pipe/state ground truth at t_k [degC] (NaN: none)
+    flow_velocity_m_s: np.ndarray = None    # /pipe/state oil velocity at t_k [m/s] (NaN: none)
     held_commands: int = 0        # samples without their own command (previous held)
     dropped_samples: int = 0      # temperature samples outside the longest run / before 1st command
     topics: dict = field(default_factory=dict)   # topic -> message count
@@ -115,6 +120,7 @@ def read_bag(path, temperature_topic=TEMPERATURE_TOPIC, frequency_topic=FREQUENC
     ts = typestore_for((topics[t].type, topics[t].schema_text) for t in wanted
                        if topics[t].schema_encoding in ('', 'ros2msg'))
     temps, freqs, powers, ambients = {}, {}, {}, []
+    truths, flows = {}, {}
     counts = {t: topics[t].count for t in present}
     try:
         for rec in reader.messages(wanted):
@@ -127,14 +133,18 @@ def read_bag(path, temperature_topic=TEMPERATURE_TOPIC, frequency_topic=FREQUENC
             else:
                 powers[stamp] = float(msg.applied_power_w)
                 ambients.append(float(msg.ambient_c))
+                truths[stamp] = float(msg.true_temperature_c)
+                flows[stamp] = float(msg.flow_velocity_m_s)
     except (ValueError, KeyError, IndexError, AssertionError) as exc:
         raise ValueError(f'cannot read bag {str(path)!r}: {exc}') from None
     finally:
         reader.close()
-    return _align(temps, freqs, powers if use_state else None, ambients, str(path), counts)
+    truth = {'true_temperature_c': truths, 'flow_velocity_m_s': flows} if use_state else {}
+    return _align(temps, freqs, powers if use_state else None, ambients, str(path), counts,
+                  truth)
 
 
-def _align(temps, freqs, powers, ambients, path, counts):
+def _align(temps, freqs, powers, ambients, path, counts, truth=None):
     if len(temps) < 3:
         raise ValueError(f'too few temperature samples in bag {path!r}: {len(temps)}')
     if not freqs:
@@ -197,8 +207,13 @@ def _align(temps, freqs, powers, ambients, path, counts):
                              f'{int(bad[0])}')
     if p is not None and not np.all(np.isfinite(p)):
         p = None   # incomplete power record: treat as absent
+    extra = {}
+    for name, values in (truth or {}).items():
+        st = np.array(sorted(values), dtype=np.int64)
+        kv = dict(zip(grid(st, 'plant state').tolist(), (values[int(s)] for s in st)))
+        extra[name] = np.array([kv.get(int(kt[i]), np.nan) for i in run])
     k0 = int(kt[run[0]])
-    return BagData(time_s=(kt[run] - k0) * h_ns / 1e9, temperature_c=y, frequency_hz=f,
+    return BagData(**extra,time_s=(kt[run] - k0) * h_ns / 1e9, temperature_c=y, frequency_hz=f,
                    power_w=p, sample_period_s=h_ns / 1e9, start_stamp_ns=t0 + int(k0 * h_ns),
                    ambient_c=float(np.median(ambients)) if ambients else None,
                    held_commands=held, dropped_samples=int(kt.size - len(run)),

@@ -140,50 +140,30 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
 
 # --- the bag ---------------------------------------------------------------------
 def read_samples(bag_dir):
-    """Aligned arrays from a recorded bag (the one bag layer, ``skintrace_bringup.bag``).
+    """The verification bag's arrays through the one bag layer
+    (:func:`skintrace_bringup.bag.samples.read_bag`).
 
     Returns dict with ``y`` (measured temperature at t_k), ``f`` and ``p``
-    (frequency and power delivered over [t_k, t_k+h), from /pipe/state, NaN
-    where missing), ``true`` (PlantState true temperature, verification only),
-    ``flow``, ``h`` and ``t``.
+    (frequency and power delivered over [t_k, t_k+h)), ``true`` (the plant's
+    ground-truth temperature from /pipe/state, NaN where missing), ``flow``,
+    ``h`` and ``t``.
     """
-    from ..bag import open_bag
-    from ..bag.decode import deserialize
+    from ..bag.samples import read_bag
     if not os.path.isdir(bag_dir):
         raise CliError(f'no bag at {bag_dir}')
-    bag = open_bag(bag_dir)
-    temps, states = {}, {}
-    schemas = {name: getattr(t, 'schema_text', None) for name, t in bag.info.topics.items()}
-    for m in bag.messages(['/pipe/temperature', '/pipe/state']):
-        msg = deserialize(m.type, m.data, schemas.get(m.topic))
-        st = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if m.topic == '/pipe/temperature':
-            temps[st] = float(msg.temperature)
-        else:
-            states[st] = (float(msg.frequency_hz), float(msg.applied_power_w),
-                          float(msg.true_temperature_c), float(msg.flow_velocity_m_s))
-    if len(temps) < 3:
-        raise CliError(f'the bag {bag_dir} holds {len(temps)} temperature samples: too short')
-    ts = np.array(sorted(temps))
-    h_ns = float(np.median(np.diff(ts)))
-    k = np.round((ts - ts[0]) / h_ns).astype(int)
-    n = int(k[-1]) + 1
-    y = np.full(n, np.nan)
-    y[k] = [temps[t] for t in ts]
-    f = np.full(n, np.nan)
-    p = np.full(n, np.nan)
-    true = np.full(n, np.nan)
-    flow = np.full(n, np.nan)
-    for st, v in states.items():
-        j = int(round((st - ts[0]) / h_ns))
-        if 0 <= j < n:
-            f[j], p[j], true[j], flow[j] = v
-    # the longest run of complete samples from the start
-    ok = np.isfinite(y)
-    bad = np.flatnonzero(~ok)
-    m = int(bad[0]) if bad.size else n
-    return {'y': y[:m], 'f': f[:m], 'p': p[:m], 'true': true[:m], 'flow': flow[:m],
-            'h': h_ns * 1e-9, 't': np.arange(m) * h_ns * 1e-9}
+    try:
+        bd = read_bag(bag_dir)
+    except ValueError as exc:
+        raise CliError(f'cannot read the bag {bag_dir}: {exc}') from None
+    n = bd.n_samples
+    nan = np.full(n, np.nan)
+    if bd.true_temperature_c is None:
+        raise CliError(f'the bag {bag_dir} has no plant state (/pipe/state)')
+    return {'y': np.asarray(bd.temperature_c, dtype=float),
+            'f': np.asarray(bd.frequency_hz, dtype=float),
+            'p': nan if bd.power_w is None else np.asarray(bd.power_w, dtype=float),
+            'true': bd.true_temperature_c, 'flow': bd.flow_velocity_m_s,
+            'h': float(bd.sample_period_s), 't': np.asarray(bd.time_s, dtype=float)}
 
 
 def identification_samples(bag_dir):
