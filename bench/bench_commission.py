@@ -139,6 +139,13 @@ def main(argv=None):
     os.makedirs(tmp, exist_ok=True)
     rows = []
     failed = 0
+    bare_path = os.path.join(tmp, 'bare.json')
+    if not args.render and not os.path.exists(bare_path):
+        # the bare graph run just before the first plant (the paper plant), so that the
+        # wall-time ratio compares two runs under the same machine load
+        bare, rc = bare_graph_wall(tmp, 150 + 120)
+        with open(bare_path, 'w') as fh:
+            json.dump([bare, rc, os.getloadavg()[0]], fh)
     for name, d, a1, gx, dist, noise, sp, preset, v in PLANTS[:args.plants]:
         if preset is None:
             preset = write_plant(os.path.join(tmp, f'{name}.yaml'), d, a1, gx)
@@ -202,13 +209,10 @@ def main(argv=None):
               f"settle {row['settling_floors']} fl os {row['overshoot_pct']:.2f} dip "
               f"{row['undershoot_pct']:.2f} iae {row['iae_ratio_setpoint']:.2f}/"
               f"{row['iae_ratio_load']:.2f} wall {wall:.0f} s", file=sys.stderr, flush=True)
-    bare, rc = (None, None) if args.render else bare_graph_wall(tmp, 150 + 120)
-    if bare is None and os.path.exists(os.path.join(tmp, 'bare.json')):
-        with open(os.path.join(tmp, 'bare.json')) as fh:
-            bare, rc = json.load(fh)
-    elif bare is not None:
-        with open(os.path.join(tmp, 'bare.json'), 'w') as fh:
-            json.dump([bare, rc], fh)
+    bare = rc = None
+    if os.path.exists(bare_path):
+        with open(bare_path) as fh:
+            bare, rc = json.load(fh)[:2]
     report = {'rows': rows, 'bare_graph_wall_s': bare, 'bare_graph_rc': rc,
               'load_average': os.getloadavg()}
     with open(os.path.join(ROOT, 'bench', 'commission_results.json'), 'w') as fh:

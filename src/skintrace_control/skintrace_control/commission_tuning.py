@@ -485,25 +485,44 @@ def tune_pid(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
     return cfg, info
 
 
-def compare(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
-    """The commissioned LADRC and the three baselines, each scored with the objective.
-
-    Returns {name: {'config': cfg, 'objective': J, 'details': dict, ...}}.
-    """
+def _scored(entries, model, rise_k, power_min_w, power_max_w):
     out = {}
-    lad, li = tune_ladrc(model, rise_k, power_min_w, power_max_w, seed, budget)
-    pid, pi_ = tune_pid(model, rise_k, power_min_w, power_max_w, seed, budget)
-    for name, cfg, info in (('ladrc', lad, li), ('pid_searched', pid, pi_),
-                            ('pi_simc', simc_pi(model, power_min_w, power_max_w), {}),
-                            ('pi_smith_imc', smith_pi(model, power_min_w, power_max_w), {})):
+    for name, cfg, info in entries:
         j, det = commissioning_objective(lambda: controller_from_config(cfg), model, rise_k,
                                          power_min_w, power_max_w, details=True)
         out[name] = {'config': cfg, 'objective': j, 'details': det, 'search': info}
     return out
 
 
+def commissioned_ladrc(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
+    """{'ladrc': {...}}: the searched LADRC scored with the objective (as in :func:`compare`)."""
+    lad, li = tune_ladrc(model, rise_k, power_min_w, power_max_w, seed, budget)
+    return _scored([('ladrc', lad, li)], model, rise_k, power_min_w, power_max_w)
+
+
+def baselines(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
+    """The three baselines scored with the objective (the PID searched with the same budget
+    and prefilter); independent of the LADRC search, so it can run beside it."""
+    pid, pi_ = tune_pid(model, rise_k, power_min_w, power_max_w, seed, budget)
+    return _scored([('pid_searched', pid, pi_),
+                    ('pi_simc', simc_pi(model, power_min_w, power_max_w), {}),
+                    ('pi_smith_imc', smith_pi(model, power_min_w, power_max_w), {})],
+                   model, rise_k, power_min_w, power_max_w)
+
+
+def compare(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
+    """The commissioned LADRC and the three baselines, each scored with the objective.
+
+    Returns {name: {'config': cfg, 'objective': J, 'details': dict, ...}}.
+    """
+    out = commissioned_ladrc(model, rise_k, power_min_w, power_max_w, seed, budget)
+    out.update(baselines(model, rise_k, power_min_w, power_max_w, seed, budget))
+    return out
+
+
 __all__ = ['GAIN_BOX', 'DELAY_BOX', 'LOAD_FRACTION', 'floor_s', 'undershoot_pct',
            'simulate_model', 'commissioning_objective', 'SmithPiConfig', 'SmithPredictorPi',
-           'simc_pi', 'smith_pi', 'tune_ladrc', 'tune_pid', 'compare', 'controller_from_config',
+           'simc_pi', 'smith_pi', 'tune_ladrc', 'tune_pid', 'compare', 'baselines',
+           'commissioned_ladrc', 'controller_from_config',
            'ladrc_from_vector', 'pid_from_vector', 'SEARCH_BUDGET', 'OBJECTIVE_WEIGHTS',
            'PrefilteredConfig', 'Prefiltered']

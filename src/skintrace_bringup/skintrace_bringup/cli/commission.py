@@ -255,6 +255,13 @@ def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
             # 'fast' on a model file is the Smith-predictor LADRC with that model as its
             # predictor; the searched gains below replace the named ones
             'use_sim_time': True, 'controller_type': 'ladrc', 'tuning': 'fast',
+            # the observer is fed the commander's power (the identified curve at the commanded
+            # frequency), not the converter's metered power: with the metered power a static
+            # curve error of x % looks like a power limit to the law, which then holds a
+            # steady error of about b0 / omega_c x % P instead of integrating it away (6 K
+            # on the physical pipe at 0.3 m/s, a 2 % curve error); with the commander's
+            # power the curve error is a gain error of the plant, which the ESO absorbs
+            'converter_feedback': 'commander',
             'plant_preset': model_path, 'sample_period_s': float(h), 'f_max_hz': float(f_max_hz),
             'setpoint_c': float(setpoint_c), 'order': int(cfg.order),
             'dead_time_handling': cfg.dead_time_handling, 'delay_samples': int(cfg.delay_samples),
@@ -426,7 +433,17 @@ def run(args):
                        f'{res.ambient_c + pmax * model.gain_k_per_w:.1f} C')
     from skintrace_control import commission_tuning as ct
     t_tune = time.monotonic()
-    cmp_ = ct.compare(model, rise, pmin, pmax, seed=args.seed)
+    # the baselines (the PID search) run in a second process beside the LADRC search and
+    # the verification graph: only the LADRC is needed before the verification
+    from concurrent.futures import ProcessPoolExecutor
+    import multiprocessing
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context('spawn'))
+    fut = pool.submit(ct.baselines, model, rise, pmin, pmax, args.seed)
+    try:
+        cmp_ = ct.commissioned_ladrc(model, rise, pmin, pmax, seed=args.seed)
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
     wall_tune = time.monotonic() - t_tune
     lad = cmp_['ladrc']['config']
 
@@ -470,6 +487,12 @@ def run(args):
     yp, _ = ct.simulate_model(ct.controller_from_config(lad), model, rise, n_sp, pmin, pmax)
     predicted = step_report(t[:n_sp], yp + res.ambient_c, setpoint, res.ambient_c)
 
+    t_wait = time.monotonic()
+    try:
+        cmp_.update(fut.result())
+    finally:
+        pool.shutdown()
+    wall_baselines_wait = time.monotonic() - t_wait
     _atomic_yaml(params_path, pdoc)
     applied = None
     if args.apply_live:
@@ -511,6 +534,7 @@ def run(args):
         'verify_bag': ver_bag,
         'wall_experiment_s': wall_experiment,
         'wall_tune_s': wall_tune,
+        'wall_baselines_wait_s': wall_baselines_wait,
         'applied_live': applied,
         'wall_s': time.monotonic() - t_start,
     }
