@@ -290,11 +290,15 @@ def markdown(rep):
             bw = rep['bare_graph_wall_s']
             t('whole command <= 30 s (paper plant)', f"{w:.1f} s; bare graph run "
               + (f"{bw:.1f} s (ratio {w / bw:.2f})" if bw else 'not measured'), w <= 30)
-    lines += ['', 'IAE ratios: the commissioned LADRC over the best of SIMC PI, IMC '
-              'Smith-predictor PI and the searched PID, each scored on the identified model '
-              '(the scenario set the LADRC and PID searches were tuned on). Perturbed truth: '
-              'the tuning in-process on the true plant with b1 x0.8/x1.25 and d +-1; '
-              'combinations the converter cannot bring to the setpoint are left out.']
+    lines += ['', 'Where each figure is scored: settling / overshoot / dip are measured on the '
+              '*true* plant through the graph (unseen by the tuning: the plant node with its '
+              'D(z), noise and true static curve; "pred." is the identified model\'s prediction). '
+              'Perturbed truth: the tuning in-process on the true plant with b1 x0.8/x1.25 and '
+              'd +-1 (unseen; combinations the converter cannot bring to the setpoint are left '
+              'out). IAE ratios: the commissioned LADRC over the best of SIMC PI, IMC '
+              'Smith-predictor PI and the searched PID (with the same setpoint prefilter, '
+              'objective and budget), each scored on the identified model, i.e. the scenario '
+              'set the LADRC and the PID were searched on.']
     return '\n'.join(lines)
 
 

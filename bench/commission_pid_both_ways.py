@@ -1,0 +1,68 @@
+"""The searched PID with and without the setpoint prefilter, on the identified models of a
+`bench_commission.py --out DIR` run (issue 11's fair-baseline check, "report both ways").
+
+    bash -c 'source scripts/env.sh; python bench/commission_pid_both_ways.py DIR [PLANT ...]'
+
+For each plant in DIR: the 1-DOF PID (kp, Ti, Td) searched with the commissioning
+objective and the same budget as the 2-DOF PID and the LADRC of the run's report, and the
+LADRC's setpoint/load IAE ratios against the best baseline with the 1-DOF PID in place of
+the 2-DOF one and with both. Everything is scored on the identified model (the searched
+scenario set). Prints a markdown table; a JSON line last.
+"""
+
+import json
+import os
+import sys
+
+import yaml
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, 'bench'))
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    out, only = argv[0], set(argv[1:])
+    from bench_commission import PLANTS
+    from skintrace_control import commission_tuning as ct
+    from skintrace_plant.presets import get_preset
+    from skintrace_plant.thermal import DiscreteFOPDT
+    rows = []
+    for name, *_, sp, _preset, _v in [(p[0], p[6], p[7], p[8]) for p in PLANTS]:
+        d = os.path.join(out, name)
+        if (only and name not in only) or not os.path.exists(os.path.join(d, 'report.json')):
+            continue
+        with open(os.path.join(d, 'report.json')) as fh:
+            rep = json.load(fh)
+        with open(os.path.join(d, 'model.yaml')) as fh:
+            m = yaml.safe_load(fh)['model']
+        model = DiscreteFOPDT(m['a1'], m['b1'], m['d'], m['sample_period_s'])
+        nl = get_preset(os.path.join(d, 'model.yaml')).nonlinearity(300.0)
+        pmin, pmax = float(nl.power_w(0.0)), float(nl.max_power_w)
+        rise = sp - m['ambient_c']
+        b = rep['baselines']
+        x0 = tuple(b['pid_searched']['search']['x'][:3])
+        pid1, _ = ct._search(ct.pid_from_vector, ct.PID_BOUNDS[:3], model, rise, pmin, pmax,
+                             1, None, seeds_x=[x0])
+        j, det = ct.commissioning_objective(lambda: ct.controller_from_config(pid1), model,
+                                            rise, pmin, pmax, details=True)
+        one = {'objective': j, 'iae_setpoint': det['nominal']['iae'], 'iae_load': det['load_iae']}
+        base1 = [b['pi_simc'], b['pi_smith_imc'], one]
+        both = base1 + [b['pid_searched']]
+        lad = b['ladrc']
+        rows.append({'plant': name, 'j_pid_1dof': j, 'j_pid_2dof': b['pid_searched']['objective'],
+                     'j_ladrc': lad['objective'],
+                     'ratio_1dof': [lad['iae_setpoint'] / min(v['iae_setpoint'] for v in base1),
+                                    lad['iae_load'] / min(v['iae_load'] for v in base1)],
+                     'ratio_both': [lad['iae_setpoint'] / min(v['iae_setpoint'] for v in both),
+                                    lad['iae_load'] / min(v['iae_load'] for v in both)]})
+        r = rows[-1]
+        print(f"| {name} | {r['j_pid_1dof']:.2f} | {r['j_pid_2dof']:.2f} | {r['j_ladrc']:.2f} | "
+              f"{r['ratio_1dof'][0]:.3f} / {r['ratio_1dof'][1]:.3f} | "
+              f"{r['ratio_both'][0]:.3f} / {r['ratio_both'][1]:.3f} |", flush=True)
+    print(json.dumps(rows))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
