@@ -370,7 +370,8 @@ SEARCH_BUDGET = dict(popsize=8, maxiter=20, polish_evaluations=60)
 
 
 def _prefilter_of(x, h):
-    """(setpoint_lead, setpoint_filter_s) from x[3:5] = (log10 lead, log10 T / h); none if absent."""
+    """(setpoint_lead, setpoint_filter_s) from x[3:5] = (log10 lead, log10 T / h); no
+    prefilter (1, 0) when x has only the feedback's 3 entries."""
     if len(x) < 5:
         return 1.0, 0.0
     return 10 ** x[3], 10 ** x[4] * h

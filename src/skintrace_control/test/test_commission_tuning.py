@@ -67,7 +67,8 @@ def test_objective_at_a_stored_two_degree_of_freedom_tuning_by_hand():
     k = m.gain_k_per_w
     hand = (nom['settling_time_s'] / fl
             + 0.5 * det['load_iae'] / (det['load_power_w'] * k * fl)
-            + 0.5 * max(0.0, nom['overshoot_pct'] - 2.0) + 0.5 * max(0.0, nom['undershoot_pct'] - 1.0)
+            + 0.5 * max(0.0, nom['overshoot_pct'] - 2.0)
+            + 0.5 * max(0.0, nom['undershoot_pct'] - 1.0)
             + 5.0 * max(0.0, det['worst_overshoot_pct'] - 8.0)
             + 5.0 * max(0.0, det['worst_settling_time_s'] / fl - 5.0)
             + 0.5 * max(0.0, det['worst_undershoot_pct'] - 2.0))
