@@ -435,16 +435,24 @@ def run(args):
     t_tune = time.monotonic()
     # the baselines (the PID search) run in a second process beside the LADRC search and
     # the verification graph: only the LADRC is needed before the verification
-    from concurrent.futures import ProcessPoolExecutor
     import multiprocessing
-    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context('spawn'))
-    fut = pool.submit(ct.baselines, model, rise, pmin, pmax, args.seed)
+    pool = multiprocessing.get_context('spawn').Pool(1)
     try:
+        fut = pool.apply_async(ct.baselines, (model, rise, pmin, pmax, args.seed))
         cmp_ = ct.commissioned_ladrc(model, rise, pmin, pmax, seed=args.seed)
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    wall_tune = time.monotonic() - t_tune
+        wall_tune = time.monotonic() - t_tune
+        return _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res,
+                                  k0, curve, note, model, rise, pmin, pmax, v0, ct, cmp_, fut,
+                                  wall_experiment, wall_tune, status, t_start)
+    finally:
+        pool.terminate()   # done (or failed): no baseline search left running
+        pool.join()
+
+
+def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res, k0, curve,
+                       note, model, rise, pmin, pmax, v0, ct, cmp_, fut, wall_experiment,
+                       wall_tune, status, t_start):
+    """Stages 4 and 5: the verification graph, the files, the summary (after the tuning)."""
     lad = cmp_['ladrc']['config']
 
     # the model and parameter files (atomic, only now that identification and tuning worked)
@@ -488,10 +496,7 @@ def run(args):
     predicted = step_report(t[:n_sp], yp + res.ambient_c, setpoint, res.ambient_c)
 
     t_wait = time.monotonic()
-    try:
-        cmp_.update(fut.result())
-    finally:
-        pool.shutdown()
+    cmp_.update(fut.get())
     wall_baselines_wait = time.monotonic() - t_wait
     _atomic_yaml(params_path, pdoc)
     applied = None
@@ -530,7 +535,7 @@ def run(args):
         'verification': verification,
         'predicted': predicted,
         'floor_s': ct.floor_s(model),
-        'bag': exp_bag,
+        'bag': os.path.join(out, 'experiment_bag'),
         'verify_bag': ver_bag,
         'wall_experiment_s': wall_experiment,
         'wall_tune_s': wall_tune,
