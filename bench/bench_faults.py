@@ -106,8 +106,10 @@ class Circuit:
                          'start_paused': 'true', 'record': 'true', 'record_dir': self.bag})
         self.specs = {s.executable: s for s in specs}
         plant = self.specs['pipe_plant']
-        plant.params.update({'resume_step': '0', 'resume_temperature_c': repr(SETPOINT_C),
-                             'resume_power_w': repr(steady_power_w())})
+        # typed values: the launch layer renders them with their ROS types (a '0'
+        # string for the integer resume_step made the plant exit with a type error)
+        plant.params.update({'resume_step': 0, 'resume_temperature_c': float(SETPOINT_C),
+                             'resume_power_w': float(steady_power_w())})
         self.specs['ladrc_controller'].params['converter_feedback'] = 'converter'
         self.procs = {}
         self.starts = {}
@@ -177,6 +179,7 @@ class Observer:
         self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
         self.states, self.powers, self.ctl_states, self.freqs, self.diags = {}, {}, {}, [], []
+        self.kills = []   # (executable, sample reached) of every SIGKILL
         t = time_to_ns
         n = self.node
         n.create_subscription(PlantState, '/pipe/state', lambda m: self.states.__setitem__(m.step, m),
@@ -240,6 +243,7 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
     if kind.startswith('kill_'):
         exe = {'kill_controller': 'ladrc_controller', 'kill_commander': 'frequency_commander',
                'kill_plant': 'pipe_plant'}[kind]
+        obs.kills.append((exe, obs.newest()))   # the sample reached when it was killed
         circ.kill(exe)
         t_restart = time.monotonic() + respawn_delay_s
         while time.monotonic() < t_restart:
@@ -251,8 +255,9 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
             # the sample the loop had reached: a state or a sample the dead plant sent may
             # not have reached this observer, but the controller's answers tell
             k_next = max(k + 1, max(obs.powers, default=0) // H_NS)
-            extra = {'resume_step': str(k_next), 'resume_temperature_c': repr(st.true_temperature_c),
-                     'resume_power_w': repr(st.applied_power_w), 'paused': 'false'}
+            extra = {'resume_step': int(k_next),
+                     'resume_temperature_c': float(st.true_temperature_c),
+                     'resume_power_w': float(st.applied_power_w), 'paused': False}
         n_ctl, n_cmd = len(obs.ctl_states), len(obs.freqs)
         if exe == 'ladrc_controller':
             cmds = [f for f in obs.freqs if not f.watchdog]
@@ -322,6 +327,15 @@ def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
+#: Which process publishes the recorded topics the loss count checks.
+_OWNER = {'/pipe/state': 'pipe_plant', '/heating/power': 'ladrc_controller',
+          '/ladrc_controller/state': 'ladrc_controller'}
+#: Samples before (and the one after) a SIGKILL of a topic's publisher whose
+#: messages may die with it: not counted as lost (the target is "no sample of a
+#: process that stayed alive"); they are counted apart, under 'at_kills'.
+_KILL_WINDOW = (3, 1)
+
+
 def _lost(bag, obs):
     from skintrace_bringup.bag.decode import deserialize
     from skintrace_bringup.bag.reader import open_bag
@@ -335,7 +349,16 @@ def _lost(bag, obs):
                 got[m.topic].add(msg.step)
             else:
                 got[m.topic].add(_ns(msg.header.stamp))
-    return {t: len(seen[t] - got[t]) for t in seen}
+    out, at_kills = {}, 0
+    for t in seen:
+        missing = seen[t] - got[t]
+        step = (lambda k: k) if t == '/pipe/state' else (lambda ns: ns // H_NS)
+        dying = {s for s in missing for exe, k in obs.kills
+                 if exe == _OWNER[t] and k - _KILL_WINDOW[0] <= step(s) <= k + _KILL_WINDOW[1]}
+        at_kills += len(dying)
+        out[t] = len(missing - dying)
+    out['at_kills'] = at_kills
+    return out
 
 
 def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
@@ -350,10 +373,13 @@ def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
     settle_timeout = 120.0 + 80 * wall_per_sample
     try:
         circ.start_all()
-        from skintrace_bringup.graph import circuit_expectations, graph_ready
+        from skintrace_bringup.graph import circuit_expectations, graph_ready, missing_endpoints
         expect = circuit_expectations(recording=True)
         expect = {t: (p, s + 1) for t, (p, s) in expect.items() if t != 'pipe/temperature'}
-        obs.wait(lambda: graph_ready(obs.node, expect), 180.0, 'graph discovery')
+        try:
+            obs.wait(lambda: graph_ready(obs.node, expect), 180.0, 'graph discovery')
+        except TimeoutError as e:
+            raise TimeoutError(f'{e}: {"; ".join(missing_endpoints(obs.node, expect))}') from None
         set_param(obs, '/pipe_plant', {'min_temperature_subscribers': 2})
         set_param(obs, '/pipe_plant', {'paused': False})
         # the graph starts unloaded; every fault and the final stop run under the hog
@@ -409,7 +435,14 @@ def verdicts(res):
     return v
 
 
+def _stop_on_sigterm(signum, frame):
+    """SIGTERM (a test's timeout, `kill`) unwinds like ^C: the finally blocks stop the
+    circuit's nodes and the hog (they run in their own sessions and would outlive us)."""
+    raise KeyboardInterrupt(f'signal {signum}')
+
+
 def main(argv=None):
+    signal.signal(signal.SIGTERM, _stop_on_sigterm)
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--quick', action='store_true',
                     help='one mode (rt50): a controller kill, a link cut, a sensor failure, '
@@ -493,7 +526,10 @@ def main(argv=None):
                                                  'trips': sum(r['trip'] for r in rs),
                                                  'max_zero_hz_periods': max(zs) if zs else None,
                                                  'max_recover_s': rec_max, 'not_recovered': bad}
-    lines += ['', '| mode | samples lost from the bag | slowest stop after SIGINT [s] | '
+    lines += ['', 'Samples lost from the bag: per topic, of processes that stayed alive; '
+              "'at_kills' = samples of a killed publisher within 3 samples before (1 after) "
+              'its SIGKILL, which may die with it (not counted against the target).',
+              '', '| mode | samples lost from the bag | slowest stop after SIGINT [s] | '
               'targets missed | error |', '| --- | --- | --- | --- | --- |']
     for res in results:
         v = summary[res['mode']]['verdicts']

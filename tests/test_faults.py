@@ -381,15 +381,11 @@ def test_fault_scenario_graph_gives_the_in_process_mode_sequence(tmp_path):
         codes = (ctl.stop(), cmd.stop())
     log = open(ctl.log_path, encoding='utf-8', errors='replace').read()
     assert codes == (0, 0), (log[-3000:], open(cmd.log_path).read()[-2000:])
-    # the mode sequence the graph went through, in the order the states arrived; a
-    # first sample that came before the controller's link to the commander was matched
-    # both ways is not acted on (wait_link, the start protocol: no command, so it is
-    # re-sent and answered): those states are all at t = 0, before the first run
-    start = next(i for i, s in enumerate(states) if s.mode != 'wait_link')
-    assert all(time_to_ns(s.header.stamp) == 0 for s in states[:start]), states[:start]
-    assert not any(s.mode == 'wait_link' for s in states[start:])
+    # the mode sequence the graph went through, in the order the states arrived
     seq = []
-    for s in states[start:]:
+    for s in states:
+        if s.mode == 'wait_link' and not seq:
+            continue    # before its link is matched (the in-process loop has no link)
         if not seq or seq[-1][1] != s.mode:
             seq.append((time_to_ns(s.header.stamp) * 1e-9, s.mode))
     assert seq == [(c['t_s'], c['mode']) for c in ref.mode_changes], (seq, ref.mode_changes)

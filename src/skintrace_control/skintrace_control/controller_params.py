@@ -19,7 +19,7 @@ _SUP = SupervisionConfig()
 _ABS = 'absolute'
 _BUILT = 'from the tuning and the design model'
 
-LADRC_TUNABLE = ('omega_c', 'omega_o', 'b0')
+LADRC_TUNABLE = ('omega_c', 'omega_o', 'b0', 'setpoint_lead', 'setpoint_filter_s')
 PID_TUNABLE = ('kp', 'ki', 'kd')
 LIMITS = ('power_min_w', 'power_max_w', 'ramp_limit_w_per_s')
 
@@ -71,6 +71,13 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
               default_doc=_BUILT, variant='ladrc'),
     ParamSpec('b0', 'float', None, 'ESO input gain', 'K/(W s^order)', 1e-12, 1e3,
               default_doc=_BUILT, variant='ladrc'),
+    ParamSpec('setpoint_lead', 'float', 1.0,
+              'Setpoint prefilter (two degrees of freedom): share of a setpoint step the law '
+              'sees at once, the rest over setpoint_filter_s; 1: no prefilter', '', 1e-3, 100.0,
+              variant='ladrc'),
+    ParamSpec('setpoint_filter_s', 'float', 0.0,
+              'Time constant of the setpoint prefilter; 0: no prefilter', 's', 0.0, 1e5,
+              variant='ladrc'),
     # --- PID ---
     ParamSpec('kp', 'float', None, 'Proportional gain', 'W/K', 0.0, 1e9,
               default_doc='SIMC on the design model', variant='pid'),
@@ -112,6 +119,17 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
               choices=SAFE_MODES, read_only=True),
     ParamSpec('recovery_samples', 'int', _SUP.recovery_samples,
               'Good samples before leaving safe mode', 'samples', 1, 1000, read_only=True),
+    ParamSpec('stuck_samples', 'int', _SUP.stuck_samples,
+              'Stuck-sensor (flatline) check: this many consecutive samples within '
+              'stuck_band_c of the first while the power sent over the first half of them '
+              'spanned stuck_power_change_w raise the sensor failure; 0: off',
+              'samples', 0, 100000, read_only=True),
+    ParamSpec('stuck_band_c', 'float', _SUP.stuck_band_c,
+              'Band of the flatline check (0: the value repeats exactly)', 'K', 0.0, 10.0,
+              read_only=True),
+    ParamSpec('stuck_power_change_w', 'float', _SUP.stuck_power_change_w,
+              'Heating change that must show in the measurement within half the flatline '
+              'window', 'W', 1.0, 1.0e7, read_only=True),
     ParamSpec('stale_wall_s', 'float', 10.0,
               'Wall time without any temperature sample after which the sensor counts as '
               'failed even if sim time stands still (a cut link also stops /clock); 0: off',

@@ -67,7 +67,8 @@ def add_arguments(parser):
     parser.add_argument('--timeout-s', type=float, default=120.0,
                         help='wall-clock limit of each graph run [s]')
     parser.add_argument('--apply-live', metavar='NODE', default=None,
-                        help='after verification, set the commissioned omega_c, omega_o, b0 on '
+                        help='after verification, set the commissioned omega_c, omega_o, b0 '
+                             '(and the setpoint prefilter) on '
                              'the running controller NODE (e.g. /ladrc_controller) on this '
                              'ROS_DOMAIN_ID; its retune is bumpless. Refused (nothing changed) '
                              'when its dead-time handling or delay differ')
@@ -139,50 +140,30 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
 
 # --- the bag ---------------------------------------------------------------------
 def read_samples(bag_dir):
-    """Aligned arrays from a recorded bag (the one bag layer, ``skintrace_bringup.bag``).
+    """The verification bag's arrays through the one bag layer
+    (:func:`skintrace_bringup.bag.samples.read_bag`).
 
     Returns dict with ``y`` (measured temperature at t_k), ``f`` and ``p``
-    (frequency and power delivered over [t_k, t_k+h), from /pipe/state, NaN
-    where missing), ``true`` (PlantState true temperature, verification only),
-    ``flow``, ``h`` and ``t``.
+    (frequency and power delivered over [t_k, t_k+h)), ``true`` (the plant's
+    ground-truth temperature from /pipe/state, NaN where missing), ``flow``,
+    ``h`` and ``t``.
     """
-    from ..bag import open_bag
-    from ..bag.decode import deserialize
+    from ..bag.samples import read_bag
     if not os.path.isdir(bag_dir):
         raise CliError(f'no bag at {bag_dir}')
-    bag = open_bag(bag_dir)
-    temps, states = {}, {}
-    schemas = {name: getattr(t, 'schema_text', None) for name, t in bag.info.topics.items()}
-    for m in bag.messages(['/pipe/temperature', '/pipe/state']):
-        msg = deserialize(m.type, m.data, schemas.get(m.topic))
-        st = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if m.topic == '/pipe/temperature':
-            temps[st] = float(msg.temperature)
-        else:
-            states[st] = (float(msg.frequency_hz), float(msg.applied_power_w),
-                          float(msg.true_temperature_c), float(msg.flow_velocity_m_s))
-    if len(temps) < 3:
-        raise CliError(f'the bag {bag_dir} holds {len(temps)} temperature samples: too short')
-    ts = np.array(sorted(temps))
-    h_ns = float(np.median(np.diff(ts)))
-    k = np.round((ts - ts[0]) / h_ns).astype(int)
-    n = int(k[-1]) + 1
-    y = np.full(n, np.nan)
-    y[k] = [temps[t] for t in ts]
-    f = np.full(n, np.nan)
-    p = np.full(n, np.nan)
-    true = np.full(n, np.nan)
-    flow = np.full(n, np.nan)
-    for st, v in states.items():
-        j = int(round((st - ts[0]) / h_ns))
-        if 0 <= j < n:
-            f[j], p[j], true[j], flow[j] = v
-    # the longest run of complete samples from the start
-    ok = np.isfinite(y)
-    bad = np.flatnonzero(~ok)
-    m = int(bad[0]) if bad.size else n
-    return {'y': y[:m], 'f': f[:m], 'p': p[:m], 'true': true[:m], 'flow': flow[:m],
-            'h': h_ns * 1e-9, 't': np.arange(m) * h_ns * 1e-9}
+    try:
+        bd = read_bag(bag_dir)
+    except ValueError as exc:
+        raise CliError(f'cannot read the bag {bag_dir}: {exc}') from None
+    n = bd.n_samples
+    nan = np.full(n, np.nan)
+    if bd.true_temperature_c is None:
+        raise CliError(f'the bag {bag_dir} has no plant state (/pipe/state)')
+    return {'y': np.asarray(bd.temperature_c, dtype=float),
+            'f': np.asarray(bd.frequency_hz, dtype=float),
+            'p': nan if bd.power_w is None else np.asarray(bd.power_w, dtype=float),
+            'true': bd.true_temperature_c, 'flow': bd.flow_velocity_m_s,
+            'h': float(bd.sample_period_s), 't': np.asarray(bd.time_s, dtype=float)}
 
 
 def identification_samples(bag_dir):
@@ -274,10 +255,19 @@ def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
             # 'fast' on a model file is the Smith-predictor LADRC with that model as its
             # predictor; the searched gains below replace the named ones
             'use_sim_time': True, 'controller_type': 'ladrc', 'tuning': 'fast',
+            # the observer is fed the commander's power (the identified curve at the commanded
+            # frequency), not the converter's metered power: with the metered power a static
+            # curve error of x % looks like a power limit to the law, which then holds a
+            # steady error of about b0 / omega_c x % P instead of integrating it away (6 K
+            # on the physical pipe at 0.3 m/s, a 2 % curve error); with the commander's
+            # power the curve error is a gain error of the plant, which the ESO absorbs
+            'converter_feedback': 'commander',
             'plant_preset': model_path, 'sample_period_s': float(h), 'f_max_hz': float(f_max_hz),
             'setpoint_c': float(setpoint_c), 'order': int(cfg.order),
             'dead_time_handling': cfg.dead_time_handling, 'delay_samples': int(cfg.delay_samples),
             'omega_c': float(cfg.omega_c), 'omega_o': float(cfg.omega_o), 'b0': float(cfg.b0),
+            'setpoint_lead': float(cfg.setpoint_lead),
+            'setpoint_filter_s': float(cfg.setpoint_filter_s),
             'power_min_w': float(cfg.power_min_w), 'power_max_w': float(cfg.power_max_w)}},
         '/**/frequency_commander': {'ros__parameters': {
             'use_sim_time': True, 'plant_preset': model_path, 'sample_period_s': float(h),
@@ -318,7 +308,8 @@ def apply_live(node_name, params):
                 raise CliError(f'--apply-live: {node_name} has {key} = {got[key]!r}, the '
                                f'commissioned controller {params[key]!r} (read-only): start it '
                                f'with the parameter file instead; nothing changed')
-        values = {k: params[k] for k in ('b0', 'omega_o', 'omega_c')}
+        values = {k: params[k] for k in ('b0', 'omega_o', 'omega_c', 'setpoint_lead',
+                                         'setpoint_filter_s') if k in params}
         res = client.set(values)
         bad = {k: r for k, (ok, r) in res.items() if not ok}
         if bad:
@@ -442,8 +433,26 @@ def run(args):
                        f'{res.ambient_c + pmax * model.gain_k_per_w:.1f} C')
     from skintrace_control import commission_tuning as ct
     t_tune = time.monotonic()
-    cmp_ = ct.compare(model, rise, pmin, pmax, seed=args.seed)
-    wall_tune = time.monotonic() - t_tune
+    # the baselines (the PID search) run in a second process beside the LADRC search and
+    # the verification graph: only the LADRC is needed before the verification
+    import multiprocessing
+    pool = multiprocessing.get_context('spawn').Pool(1)
+    try:
+        fut = pool.apply_async(ct.baselines, (model, rise, pmin, pmax, args.seed))
+        cmp_ = ct.commissioned_ladrc(model, rise, pmin, pmax, seed=args.seed)
+        wall_tune = time.monotonic() - t_tune
+        return _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res,
+                                  k0, curve, note, model, rise, pmin, pmax, v0, ct, cmp_, fut,
+                                  wall_experiment, wall_tune, status, t_start)
+    finally:
+        pool.terminate()   # done (or failed): no baseline search left running
+        pool.join()
+
+
+def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res, k0, curve,
+                       note, model, rise, pmin, pmax, v0, ct, cmp_, fut, wall_experiment,
+                       wall_tune, status, t_start):
+    """Stages 4 and 5: the verification graph, the files, the summary (after the tuning)."""
     lad = cmp_['ladrc']['config']
 
     # the model and parameter files (atomic, only now that identification and tuning worked)
@@ -486,6 +495,9 @@ def run(args):
     yp, _ = ct.simulate_model(ct.controller_from_config(lad), model, rise, n_sp, pmin, pmax)
     predicted = step_report(t[:n_sp], yp + res.ambient_c, setpoint, res.ambient_c)
 
+    t_wait = time.monotonic()
+    cmp_.update(fut.get())
+    wall_baselines_wait = time.monotonic() - t_wait
     _atomic_yaml(params_path, pdoc)
     applied = None
     if args.apply_live:
@@ -523,10 +535,11 @@ def run(args):
         'verification': verification,
         'predicted': predicted,
         'floor_s': ct.floor_s(model),
-        'bag': exp_bag,
+        'bag': os.path.join(out, 'experiment_bag'),
         'verify_bag': ver_bag,
         'wall_experiment_s': wall_experiment,
         'wall_tune_s': wall_tune,
+        'wall_baselines_wait_s': wall_baselines_wait,
         'applied_live': applied,
         'wall_s': time.monotonic() - t_start,
     }
