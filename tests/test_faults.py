@@ -113,7 +113,10 @@ def harness(shared_harness):
     h = shared_harness
     assert h.ctl.poll() is None and h.cmd.poll() is None, (h.ctl.output()[-2000:],
                                                            h.cmd.output()[-2000:])
-    _, _, st = h.sample(70.0)
+    # one sample off the tests' 70 C: the tests before this one sent runs of exactly
+    # 70.0, which the controller's stuck-sensor (flatline) check would count on into
+    # this test's run (a test on its own sends fewer than stuck_samples of them)
+    _, _, st = h.sample(69.5)
     if st.mode == 'tripped':          # a failed trip test before this one: not our fault
         client = h.node.create_client(ResetTrip, '/ladrc_controller/reset_trip')
         wait_for(client.service_is_ready, 20.0, spin=h.spin, what='the reset_trip service')
