@@ -75,8 +75,9 @@ if _TESTS not in sys.path:
 
 
 #: measured wall seconds (set-up + call + tear-down) of the tests that take more than a
-#: fraction of a second, written by ``python bench/bench_suite.py``; only the order of
-#: the tests under pytest-xdist depends on it (nothing is asserted from it)
+#: fraction of a second (``python bench/bench_suite.py --update-durations``; the file of
+#: 2026-12-16 holds the larger of two loaded runs); only the order of the tests under
+#: pytest-xdist depends on it (nothing is asserted from it)
 _DURATIONS = os.path.join(_TESTS, 'durations.json')
 
 

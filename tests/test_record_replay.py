@@ -175,8 +175,12 @@ def test_bag_decodes_message_by_message_with_two_independent_readers(recorded):
                                                     fields(msg, pick[channel.topic])))
     # the converter's reports too (one idle report before sample 0, then one per interval)
     assert set(a) == set(GRAPH_TOPICS) | {'/heating/applied'} and a == b
-    # every sample time once (and a re-published sample as an exact copy: first_per_stamp)
-    assert all(len(first_per_stamp(a[t], stamp=lambda m: m[0])) == STEPS for t in GRAPH_TOPICS)
+    # every sample time once (and a re-published sample as an exact copy: first_per_stamp;
+    # the controller's state of a repeated sample may differ: its first copy came before
+    # the controller's link was matched, wait_link)
+    assert all(len(first_per_stamp(a[t], stamp=lambda m: m[0])) == STEPS
+               for t in GRAPH_TOPICS if t != '/ladrc_controller/state')
+    assert len({st for st, _ in a['/ladrc_controller/state']}) == STEPS
 
 
 def test_whatif_replay_into_another_tuning(recorded, tmp_path):

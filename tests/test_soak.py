@@ -12,7 +12,9 @@ readings, extrapolated to the 10 %..95 % window of 7 days, stays under that 10 %
 too: a node leaking steadily at the rate the 7-day soak catches (~150 bytes per
 sample for ~75 MB nodes) fails the 1-day one. (Measured, 1 day: every node grows
 by ~50 KiB, almost all of it before 15 %; a one-time step would have to exceed
-~700 KiB to fail the fit.)
+~700 KiB to fail the fit. Much shorter runs are not a soak: in 720 samples the
+nodes' warm-up, ~300 KiB, still falls between 10 % and 95 % and the fit fails,
+as it should, on a trend it cannot tell from a leak.)
 ``SKINTRACE_SOAK_REPORT=FILE`` writes the measurements as JSON (for the bench)."""
 
 import json
