@@ -255,13 +255,12 @@ def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
             # 'fast' on a model file is the Smith-predictor LADRC with that model as its
             # predictor; the searched gains below replace the named ones
             'use_sim_time': True, 'controller_type': 'ladrc', 'tuning': 'fast',
-            # the observer is fed the commander's power (the identified curve at the commanded
-            # frequency), not the converter's metered power: with the metered power a static
-            # curve error of x % looks like a power limit to the law, which then holds a
-            # steady error of about b0 / omega_c x % P instead of integrating it away (6 K
-            # on the physical pipe at 0.3 m/s, a 2 % curve error); with the commander's
-            # power the curve error is a gain error of the plant, which the ESO absorbs
-            'converter_feedback': 'commander',
+            # the converter is the authority on the applied power (restarts from its
+            # reports); the observer is told the commander's power whenever the converter
+            # applied the command as asked (ConverterLink.observer_power_w), so a static
+            # curve error is a plant gain error the ESO absorbs, not a power limit (with
+            # the metered power the physical pipe at 0.3 m/s held 73.8 C against 80 C)
+            'converter_feedback': 'auto',
             'plant_preset': model_path, 'sample_period_s': float(h), 'f_max_hz': float(f_max_hz),
             'setpoint_c': float(setpoint_c), 'order': int(cfg.order),
             'dead_time_handling': cfg.dead_time_handling, 'delay_samples': int(cfg.delay_samples),
