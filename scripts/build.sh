@@ -19,5 +19,10 @@ mkdir -p "$top/log"
 colcon --log-base "$top/log" build --base-paths src --build-base "$top/build" --install-base "$top/install" \
   --symlink-install --event-handlers console_cohesion- --cmake-args -DBUILD_TESTING=OFF -Wno-dev \
   > "$top/log/build.out" 2>&1 || { mkdir -p "$top/log"; tail -40 "$top/log/build.out" >&2; echo "skintrace build: colcon build failed (full log: log/build.out)" >&2; exit 1; }
+# Byte-compile the symlinked Python sources (src/*/__pycache__, git-ignored) so that a
+# process started with PYTHONDONTWRITEBYTECODE=1 does not compile every project module
+# on every start (~0.1 s per process here); Python recompiles a file edited later in
+# memory, so a stale .pyc costs time, never correctness.
+python -m compileall -q -j 0 src/*/skintrace_* > /dev/null 2>&1 || true
 echo "$want" > "$stamp"
 echo "skintrace build: done"

@@ -23,9 +23,37 @@ else
   export AMENT_PREFIX_PATH="$_st_top/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
   export CMAKE_PREFIX_PATH="$_st_top/.venv${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 fi
-if [ -f "$_st_top/install/setup.bash" ]; then
+# The workspace overlay. With the PyPI wheels, what install/setup.bash (and the wheels'
+# interpreter re-exec, see scripts/overlay-env.sh) add is cached in
+# install/.skintrace-env.bash, keyed by the build and bootstrap stamps; sourcing that
+# needs no process (sourcing install/setup.bash starts a Python, ~0.1-0.2 s of every
+# ./skintrace call). Without the stamps, or with ROS from apt: install/setup.bash.
+_st_prepend() {   # _st_prepend NAME VALUE: VALUE first in the colon list NAME, once (as colcon)
+  local _st_cur=":${!1-}:"
+  _st_cur="${_st_cur//":$2:"/:}"
+  _st_cur="${_st_cur#:}"
+  _st_cur="${_st_cur%:}"
+  export "$1=$2${_st_cur:+:$_st_cur}"
+}
+_st_overlay_cached() {
+  local cache="$_st_top/install/.skintrace-env.bash" build_stamp venv_stamp key first
+  [ "$SKINTRACE_ROS_SOURCE" = pip ] && [ -f "$_st_top/install/.skintrace-build" ] \
+    && [ -f "$_st_top/.venv/.skintrace-bootstrap" ] || return 1
+  read -r build_stamp < "$_st_top/install/.skintrace-build" || return 1
+  read -r venv_stamp < "$_st_top/.venv/.skintrace-bootstrap" || return 1
+  key="# overlay-env 1 $build_stamp $venv_stamp"
+  if ! { [ -f "$cache" ] && read -r first < "$cache" && [ "$first" = "$key" ]; }; then
+    { echo "$key" && env -i HOME="${HOME:-/}" PATH="$PATH" bash "$_st_top/scripts/overlay-env.sh" \
+        "$_st_top"; } > "$cache.$$" 2>/dev/null && mv -f "$cache.$$" "$cache" \
+      || { rm -f "$cache.$$"; return 1; }
+  fi
+  # shellcheck disable=SC1090
+  source "$cache"
+}
+if [ -f "$_st_top/install/setup.bash" ] && ! _st_overlay_cached; then
   # shellcheck disable=SC1091
   source "$_st_top/install/setup.bash" 2>/dev/null
 fi
+unset -f _st_prepend _st_overlay_cached
 export SKINTRACE_TOP="$_st_top"
 unset _st_top

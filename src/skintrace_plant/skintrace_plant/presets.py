@@ -19,8 +19,6 @@ The registry imports the concrete presets; they import only
 
 import os
 
-import yaml
-
 from .nonlinearity import QuadraticPower
 from .preset_base import PlantPreset
 from .thermal import DiscreteFOPDT, discretize_fopdt
@@ -153,6 +151,7 @@ def preset_names():
 
 def load_model_file(path):
     """Read a model YAML file (``model:`` mapping, or the node-parameter layout)."""
+    import yaml   # here, not at the top: the built-in presets need no YAML (start-up time)
     with open(path, encoding='utf-8') as fh:
         data = yaml.safe_load(fh)
     if not isinstance(data, dict):

@@ -191,7 +191,7 @@ class PlantSimulator:
         self.nonlinearity = self.preset.nonlinearity(config.f_max_hz)
         self.ambient_c = (self.preset.ambient_c if config.ambient_c is None
                           else float(config.ambient_c))
-        self._rng = np.random.default_rng(config.seed)
+        self._rng = None   # the noise generator, made on the first draw (numpy.random costs start-up time)
         self._models = {}
         self.model = self._model_for(config.flow_velocity_m_s)
         d = self.model.d
@@ -231,6 +231,8 @@ class PlantSimulator:
 
     def _draw_noise(self):
         sd = self.config.noise_std_c
+        if sd > 0 and self._rng is None:
+            self._rng = np.random.default_rng(self.config.seed)
         e = float(self._rng.standard_normal()) * sd if sd > 0 else 0.0
         if self.config.disturbance == 'output_noise':
             self._s.noise_now = DISTURBANCE_COEFFS[0] * e + DISTURBANCE_COEFFS[1] * self._s.last_noise
