@@ -21,6 +21,13 @@ callback:
   one that suspends becomes a task, run when it is woken);
 - every ready entity of one wait is served before the next wait.
 
+- the QoS event handlers (rclpy gives every publisher and subscription two,
+  for an incompatible QoS or type: half the entities of a node, and what a
+  lockstep sample waits on most often for nothing) are in the wait set at
+  least every :data:`EVENT_PERIOD_S`, not in every wait: a wait without them
+  lasts at most until they are due, so an event is served at most that much
+  later (it stays pending in the middleware until taken).
+
 Callback groups are not consulted: one thread runs one callback at a time,
 which is what a mutually exclusive group guarantees anyway.
 
@@ -29,7 +36,9 @@ executor instead (the benchmark compares both in one run).
 """
 
 import os
+import time
 
+from rclpy.event_handler import EventHandler
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -38,6 +47,10 @@ from rclpy.task import Task
 from rclpy.timer import Timer
 
 EXECUTORS = ('sample', 'single_threaded')
+
+#: Longest time between two waits that include the QoS event handlers [s].
+EVENT_PERIOD_S = 0.05
+_KINDS = ('timer', 'subscription', 'service', 'client', 'guard_condition')
 
 
 def make_executor(kind=None, context=None):
@@ -98,6 +111,10 @@ class _Cache:
             len(self.subs) + extra['subs'], len(self.guards) + len(own) + extra['guards'],
             len(self.timers) + extra['timers'], len(self.clients) + extra['clients'],
             len(self.services) + extra['services'], n_events, executor._context.handle)
+        # QoS event handlers apart: in the wait set every EVENT_PERIOD_S (see the module
+        # docstring); every other waitable is in every wait
+        self.events = [w for w in self.waitables if type(w) is EventHandler]
+        self.others = [w for w in self.waitables if type(w) is not EventHandler]
         self.by_pointer = {}
         for kind, items in (('subscription', self.subs), ('timer', self.timers),
                             ('service', self.services), ('client', self.clients),
@@ -110,7 +127,8 @@ class _Cache:
                     pass
             self.by_pointer[kind] = table
 
-    def fill(self):
+    def fill(self, events=True):
+        """Add every entity to the wait set (the QoS event handlers only if ``events``)."""
         ws = self.wait_set
         ws.clear_entities()
         for e in self.subs:
@@ -125,7 +143,7 @@ class _Cache:
             ws.add_guard_condition(e.handle)
         for g in self.own_guards:
             ws.add_guard_condition(g.handle)
-        for w in self.waitables:
+        for w in (self.waitables if events else self.others):
             w.add_to_wait_set(ws)
 
 
@@ -138,9 +156,14 @@ class SampleExecutor(Executor):
         The default context when None.
     """
 
-    def __init__(self, *, context=None):
+    def __init__(self, *, context=None, take_all=False):
         super().__init__(context=context)
         self._cache = None
+        self._events_due_ns = 0   # monotonic time the event handlers are next due [ns]
+        #: True: a ready subscription is served until its queue is empty (every
+        #: message that has arrived, in order), not one message per wait; for a
+        #: reader that is spun at its own pace rather than woken per message.
+        self.take_all = take_all
 
     # rclpy calls wake() whenever a node gains or loses an entity, a node is added
     # or removed, or the context shuts down: the cached entity lists are stale then
@@ -201,18 +224,36 @@ class SampleExecutor(Executor):
         cache = self._cache
         if cache is None:
             cache = self._cache = _Cache(self)
-        try:
-            cache.fill()
-        except InvalidHandle:
-            self._cache = None   # an entity went away since the cache was built
-            return
-        cache.wait_set.wait(timeout_ns)
-        if self._is_shutdown:
-            return
-        if not self._context.ok():
-            raise ExternalShutdownException()
         ws = cache.wait_set
-        ready_waitables = [w for w in cache.waitables if w.is_ready(ws)]
+        deadline_ns = None if timeout_ns < 0 else time.monotonic_ns() + timeout_ns
+        while True:
+            now_ns = time.monotonic_ns()
+            wait_ns = -1 if deadline_ns is None else max(0, deadline_ns - now_ns)
+            events = not cache.events or now_ns >= self._events_due_ns
+            capped = False
+            if events:
+                self._events_due_ns = now_ns + int(EVENT_PERIOD_S * 1e9)
+            else:   # wait no longer than until the event handlers are due
+                left = self._events_due_ns - now_ns
+                if wait_ns < 0 or left < wait_ns:
+                    wait_ns, capped = left, True
+            try:
+                cache.fill(events)
+            except InvalidHandle:
+                self._cache = None   # an entity went away since the cache was built
+                return
+            ws.wait(wait_ns)
+            if self._is_shutdown:
+                return
+            if not self._context.ok():
+                raise ExternalShutdownException()
+            ready_waitables = [w for w in (cache.waitables if events else cache.others)
+                               if w.is_ready(ws)]
+            if not capped or ready_waitables or any(
+                    ws.get_ready_entities(k) for k in _KINDS):
+                break
+            # the wait ended only because the event handlers are due: wait on, with them,
+            # for what is left of the caller's timeout
         timers = ws.get_ready_entities('timer')
         subs = ws.get_ready_entities('subscription')
         services = ws.get_ready_entities('service')
@@ -251,17 +292,20 @@ class SampleExecutor(Executor):
     def _serve_subscription(self, sub: Subscription):
         if sub is None:
             return
-        try:
-            with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, sub.raw)
-        except InvalidHandle:
-            return
-        if taken is None:
-            return
-        if sub._callback_type is Subscription.CallbackType.MessageOnly:
-            self._call(sub.callback, taken[0])
-        else:
-            self._call(sub.callback, *taken)
+        while True:
+            try:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            except InvalidHandle:
+                return
+            if taken is None:
+                return
+            if sub._callback_type is Subscription.CallbackType.MessageOnly:
+                self._call(sub.callback, taken[0])
+            else:
+                self._call(sub.callback, *taken)
+            if not self.take_all:
+                return
 
     def _serve_service(self, srv):
         if srv is None:

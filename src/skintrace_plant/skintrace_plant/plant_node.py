@@ -164,12 +164,13 @@ class PipePlant(Node):
         return (self.sim.step_index if step is None else step) * self.h_ns
 
     def _do(self, actions):
+        records = []   # their PlantState and diagnostics are off the loop's path: sent last
         for act in actions:
             if isinstance(act, Emit):
                 self._emit(act)
             elif isinstance(act, Record):
-                self._publish_applied(act)
-                self.state_pub.publish(self._plant_state(act))
+                self._publish_applied(act, diagnostics=False)
+                records.append(act)
             elif isinstance(act, Log):   # one call site per severity and throttle (rclpy)
                 log = self.get_logger()
                 if act.throttle_s > 0:
@@ -182,6 +183,9 @@ class PipePlant(Node):
                 self.done.set_result(act.steps)
                 self.get_logger().info(f'duration {self.duration_s:g} s reached after '
                                        f'{act.steps} steps')
+        for act in records:
+            self.state_pub.publish(self._plant_state(act))
+            self.diagnostics.update()
 
     def _emit(self, act):
         """Publish /clock = t_k and the measurement stamped t_k."""
@@ -200,9 +204,10 @@ class PipePlant(Node):
         msg.variance = float(self.config.noise_std_c) ** 2
         self.temp_pub.publish(msg)
 
-    def _publish_applied(self, act):
+    def _publish_applied(self, act, diagnostics=True):
         """``/heating/applied`` for the interval a Record covers (None: the idle state
-        at construction, before any interval: 0 Hz, ``sample_period_s`` 0)."""
+        at construction, before any interval: 0 Hz, ``sample_period_s`` 0); then the
+        diagnostics (``diagnostics`` False: the caller updates them)."""
         msg = AppliedHeating()
         msg.header.frame_id = 'pipe'
         if act is None:
@@ -224,7 +229,7 @@ class PipePlant(Node):
             msg.watchdog = bool(act.watchdog)
         self.applied_pub.publish(msg)
         self.last_applied = msg
-        if act is not None:
+        if act is not None and diagnostics:
             self.diagnostics.update()
 
     def _diagnostic_status(self):

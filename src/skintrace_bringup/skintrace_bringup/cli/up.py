@@ -129,6 +129,9 @@ class Monitor:
         # circuit, on the CPUs the loop runs on (rclpy's executor cost it a multiple)
         from skintrace_infra.executor import make_executor
         self.ex = make_executor(context=self.ctx)
+        # during the run the monitor takes what has arrived every RUN_PERIOD_S
+        # (:meth:`drain`), all of it at once, instead of waking for every message
+        self.ex.take_all = True
         self.ex.add_node(self.node)
         self.circuits = []
         for c in circuits_info:
@@ -166,6 +169,18 @@ class Monitor:
 
     def spin(self, timeout_s=0.05):
         self.ex.spin_once(timeout_sec=timeout_s)
+
+    #: The monitor's pace while the loop runs [s]: it is a fourth process on the CPUs
+    #: the loop's three run on, and woken per message (two per sample and circuit) it
+    #: cost the loop more than its messages (BENCHMARKS.md, "Lockstep throughput").
+    RUN_PERIOD_S = 0.01
+
+    def drain(self):
+        """Take every message that has arrived (the readers keep a deep history), then
+        sleep until the next RUN_PERIOD_S."""
+        t0 = time.monotonic()
+        self.ex.spin_once(timeout_sec=0)
+        time.sleep(max(0.0, self.RUN_PERIOD_S - (time.monotonic() - t0)))
 
     def ready(self):
         from ..graph import circuit_expectations, graph_ready
@@ -427,7 +442,7 @@ def execute(args):
         marks['released'] = t_start
         last_status = 0.0
         while True:
-            mon.spin(0.02)
+            mon.drain()
             for p in group.poll():
                 if p in finite and p.returncode == 0:
                     continue

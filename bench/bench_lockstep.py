@@ -1,0 +1,276 @@
+#!/usr/bin/env python3
+"""Lockstep throughput of one circuit against its two floors, in one run.
+
+Measured interleaved (REPEATS rounds; each round runs every item once, so all
+items see the same machine load), medians:
+
+- ``up``: ``./skintrace up --duration-s 20000 --json`` (the paper scenario,
+  2000 samples, three node processes and the runner's monitor), its
+  ``loop_steps_per_s``: what a user gets;
+- ``ping-pong``: a bare rclpy loop of three processes with the same hops per
+  step, the same message types and the same QoS as the graph: the "plant"
+  publishes the applied report of interval k-1 (AppliedHeating, reliable) and
+  the measurement k (sensor_msgs/Temperature, best effort); the "controller"
+  answers with HeatingPower k once it holds both; the "commander" answers with
+  FrequencyCommand k; the plant steps on the command stamped k (lockstep). No
+  /clock, no state topics, no diagnostics, no parameter services, no
+  computation: the floor of the transport and rclpy for this hop count. Once
+  with skintrace's executor (SampleExecutor) and once with rclpy's
+  SingleThreadedExecutor;
+- ``in-process``: :func:`skintrace_control.closed_loop.simulate` of the same
+  scenario (2000 samples, supervised as the node is), no ROS: the computation
+  alone.
+
+Target (issue 13): ``up`` >= 1000 steps/s; the ratio to the ping-pong floor is
+reported. Exit code 1 when the target is missed. ``--update`` replaces this
+script's section of BENCHMARKS.md with what it printed. ``--repeats N``.
+"""
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SKINTRACE = os.path.join(TOP, 'skintrace')
+REPEATS = 3
+STEPS = 2000
+WARMUP = 100
+HEADING = '## Lockstep throughput (bench/bench_lockstep.py)'
+
+# one process of the bare ping-pong; argv: role executor steps
+PINGPONG = r'''
+import json, sys, time
+import rclpy
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Temperature
+from skintrace_msgs.msg import AppliedHeating, FrequencyCommand, HeatingPower
+from skintrace_infra.executor import make_executor
+from skintrace_infra.qos import COMMAND_PUB_QOS, COMMAND_QOS, HISTORY_QOS, LATEST_QOS
+
+role, kind, steps, warmup = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+rclpy.init()
+node = rclpy.create_node('pp_' + role)
+ex = make_executor(kind)
+ex.add_node(node)
+H_NS = 10_000_000_000
+
+def stamp_of(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+def set_stamp(msg, t_ns):
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
+
+state = {'k': 0, 'done': False, 't_warm': None, 'sent_wall': 0.0}
+if role == 'plant':
+    temp_pub = node.create_publisher(Temperature, 'pipe/temperature', qos_profile_sensor_data)
+    applied_pub = node.create_publisher(AppliedHeating, 'heating/applied', COMMAND_PUB_QOS)
+
+    def emit():
+        k = state['k']
+        a = AppliedHeating()
+        set_stamp(a, (k - 1) * H_NS)
+        a.step, a.power_w, a.sample_period_s = max(k - 1, 0), 1.0, 10.0
+        applied_pub.publish(a)
+        t = Temperature()
+        set_stamp(t, k * H_NS)
+        t.temperature = 20.0
+        temp_pub.publish(t)
+        state['sent_wall'] = time.monotonic()
+
+    def on_freq(msg):
+        if stamp_of(msg) != state['k'] * H_NS:
+            return
+        state['k'] += 1
+        if state['k'] == warmup:
+            state['t_warm'] = time.perf_counter()
+        if state['k'] > steps:
+            state['done'] = True
+            return
+        emit()
+    node.create_subscription(FrequencyCommand, 'heating/frequency', on_freq, COMMAND_QOS)
+    deadline = time.monotonic() + 60
+    while temp_pub.get_subscription_count() < 1 or applied_pub.get_subscription_count() < 1:
+        ex.spin_once(timeout_sec=0.01)
+        if time.monotonic() > deadline:
+            sys.exit('plant: no subscribers')
+    time.sleep(0.5)   # let the reliable pairs finish matching both ways
+    emit()
+    while not state['done']:
+        ex.spin_once(timeout_sec=0.5)
+        if not state['done'] and time.monotonic() - state['sent_wall'] > 0.5:
+            emit()   # a lost best-effort sample: send it again (as the plant node does)
+    dt = time.perf_counter() - state['t_warm']
+    print(json.dumps({'steps_per_s': (steps - warmup) / dt}), flush=True)
+elif role == 'controller':
+    power_pub = node.create_publisher(HeatingPower, 'heating/power', COMMAND_PUB_QOS)
+    have = {'temp': None, 'applied': None}
+
+    def answer():
+        # (a sample sent again gets its answer again, as the controller node does)
+        t, a = have['temp'], have['applied']
+        if t is None or a is None or a != t - H_NS:
+            return
+        p = HeatingPower()
+        set_stamp(p, t)
+        p.power_w = 1.0
+        power_pub.publish(p)
+
+    def on_temp(msg):
+        have['temp'] = stamp_of(msg)
+        answer()
+
+    def on_applied(msg):
+        new = stamp_of(msg)
+        if new != have['applied']:   # the same report sent again answers nothing
+            have['applied'] = new
+            answer()
+    node.create_subscription(Temperature, 'pipe/temperature', on_temp, qos_profile_sensor_data)
+    node.create_subscription(AppliedHeating, 'heating/applied', on_applied, HISTORY_QOS)
+else:
+    freq_pub = node.create_publisher(FrequencyCommand, 'heating/frequency', COMMAND_PUB_QOS)
+
+    def on_power(msg):
+        f = FrequencyCommand()
+        f.header = msg.header
+        f.frequency_hz = 1.0
+        freq_pub.publish(f)
+    node.create_subscription(HeatingPower, 'heating/power', on_power, LATEST_QOS)
+if role != 'plant':
+    print('ready', flush=True)
+    try:
+        while True:
+            ex.spin_once(timeout_sec=0.5)
+    except BaseException:
+        pass
+'''
+
+
+def env_for(domain):
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
+    env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
+    return env
+
+
+def pingpong(domain, kind):
+    """Steps per wall second of the bare three-process loop (after WARMUP steps)."""
+    env = env_for(domain)
+    others = [subprocess.Popen([sys.executable, '-c', PINGPONG, role, kind, str(STEPS),
+                                str(WARMUP)], env=env, stdout=subprocess.PIPE, text=True)
+              for role in ('controller', 'commander')]
+    try:
+        plant = subprocess.run([sys.executable, '-c', PINGPONG, 'plant', kind, str(STEPS),
+                                str(WARMUP)], env=env, capture_output=True, text=True, timeout=300)
+        if plant.returncode != 0:
+            raise RuntimeError(f'ping-pong plant failed: {plant.stderr[-1500:]}')
+        return json.loads(plant.stdout.strip().splitlines()[-1])['steps_per_s']
+    finally:
+        for p in others:
+            p.terminate()
+        for p in others:
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def up(domain):
+    """``loop_steps_per_s`` of ``./skintrace up --duration-s 20000 --json``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [SKINTRACE, 'up', '--json', '--duration-s', str(STEPS * 10.0), '--log-dir', tmp]
+        res = subprocess.run(cmd, env=env_for(domain), capture_output=True, text=True,
+                             timeout=600, cwd=TOP)
+    if res.returncode != 0:
+        raise RuntimeError(f'up: exit {res.returncode}\n{res.stderr[-1500:]}')
+    s = json.loads(res.stdout.strip().splitlines()[-1])
+    if s['steps'] != STEPS:
+        raise RuntimeError(f'up ran {s["steps"]} steps, not {STEPS}')
+    return s['loop_steps_per_s']
+
+
+def in_process():
+    """Steps per second of closed_loop.simulate on the same scenario (no ROS)."""
+    from skintrace_control.closed_loop import build, simulate
+    from skintrace_control.supervision import SupervisionConfig
+    from skintrace_plant.presets import get_preset
+    from skintrace_plant.simulator import PlantConfig
+    pc = PlantConfig(preset='paper', sample_period_s=10.0, flow_velocity_m_s=0.5,
+                     disturbance='input', f_max_hz=300.0)
+    ctl, cmd = build('ladrc', 'robust', pc)
+    t0 = time.perf_counter()
+    tr = simulate(pc, ctl, cmd, 80.0, STEPS * 10.0, preset=get_preset('paper'),
+                  supervision=SupervisionConfig(sample_period_s=10.0))
+    dt = time.perf_counter() - t0
+    assert len(tr.time_s) == STEPS
+    return STEPS / dt
+
+
+def update_benchmarks(section):
+    path = os.path.join(TOP, 'BENCHMARKS.md')
+    text = open(path, encoding='utf-8').read() if os.path.exists(path) else '# BENCHMARKS\n'
+    start = text.find(HEADING)
+    if start < 0:
+        text = text.rstrip('\n') + '\n\n' + section + '\n'
+    else:
+        end = text.find('\n## ', start + len(HEADING))
+        text = text[:start] + section + ('\n' + text[end:] if end >= 0 else '\n')
+    with open(path, 'w', encoding='utf-8') as fh:
+        fh.write(text)
+
+
+def main(argv):
+    repeats = int(argv[argv.index('--repeats') + 1]) if '--repeats' in argv else REPEATS
+    subprocess.run([SKINTRACE, '--help'], capture_output=True, cwd=TOP, check=True)
+    sys.path.insert(0, os.path.join(TOP, 'tests'))
+    from rosgraph import domain_range   # SKINTRACE_TEST_DOMAINS, as the tests
+    lo, n = domain_range()
+    if n < 3:
+        raise SystemExit('bench_lockstep needs 3 domains (SKINTRACE_TEST_DOMAINS)')
+    items = {k: [] for k in ('up', 'pingpong_sample', 'pingpong_rclpy', 'in_process')}
+    load = []
+    domains = iter(lo + i % n for i in range(10 ** 6))   # a fresh domain for every run
+    for r in range(repeats):
+        load.append(os.getloadavg()[0])
+        items['pingpong_sample'].append(pingpong(next(domains), 'sample'))
+        items['up'].append(up(next(domains)))
+        items['pingpong_rclpy'].append(pingpong(next(domains), 'single_threaded'))
+        items['in_process'].append(in_process())
+    m = {k: statistics.median(v) for k, v in items.items()}
+    floor = m['pingpong_sample']
+    target = m['up'] >= 1000.0
+    runs = lambda k: ', '.join(f'{x:.0f}' for x in items[k])  # noqa: E731
+    section = f'''{HEADING}
+
+One circuit, the paper scenario, {STEPS} samples per run; {repeats} interleaved rounds in
+one run, medians [steps per wall second]; the 1-minute load average at the start of each
+round was {", ".join(f"{x:.1f}" for x in load)} on {os.cpu_count()} CPUs (the machine was shared
+while this ran: compare the ratios, not the absolute rates).
+
+| item | median [steps/s] | runs | ratio to the floor | target |
+| --- | --- | --- | --- | --- |
+| floor: bare rclpy ping-pong, same hops, types and QoS, SampleExecutor | {floor:.0f} | {runs("pingpong_sample")} | 1 | |
+| the same ping-pong with rclpy's SingleThreadedExecutor | {m["pingpong_rclpy"]:.0f} | {runs("pingpong_rclpy")} | {m["pingpong_rclpy"] / floor:.2f} | |
+| `./skintrace up --duration-s 20000 --json`: `loop_steps_per_s` | {m["up"]:.0f} | {runs("up")} | {m["up"] / floor:.2f} | >= 1000: {"met" if target else "MISSED"} |
+| in-process `closed_loop.simulate` (no ROS) | {m["in_process"]:.0f} | {runs("in_process")} | {m["in_process"] / floor:.1f} | |
+
+Per step the ping-pong sends the four messages of the loop's critical path
+(temperature and the applied report plant -> controller, power controller ->
+commander, frequency commander -> plant) and nothing else; `up` also carries what
+the graph has besides: /clock and the sim-time clocks of the controller and the
+commander, /pipe/state and ~/state (read by the runner's monitor, a fourth process,
+for the summary), the frequency echo to the controller, the applied report to the
+commander, the supervision and the controller's computation.'''
+    print(section)
+    if '--update' in argv:
+        update_benchmarks(section)
+    print(json.dumps({'median_steps_per_s': m, 'runs_steps_per_s': items,
+                      'ratio_up_to_pingpong': m['up'] / floor,
+                      'load_average_1min': load, 'targets_met': {'up >= 1000 steps/s': target}}))
+    return 0 if target else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main(sys.argv[1:]))
