@@ -11,7 +11,11 @@ once, so all items see the same machine load), medians:
   the command to its exit, as separate processes and with `--container`; and
   where its time goes (`phases_s` of its summary);
 - `./skintrace simulate --json` (paper scenario, 200 samples) and
-  `./skintrace --help`, against `python -c pass` (the interpreter's own start).
+  `./skintrace --help`, against the interpreter's own start: `python -c pass`
+  and `python -c "import numpy"` (simulate needs numpy), each as the skintrace
+  environment starts them (scripts/env.sh sets the ROS wheels' library path, so
+  the venv's Python starts once) and `python -c pass` as a bare venv Python
+  starts (ros_wheels_bootstrapper.pth re-executes it once more).
 
 Targets (issue 13): up <= 4x the floor, simulate <= 0.8 s, --help <= 0.3 s.
 Exit code 1 when a target is missed. ``--update`` also replaces this script's
@@ -122,13 +126,23 @@ def main(argv):
     lo, n = domain_range()
     if n < 9:
         raise SystemExit('bench_startup needs 9 domains (SKINTRACE_TEST_DOMAINS)')
+    # the floors run in the environment scripts/env.sh makes (what ./skintrace runs in)
+    out = subprocess.run(['bash', '-c', f'source {TOP}/scripts/env.sh && env -0'], check=True,
+                         capture_output=True, text=True).stdout
     env = env_for(lo)
-    items = {k: [] for k in ('floor', 'up', 'up_container', 'simulate', 'help', 'python')}
+    env.update(kv.split('=', 1) for kv in out.split('\0') if '=' in kv)
+    env['ROS_DOMAIN_ID'] = str(lo)
+    items = {k: [] for k in ('floor', 'up', 'up_container', 'simulate', 'help', 'python',
+                             'python_numpy', 'python_bare')}
+    # the bare venv interpreter: without the guard the skintrace environment sets
+    bare = {k: v for k, v in env.items() if k != '_ROS_WHEELS_BOOTSTRAP_COMPLETE'}
     phases = {}
     load = []
     for r in range(REPEATS):
         load.append(os.getloadavg()[0])
         items['python'].append(timed([sys.executable, '-c', 'pass'], env)[0])
+        items['python_numpy'].append(timed([sys.executable, '-c', 'import numpy'], env)[0])
+        items['python_bare'].append(timed([sys.executable, '-c', 'pass'], bare)[0])
         items['help'].append(timed([SKINTRACE, '--help'], env)[0])
         items['simulate'].append(timed([SKINTRACE, 'simulate', '--json'], env)[0])
         items['floor'].append(floor_s(lo + (3 * r) % 9))
@@ -157,9 +171,13 @@ absolute seconds).
 | floor: 3 rclpy processes that see each other | {m["floor"]:.2f} | {runs("floor")} | 1 | |
 | `up --json` paper scenario, 200 samples, processes | {m["up"]:.2f} | {runs("up")} | {ratio_up:.2f}x floor | <= 4x: {"met" if targets["up <= 4x floor"] else "MISSED"} |
 | the same with `--container` | {m["up_container"]:.2f} | {runs("up_container")} | {ratio_upc:.2f}x floor | |
-| `python -c pass` | {m["python"]:.3f} | {runs("python")} | 1 | |
-| `./skintrace simulate --json` | {m["simulate"]:.2f} | {runs("simulate")} | {m["simulate"] / m["python"]:.1f}x python | <= 0.8 s: {"met" if targets["simulate <= 0.8 s"] else "MISSED"} |
+| `python -c pass` (skintrace environment: one interpreter start) | {m["python"]:.3f} | {runs("python")} | 1 | |
+| `python -c pass` (bare venv: the wheels' .pth re-executes it) | {m["python_bare"]:.3f} | {runs("python_bare")} | {m["python_bare"] / m["python"]:.1f}x python | |
+| `python -c "import numpy"` | {m["python_numpy"]:.3f} | {runs("python_numpy")} | {m["python_numpy"] / m["python"]:.1f}x python | |
+| `./skintrace simulate --json` | {m["simulate"]:.2f} | {runs("simulate")} | {m["simulate"] / m["python_numpy"]:.2f}x numpy | <= 0.8 s: {"met" if targets["simulate <= 0.8 s"] else "MISSED"} |
 | `./skintrace --help` | {m["help"]:.3f} | {runs("help")} | {m["help"] / m["python"]:.1f}x python | <= 0.3 s: {"met" if targets["--help <= 0.3 s"] else "MISSED"} |
+
+PYTHONDONTWRITEBYTECODE was {"set (1)" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "not set"} in this run: {"no .pyc is written at import, so the project's modules start from the .pyc files `make build` compiled (scripts/build.sh), or are compiled in memory where edited since" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "Python writes the .pyc files itself"}.
 
 Where `up` (processes) spends its time (`phases_s` of `up --json`, medians; each phase
 ends at the named mark): specs = launch file read; spawned = node processes started;

@@ -33,6 +33,10 @@ Status names follow diagnostic_updater's ``"<node>: <task>"``:
 
 from dataclasses import dataclass, field
 import math
+import re
+
+#: A number inside a status message (what :attr:`Status.key` leaves out).
+_NUMBER = re.compile(r'[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|\b(?:nan|inf)\b')
 
 OK = 0
 WARN = 1
@@ -74,8 +78,11 @@ class Status:
 
     @property
     def key(self):
-        """(level, message): what makes a change worth publishing at once."""
-        return (self.level, self.message)
+        """(level, message without its numbers): what makes a change worth publishing
+        at once. A new mode, alarm, cause or link state is; a new temperature or
+        frequency in the same condition is not (the numbers are sent by the periodic
+        republish: published every sample, they were three messages per lockstep step)."""
+        return (self.level, _NUMBER.sub('#', self.message))
 
 
 def circuit_of(namespace):

@@ -5,7 +5,9 @@
 state changes (cheap: nothing is published unless the level or the message
 changed), and a wall-clock timer republishes the newest status every
 ``period_s`` (1 s, diagnostic_updater's default rate), so a monitor that
-connects late, or a status that stays the same, is still seen. The topic is
+connects late, or a status that stays the same, is still seen. A change is the
+level or the message's words (:attr:`~.diagnostics.Status.key`): new numbers in
+the same condition wait for the republish. The topic is
 absolute (``/diagnostics``) like diagnostic_updater's, whatever the node's
 namespace: the status name carries the node and the circuit.
 """
@@ -62,7 +64,7 @@ class DiagnosticsPublisher:
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def update(self):
-        """Build the status; publish it at once if its level or message changed."""
+        """Build the status; publish it at once if its level or condition changed."""
         status = self._build()
         self.last = status
         if status.key != self._last_key:
