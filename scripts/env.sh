@@ -27,17 +27,19 @@ fi
 # interpreter re-exec, see scripts/overlay-env.sh) add is cached in
 # install/.skintrace-env.bash, keyed by the build and bootstrap stamps; sourcing that
 # needs no process (sourcing install/setup.bash starts a Python, ~0.1-0.2 s of every
-# ./skintrace call). Without the stamps, or with ROS from apt: install/setup.bash.
-_st_prepend() {   # _st_prepend NAME VALUE: VALUE first in the colon list NAME, once (as colcon)
-  local _st_cur=":${!1-}:"
-  _st_cur="${_st_cur//":$2:"/:}"
-  _st_cur="${_st_cur#:}"
-  _st_cur="${_st_cur%:}"
-  export "$1=$2${_st_cur:+:$_st_cur}"
+# ./skintrace call). Without the stamps, with ROS from apt, or with
+# SKINTRACE_NO_ENV_CACHE=1: install/setup.bash.
+_st_prepend() {   # _st_prepend NAME VALUE: VALUE first in the colon list NAME unless it is
+  local _st_cur="${!1-}"   # in it already (colcon's prepend-non-duplicate)
+  case ":$_st_cur:" in
+    *":$2:"*) ;;
+    *) export "$1=$2${_st_cur:+:$_st_cur}" ;;
+  esac
 }
 _st_overlay_cached() {
   local cache="$_st_top/install/.skintrace-env.bash" build_stamp venv_stamp key first
-  [ "$SKINTRACE_ROS_SOURCE" = pip ] && [ -f "$_st_top/install/.skintrace-build" ] \
+  [ "$SKINTRACE_ROS_SOURCE" = pip ] && [ -z "${SKINTRACE_NO_ENV_CACHE:-}" ] \
+    && [ -f "$_st_top/install/.skintrace-build" ] \
     && [ -f "$_st_top/.venv/.skintrace-bootstrap" ] || return 1
   read -r build_stamp < "$_st_top/install/.skintrace-build" || return 1
   read -r venv_stamp < "$_st_top/.venv/.skintrace-bootstrap" || return 1
