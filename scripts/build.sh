@@ -9,6 +9,7 @@ if [ -f /opt/ros/jazzy/setup.bash ]; then ros_source=apt; else ros_source=pip; f
 stamp="$top/install/.skintrace-build"
 want="$( (find src -type f \( -name '*.msg' -o -name '*.srv' -o -name 'CMakeLists.txt' -o -name 'package.xml' -o -name 'setup.py' -o -name 'setup.cfg' -o -name '*.launch.yaml' \) -print0 | sort -z | xargs -0 sha256sum; find src -name '__init__.py' | sort; find config \( -name '*.yaml' -o -name '*.xml' \) | sort; echo "$ros_source") | sha256sum | cut -d' ' -f1)"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
+  touch "$stamp"   # up to date as of now (./skintrace compares modification times first)
   exit 0
 fi
 set +u; source scripts/env.sh; set -u
