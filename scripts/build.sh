@@ -10,6 +10,11 @@ stamp="$top/install/.skintrace-build"
 want="$( (find src -type f \( -name '*.msg' -o -name '*.srv' -o -name 'CMakeLists.txt' -o -name 'package.xml' -o -name 'setup.py' -o -name 'setup.cfg' -o -name '*.launch.yaml' \) -print0 | sort -z | xargs -0 sha256sum; find src -name '__init__.py' | sort; find config \( -name '*.yaml' -o -name '*.xml' \) | sort; echo "$ros_source") | sha256sum | cut -d' ' -f1)"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
   touch "$stamp"   # up to date as of now (./skintrace compares modification times first)
+  # sources changed since the last build (a pull, a merge): their .pyc too, when Python
+  # does not write them itself (see the byte-compile step below)
+  if [ -n "${PYTHONDONTWRITEBYTECODE:-}" ] && [ -x "$top/.venv/bin/python" ]; then
+    "$top/.venv/bin/python" -m compileall -q -j 0 src/*/skintrace_* > /dev/null 2>&1 || true
+  fi
   exit 0
 fi
 set +u; source scripts/env.sh; set -u
