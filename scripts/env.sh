@@ -2,11 +2,11 @@
 # Usage: source scripts/env.sh   (bash)
 _st_top="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-# Fast DDS: loopback UDP only, no shared-memory transport. SHM segments left in
-# /dev/shm by a killed or hung process broke later participants here ("Failed
-# init_port ... open_and_lock_file failed" on stdout, best-effort samples lost for
-# seconds); lockstep throughput over loopback UDP is no lower than with SHM
-# (BENCHMARKS.md, bench/bench_graph.py).
+# Fast DDS: asks for loopback UDP only, no shared-memory transport (SHM segments
+# left in /dev/shm by a killed or hung process broke later participants here:
+# "Failed init_port ... open_and_lock_file failed"). Measured 2026-12-16: under
+# ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST the wheels' participants still open
+# /dev/shm/fastrtps_* segments, so SHM is not really off (README, Transports).
 export FASTDDS_BUILTIN_TRANSPORTS="${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4}"
 # Fast DDS profile (config/fastdds.xml): a 50 ms heartbeat, so that a node's wait for
 # its last samples to be acknowledged before exit ends in a round trip, not in 0-3 s.
