@@ -2,11 +2,11 @@
 # Usage: source scripts/env.sh   (bash)
 _st_top="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-# Fast DDS: loopback UDP only, no shared-memory transport. SHM segments left in
-# /dev/shm by a killed or hung process broke later participants here ("Failed
-# init_port ... open_and_lock_file failed" on stdout, best-effort samples lost for
-# seconds); lockstep throughput over loopback UDP is no lower than with SHM
-# (BENCHMARKS.md, bench/bench_graph.py).
+# Fast DDS: asks for loopback UDP only, no shared-memory transport (SHM segments
+# left in /dev/shm by a killed or hung process broke later participants here:
+# "Failed init_port ... open_and_lock_file failed"). Measured 2026-12-16: under
+# ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST the wheels' participants still open
+# /dev/shm/fastrtps_* segments, so SHM is not really off (README, Transports).
 export FASTDDS_BUILTIN_TRANSPORTS="${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4}"
 # Fast DDS profile (config/fastdds.xml): a 50 ms heartbeat, so that a node's wait for
 # its last samples to be acknowledged before exit ends in a round trip, not in 0-3 s.
@@ -23,9 +23,39 @@ else
   export AMENT_PREFIX_PATH="$_st_top/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
   export CMAKE_PREFIX_PATH="$_st_top/.venv${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 fi
-if [ -f "$_st_top/install/setup.bash" ]; then
+# The workspace overlay. With the PyPI wheels, what install/setup.bash (and the wheels'
+# interpreter re-exec, see scripts/overlay-env.sh) add is cached in
+# install/.skintrace-env.bash, keyed by the build and bootstrap stamps; sourcing that
+# needs no process (sourcing install/setup.bash starts a Python, ~0.1-0.2 s of every
+# ./skintrace call). Without the stamps, with ROS from apt, or with
+# SKINTRACE_NO_ENV_CACHE=1: install/setup.bash.
+_st_prepend() {   # _st_prepend NAME VALUE: VALUE first in the colon list NAME unless it is
+  local _st_cur="${!1-}"   # in it already (colcon's prepend-non-duplicate)
+  case ":$_st_cur:" in
+    *":$2:"*) ;;
+    *) export "$1=$2${_st_cur:+:$_st_cur}" ;;
+  esac
+}
+_st_overlay_cached() {
+  local cache="$_st_top/install/.skintrace-env.bash" build_stamp venv_stamp key first
+  [ "$SKINTRACE_ROS_SOURCE" = pip ] && [ -z "${SKINTRACE_NO_ENV_CACHE:-}" ] \
+    && [ -f "$_st_top/install/.skintrace-build" ] \
+    && [ -f "$_st_top/.venv/.skintrace-bootstrap" ] || return 1
+  read -r build_stamp < "$_st_top/install/.skintrace-build" || return 1
+  read -r venv_stamp < "$_st_top/.venv/.skintrace-bootstrap" || return 1
+  key="# overlay-env 1 $build_stamp $venv_stamp"
+  if ! { [ -f "$cache" ] && read -r first < "$cache" && [ "$first" = "$key" ]; }; then
+    { echo "$key" && env -i HOME="${HOME:-/}" PATH="$PATH" bash "$_st_top/scripts/overlay-env.sh" \
+        "$_st_top"; } > "$cache.$$" 2>/dev/null && mv -f "$cache.$$" "$cache" \
+      || { rm -f "$cache.$$"; return 1; }
+  fi
+  # shellcheck disable=SC1090
+  source "$cache"
+}
+if [ -f "$_st_top/install/setup.bash" ] && ! _st_overlay_cached; then
   # shellcheck disable=SC1091
   source "$_st_top/install/setup.bash" 2>/dev/null
 fi
+unset -f _st_prepend _st_overlay_cached
 export SKINTRACE_TOP="$_st_top"
 unset _st_top
