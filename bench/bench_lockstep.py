@@ -209,16 +209,9 @@ def in_process():
 
 
 def update_benchmarks(section):
-    path = os.path.join(TOP, 'BENCHMARKS.md')
-    text = open(path, encoding='utf-8').read() if os.path.exists(path) else '# BENCHMARKS\n'
-    start = text.find(HEADING)
-    if start < 0:
-        text = text.rstrip('\n') + '\n\n' + section + '\n'
-    else:
-        end = text.find('\n## ', start + len(HEADING))
-        text = text[:start] + section + ('\n' + text[end:] if end >= 0 else '\n')
-    with open(path, 'w', encoding='utf-8') as fh:
-        fh.write(text)
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from benchmarks_md import update_section
+    update_section(HEADING, section)
 
 
 def main(argv):
