@@ -33,8 +33,13 @@ bootstrap:
 build: bootstrap
 	@$(TOP)/scripts/build.sh
 
-test: build
-	@$(ENV) $(UPSTREAM_ENV) cd $(TOP) && SKINTRACE_REQUIRE_ROS=$${SKINTRACE_REQUIRE_ROS:-1} python -m pytest $(PYTEST_ARGS)
+# the upstream tools' install (pip, ~5 min in a clean clone) needs only the venv: it runs
+# beside the colcon build, and the test waits for both
+UPSTREAM_BG := $(if $(UPSTREAM_ROS),mkdir -p $(TOP)/build && { SKINTRACE_NO_OVERLAY=1 $(TOP)/scripts/upstream-ros.sh $(abspath $(UPSTREAM_ROS)) > $(TOP)/build/upstream-ros.log 2>&1 & up_pid=$$!; } &&,)
+UPSTREAM_WAIT := $(if $(UPSTREAM_ROS),{ wait $$up_pid || { tail -40 $(TOP)/build/upstream-ros.log >&2; echo "upstream-ros: install failed (build/upstream-ros.log)" >&2; exit 1; }; } &&,)
+
+test: bootstrap
+	@$(UPSTREAM_BG) $(TOP)/scripts/build.sh && $(UPSTREAM_WAIT) $(ENV) $(UPSTREAM_ENV) cd $(TOP) && SKINTRACE_REQUIRE_ROS=$${SKINTRACE_REQUIRE_ROS:-1} python -m pytest $(PYTEST_ARGS)
 
 demo: build
 	@$(ENV) cd $(TOP) && ./skintrace demo

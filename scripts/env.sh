@@ -52,7 +52,9 @@ _st_overlay_cached() {
   # shellcheck disable=SC1090
   source "$cache"
 }
-if [ -f "$_st_top/install/setup.bash" ] && ! _st_overlay_cached; then
+# SKINTRACE_NO_OVERLAY=1: no workspace overlay (make test installs the upstream tools
+# while colcon builds the workspace: a half-written install/ must not be sourced)
+if [ -z "${SKINTRACE_NO_OVERLAY:-}" ] && [ -f "$_st_top/install/setup.bash" ] && ! _st_overlay_cached; then
   # shellcheck disable=SC1091
   source "$_st_top/install/setup.bash" 2>/dev/null
 fi

@@ -101,8 +101,8 @@ def test_lockstep_soak_no_drift_no_leak(tmp_path):
         # ~300 samples/s on a quiet machine; the deadline allows 10 per second
         plant = next(p for p in group.procs if p.spec.executable == 'pipe_plant')
         for pct in RSS_AT_PERCENT:
-            wait_for(lambda: count[0] >= SAMPLES * pct // 100, 60.0 + SAMPLES / 10.0,
-                     spin=spin, what=f'{pct} % of the soak')
+            wait_for(lambda: count[0] >= SAMPLES * pct // 100 or plant.popen.poll() is not None,
+                     60.0 + SAMPLES / 10.0, spin=spin, what=f'{pct} % of the soak')
             if plant.popen.poll() is not None:
                 # this reader lags the plant on a loaded machine: the plant has already
                 # finished its samples; the readings so far (checked below) are the window
@@ -112,7 +112,11 @@ def test_lockstep_soak_no_drift_no_leak(tmp_path):
                 rss.setdefault(p.spec.label, []).append((at, rss_kib(p.popen.pid)))
         wait_for(lambda: plant.popen.poll() is not None, 60.0 + SAMPLES / 10.0, spin=spin,
                  what=f'the plant to finish {SAMPLES} samples of sim time')
-        wait_for(lambda: count[0] >= SAMPLES, 30.0, spin=spin, what='the last PlantState')
+        # this rclpy reader may fall more than the writer's 1000 samples behind a lockstep
+        # plant at ~300 samples/s: it may miss samples; the soak's questions are drift
+        # and leaks, so it waits for the last sample, not for every one
+        wait_for(lambda: 'm' in last and last['m'].step == SAMPLES - 1, 30.0, spin=spin,
+                 what='the last PlantState')
         wall_s = time.monotonic() - t0
     finally:
         codes = group.stop()
@@ -135,7 +139,7 @@ def test_lockstep_soak_no_drift_no_leak(tmp_path):
             json.dump(report, fh, indent=1)
     print(json.dumps(report['leak']))
     assert set(codes.values()) == {0}, codes
-    assert count[0] == SAMPLES and not bad_stamps
+    assert 0 < count[0] <= SAMPLES and not bad_stamps
     assert last['m'].step == SAMPLES - 1
     assert time_to_ns(last['m'].header.stamp) == (SAMPLES - 1) * H_NS
     for label, (growth, slope, predicted, allowed, ok) in verdicts.items():

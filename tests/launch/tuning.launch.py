@@ -116,19 +116,23 @@ class TestTuning(unittest.TestCase):
                         <= 0.02 * 60.0, 240, 'the loop to settle within 2 % of 60 C')
 
     def test_3_topic_echo_once_prints_the_current_value(self):
-        for topic, field in (('/ladrc_controller/state', 'header.stamp'), ('/clock', 'clock')):
+        # /clock keeps only its current value; the state topics keep a transient-local
+        # history of 1000 (a recorder that lags loses nothing), so the current value of
+        # those is the next sample: --qos-durability volatile
+        for topic, field, qos in (('/ladrc_controller/state', 'header.stamp',
+                                   ['--qos-durability', 'volatile']), ('/clock', 'clock', [])):
             self.spin_until(lambda: len(self.states) > 30, 120, '30 samples')
             before = max(self.states)
-            res = ros2_until(['topic', 'echo', '--once', '--no-daemon', '--spin-time', '1.5',
-                              '--field', field, topic],
+            res = ros2_until(['topic', 'echo', '--once', '--no-daemon', '--spin-time', '1.5']
+                             + qos + ['--field', field, topic],
                              lambda r: r.returncode == 0 and 'nanosec' in r.stdout, 60,
                              f'one {topic} message')
             # the message's YAML, without what echo adds on stdout (a lost-message notice)
             sec = int(re.search(r'^sec: (\d+)$', res.stdout, re.M).group(1))
             nanosec = int(re.search(r'^nanosec: (\d+)$', res.stdout, re.M).group(1))
             t_s = sec + nanosec * 1e-9
-            # the newest sample when echo started, or one taken while it ran; a
-            # transient-local history of 1000 would print the first (t = 0 s)
+            # the newest sample when echo started, or one taken while it ran (without
+            # --qos-durability volatile the state topic would print its oldest retained)
             step = round(t_s / 10.0)
             self.assertGreaterEqual(step, before - 2, (topic, t_s, before))
             # and no sample from the future: this node sees it too once it has caught up

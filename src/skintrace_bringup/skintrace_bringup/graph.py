@@ -12,7 +12,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 #: What a reader that wants every per-sample state message requests (the runner's
 #: monitor, tests): reliable, transient-local (the publisher's latest sample on
 #: matching), and a deep history of its own so that no sample is overwritten before
-#: it is taken. The publishers keep depth 3 (skintrace_infra STATE_QOS).
+#: it is taken. The publishers keep 1000 (skintrace_infra STATE_QOS).
 STATE_READER_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST,
                               durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -7,9 +7,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 # Publishers of commands keep a transient-local history of 1000 samples: a reader
 # that matches late (a recorder whose discovery with this publisher finished after
 # the loop started) still gets every command, the way rosbag2 records
-# transient-local topics. Per-sample state keeps a transient-local history of 3
-# and /clock of 1: their current value is what a late reader (`ros2 topic echo
-# --once`, which adopts the publisher's durability) receives; a complete record of
+# transient-local topics, and so does per-sample state; /clock keeps 1: its current
+# value is what a late reader (`ros2 topic echo --once`, which adopts the
+# publisher's durability) receives; a complete record of
 # them needs the reader matched before the plant's first sample (the plant waits
 # for its temperature subscribers, the recorder's among them, and the recorder
 # subscribes to the temperature last). Readers that want every sample keep a deep
@@ -29,13 +29,12 @@ def reliable(depth, latched):
 #: Subscriptions to commands: reliable, volatile.
 COMMAND_QOS = reliable(10, latched=False)
 #: Publishers of per-sample state (PlantState, ControllerState): reliable,
-#: transient-local, depth 3: the latest samples are the topic's current value (a
-#: late reader such as `ros2 topic echo --once` gets a sample at most 2 old), and
-#: a slow reader (the recorder under a CPU hog) has 3 samples of slack before the
-#: writer drops one it has not acknowledged. (Depth 1 lost a /pipe/state sample
-#: from the bag in 1 of 4 quick fault campaigns under a hog; a deep history would
-#: make `echo --once` print the oldest sample of it.)
-STATE_QOS = reliable(3, latched=True)
+#: transient-local, depth 1000, as the commands: a slow reader (the recorder, a
+#: monitor) loses nothing while it is less than 1000 samples behind. (Depth 1, then
+#: 3, lost /pipe/state samples from the bag once lockstep ran faster than the
+#: recorder took them, and under a CPU hog.) A late `ros2 topic echo --once` then
+#: prints the oldest retained sample; `--qos-durability volatile` prints the next.
+STATE_QOS = reliable(1000, latched=True)
 #: Publishers of commands (HeatingPower, FrequencyCommand): reliable,
 #: transient-local, depth 1000.
 COMMAND_PUB_QOS = reliable(1000, latched=True)
