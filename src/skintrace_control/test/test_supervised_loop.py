@@ -73,7 +73,7 @@ def test_stale_safe_hold_then_bumpless_return(kind, notice_echoed):
     # the history: the echoes of samples 0..9, nothing reached the far side for
     # 10..12 (taken as 0 W), sample 13's notice (echoed or not: 0 W)
     assert len(earlier) == 14 and all(p > 0.0 for p in earlier[:10])
-    assert len(earlier) == 14 and earlier[10:13] == [0.0, 0.0, 0.0]
+    assert earlier[10:13] == [0.0, 0.0, 0.0]
     assert earlier[13] == (restart if notice_echoed else 0.0)
     (ans,) = loop.on_sample(15 * H, y)
     twin.reset(y, restart, setpoint_c=R, earlier_power_w=earlier)
