@@ -4,6 +4,7 @@ callback raises. The faulting node's circuit is stopped and reported; the other
 circuit runs to its end and equals the in-process simulation."""
 
 import os
+import threading
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 
 from rclpy.node import Node  # noqa: E402
+from skintrace_infra.executor import SampleExecutor  # noqa: E402
 from skintrace_bringup import container as container_mod  # noqa: E402
 from skintrace_bringup.container import EXIT_FAULT, EXIT_OK, Container, spec_to_dict  # noqa: E402
 from skintrace_bringup.launch_file import NodeSpec, load, resolve_launch_path  # noqa: E402
@@ -53,24 +55,32 @@ def test_fault_of_one_circuit_does_not_stop_the_other(monkeypatch):
     rclpy.init(domain_id=did)
     logs = []
     c = Container(entries, log=logs.append)
+    ex, stop, spinner = SampleExecutor(), threading.Event(), None
     try:
         c.build()
         # the same names and namespaces as separate processes
         names = {(n.get_namespace(), n.get_name()) for n in (m.node for m in c.members)}
         assert ('/circuit_1', 'pipe_plant') in names and ('/circuit_2', 'boom') in names
+        # one executor and thread per circuit
+        assert sorted(c.circuits) == ['circuit_1', 'circuit_2']
         watcher = rclpy.create_node('container_watcher')
         states = {}
         watcher.create_subscription(PlantState, '/circuit_1/pipe/state',
                                     lambda m: states.__setitem__(m.step, m), STATE_QOS)
-        c.executor.add_node(watcher)
+        ex.add_node(watcher)
+        spinner = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05)
+                                                   for _ in iter(stop.is_set, True)])
+        spinner.start()
         c.spin()
         status = c.status()
         ref = load_scenario(resolved['config']).simulate(300.0)
-        wait_for(lambda: len(states) >= len(ref), 10.0,
-                 spin=lambda: c.executor.spin_once(timeout_sec=0.05),
-                 what='the last PlantState of circuit 1')
+        wait_for(lambda: len(states) >= len(ref), 10.0, what='the last PlantState of circuit 1')
     finally:
+        stop.set()
+        if spinner is not None:
+            spinner.join()
         c.close()
+        ex.shutdown()
         rclpy.try_shutdown()
     assert status['circuit_2/boom'] == EXIT_FAULT
     assert any('circuit_2/boom raised ZeroDivisionError' in t for t in logs), logs

@@ -1,8 +1,15 @@
 """Many nodes, one process: the skintrace node container (``node_container``).
 
 rclpy has no component container like rclcpp_components, but several
-:class:`rclpy.node.Node` objects can share one process, one context (one DDS
-participant) and one executor. This module builds every node of a list of
+:class:`rclpy.node.Node` objects can share one process and one context (one DDS
+participant). Each circuit (the nodes of one namespace) gets one executor
+(:class:`~skintrace_infra.executor.SampleExecutor`, as each node process has) and
+one thread to spin it: a wake-up re-adds only that circuit's entities to its wait
+set. (With one executor for all circuits, every wake-up re-added all of them, and the
+controllers' 20 Hz wall timers woke it about 1000 times per second at 50 circuits:
+that thread saturated, measured in bench/bench_container.py.) Callbacks of one
+circuit never run concurrently, as in a single-threaded executor; callbacks of
+different circuits interleave under the GIL. This module builds every node of a list of
 launch specs (the same :class:`~skintrace_bringup.launch_file.NodeSpec` the
 runner turns into processes) from the same node classes, each with the
 command-line arguments it would get as a process (``__node``, ``__ns``,
@@ -16,9 +23,12 @@ Behaviour that differs from separate processes, by design:
   destroyed; the other circuits go on. The container exits 1 at the end if any
   node faulted.
 - A plant that reaches ``duration_s`` is flushed (its last samples
-  acknowledged) and destroyed, as its process would end; the container exits
-  once every plant is done (the other nodes are destroyed then), or at
-  SIGINT/SIGTERM.
+  acknowledged) and taken out of its executor (no callback of it runs again), as
+  its process would end; its node is destroyed when the container ends (see
+  :meth:`Container._retire`). The container exits once every plant is done (the
+  other nodes are destroyed then), or at SIGINT/SIGTERM.
+- QoS event handlers (incompatible QoS or type: a log line) are served at most
+  :data:`EVENT_PERIOD_S` (1 s) late instead of 0.05 s.
 - ``realtime_priority`` applies to the whole process (all nodes share its
   threads): the highest one asked for.
 
@@ -32,6 +42,8 @@ import importlib
 import json
 import os
 import sys
+import threading
+import time
 import traceback
 
 #: (package, executable) -> 'module:Class' of the nodes that can share a process.
@@ -44,6 +56,13 @@ NODE_CLASSES = {
     ('skintrace_bringup', 'bag_recorder'): 'skintrace_bringup.recorder_node:BagRecorder',
     ('skintrace_bringup', 'foxglove_bridge'): 'skintrace_bringup.foxglove_node:FoxgloveBridge',
 }
+
+#: Longest time between two waits of a circuit's executor that include its QoS event
+#: handlers (incompatible QoS or type: a log line) [s]; 0.05 s in a node process. Every
+#: wait that includes them adds about 60 handlers per circuit to the wait set (and
+#: checks each after it) in Python; the controllers' 20 Hz wall timers make nearly every
+#: wait one of those at 0.05 s.
+EVENT_PERIOD_S = 1.0
 
 #: exit codes in the status file, as a node process would end
 EXIT_OK, EXIT_FAULT, EXIT_CONFIG = 0, 1, 2
@@ -95,6 +114,7 @@ class Member:
         self.circuit = circuit_of(entry.get('namespace', ''))
         self.argv = list(entry['argv'])
         self.node = None
+        self.retired = None    # a finished plant's node, destroyed at the end (Container._retire)
         self.code = None       # exit code once it ended
         self.realtime_priority = 0
 
@@ -112,7 +132,8 @@ def _guarded_executor_class():
         then takes that node's circuit down and goes on."""
 
         def __init__(self, *, context=None):
-            super().__init__(context=context)
+            super().__init__(context=context, event_period_s=float(
+                os.environ.get('SKINTRACE_CONTAINER_EVENT_PERIOD_S', EVENT_PERIOD_S)))
             self._owners = None
             self.faults = []   # (node, exception, traceback text)
 
@@ -165,14 +186,96 @@ def _apply_realtime_priority(prio, log):
         log(f'realtime_priority {prio} not applied ({exc}); normal scheduling')
 
 
+class Circuit:
+    """The nodes of one circuit (one namespace's first component) with their own
+    executor, spun by their own thread.
+
+    Every circuit has what its nodes have as processes: one executor, whose wait set
+    holds that circuit's entities only. (One executor for all circuits re-adds every
+    entity of every circuit to its wait set at each wake-up, and the controllers' 20 Hz
+    wall timers wake it about 20 times per second per circuit: at 50 circuits that one
+    thread saturated and fell seconds behind.) A callback that raises, or a flush that
+    waits for acknowledgements, holds up its own circuit only.
+    """
+
+    def __init__(self, name, members, container):
+        self.name = name
+        self.members = members
+        self.container = container
+        self.executor = None
+        self.thread = None
+        self.finish = threading.Event()   # the container asks this circuit to end
+        self.drain_s = 0.2
+
+    def spin_once(self, timeout_s):
+        ex = self.executor
+        ex.spin_once(timeout_sec=timeout_s)
+        faults, ex.faults = ex.faults, []
+        for node, exc, text in faults:
+            self.container._fault(node, exc, text)
+
+    def plants_done(self):
+        for m in self.members:
+            if m.is_plant and m.node is not None and m.node.done.done():
+                if hasattr(m.node, 'flush'):
+                    m.node.flush()
+                self.container._retire(m, int(getattr(m.node, 'exit_code', 0) or 0))
+
+    def alive(self):
+        return any(m.node is not None for m in self.members)
+
+    def run(self):
+        """The circuit's thread: spin until asked to finish, shutdown, or nothing is
+        left; then, for at most ``drain_s``, let a recorder take what its plant sent."""
+        import rclpy
+        from rclpy.executors import ExternalShutdownException
+        try:
+            while rclpy.ok() and not self.finish.is_set() and self.alive():
+                self.spin_once(0.1)
+                if any(m.is_plant and m.node is not None for m in self.members):
+                    self.plants_done()
+                    if not any(m.is_plant and m.node is not None for m in self.members):
+                        self.container.changed.set()
+            deadline = time.monotonic() + self.drain_s
+            while rclpy.ok() and time.monotonic() < deadline and any(
+                    m.executable == 'bag_recorder' and m.node is not None for m in self.members):
+                self.spin_once(0.02)
+        except ExternalShutdownException:
+            pass
+        except Exception as exc:  # noqa: BLE001 - the executor itself failed: this circuit only
+            if rclpy.ok():
+                self.container.log(f"circuit {self.name or '/'}: executor failed "
+                                   f'({type(exc).__name__}: {exc}); stopping it (the others go on)'
+                                   f'\n{traceback.format_exc().rstrip()}')
+                for m in self.members:
+                    if m.node is not None and m.code is None:
+                        m.code = EXIT_FAULT
+        finally:
+            try:
+                for m in self.members:
+                    self.container._end(m, EXIT_OK)
+            finally:
+                self.executor.shutdown()
+                self.container.changed.set()
+
+
 class Container:
-    """Build, spin and end the nodes of ``entries`` (dicts of :func:`spec_to_dict`)."""
+    """Build, spin and end the nodes of ``entries`` (dicts of :func:`spec_to_dict`):
+    one :class:`Circuit` (executor and thread) per circuit."""
 
     def __init__(self, entries, log=None):
         self.members = [Member(e) for e in entries]
         self.log = log or (lambda text: print(f'node_container: {text}', file=sys.stderr,
                                               flush=True))
-        self.executor = None
+        self.circuits = {}
+        for m in self.members:
+            self.circuits.setdefault(m.circuit, []).append(m)
+        self.circuits = {name: Circuit(name, ms, self) for name, ms in self.circuits.items()}
+        self.changed = threading.Event()   # a circuit lost its plants or ended
+        self._lock = threading.Lock()
+
+    def circuit_of(self, m):
+        return self.circuits[m.circuit]
 
     def _by_node(self, node):
         return next((m for m in self.members if m.node is node), None)
@@ -182,35 +285,50 @@ class Container:
         configuration, like a node process, after destroying what was built)."""
         from skintrace_infra.node_main import NODE_MAIN
         from skintrace_infra.params import declare
-        self.executor = _guarded_executor_class()()
-        prio = 0
+        executor_class = _guarded_executor_class()
+        for c in self.circuits.values():
+            c.executor = executor_class()
         for m in self.members:
             cls = node_class(m.package, m.executable)
             m.node = cls(cli_args=ros_args_of(m.argv), use_global_arguments=False)
             # the parameter every node process declares in run_node (here it applies
             # to the whole container)
             m.realtime_priority = int(declare(m.node, NODE_MAIN, 'realtime_priority') or 0)
-            prio = max(prio, m.realtime_priority)
-            self.executor.add_node(m.node)
+            self.circuit_of(m).executor.add_node(m.node)
             if hasattr(m.node, 'start'):   # as run_node: a node with a worker thread
                 m.node.start()
-        _apply_realtime_priority(prio, self.log)
 
     def _end(self, m, code):
-        """Destroy one member's node with exit code ``code``."""
+        """Destroy one member's node with exit code ``code`` (in its circuit's thread,
+        or once that thread has ended)."""
         if m.node is None:
             return
         node, m.node = m.node, None
         if m.code is None:
             m.code = code
         try:
-            self.executor.remove_node(node)
+            ex = self.circuit_of(m).executor
+            if ex is not None:
+                ex.remove_node(node)
         finally:
             try:
                 if hasattr(node, 'stop'):   # as run_node
                     node.stop()
             finally:
                 node.destroy_node()
+
+    def _retire(self, m, code):
+        """A plant that reached its end: out of its executor now (no callback of it runs
+        again), destroyed with the container. Destroying a node takes 0.2-0.7 s in a
+        process with 50 circuits, much of it holding the GIL (measured): circuits that
+        end one after the other would stall the ones still running."""
+        if m.node is None:
+            return
+        node, m.node = m.node, None
+        if m.code is None:
+            m.code = code
+        m.retired = node
+        self.circuit_of(m).executor.remove_node(node)
 
     def _fault(self, node, exc, text):
         m = self._by_node(node)
@@ -219,49 +337,59 @@ class Container:
         self.log(f'{m.label} raised {type(exc).__name__} in a callback; stopping circuit '
                  f"{m.circuit or '/'} (the others go on):\n{text.rstrip()}")
         m.code = EXIT_FAULT
-        for other in self.members:
-            if other.circuit == m.circuit:
-                self._end(other, EXIT_OK)
+        for other in self.circuit_of(m).members:
+            self._end(other, EXIT_OK)
 
-    def _plants_done(self):
-        for m in self.members:
-            if m.is_plant and m.node is not None and m.node.done.done():
-                if hasattr(m.node, 'flush'):
-                    m.node.flush()
-                self._end(m, int(getattr(m.node, 'exit_code', 0) or 0))
-
-    def _spin_once(self, timeout_s):
-        ex = self.executor
-        ex.spin_once(timeout_sec=timeout_s)
-        for node, exc, text in ex.faults:
-            self._fault(node, exc, text)
-        ex.faults.clear()
+    def _plants_left(self):
+        return any(m.is_plant and m.node is not None for m in self.members)
 
     def spin(self, drain_s=0.2):
-        """Spin until every plant is done (or, without plants, until shutdown); then,
-        for at most ``drain_s``, let the remaining nodes (a recorder) take what the
-        last plant sent."""
-        import time
-
+        """Start every circuit's thread and wait until every plant is done (or, without
+        plants, until shutdown or until no node is left); then let the circuits end (a
+        recorder takes, for at most ``drain_s``, what the last sample sent)."""
         import rclpy
         has_plants = any(m.is_plant for m in self.members)
-        while rclpy.ok():
-            self._spin_once(0.1)
-            self._plants_done()
-            if not any(m.node is not None for m in self.members):
-                return
-            if has_plants and not any(m.is_plant and m.node is not None for m in self.members):
-                break
-        deadline = time.monotonic() + drain_s
-        while rclpy.ok() and time.monotonic() < deadline and any(
-                m.executable == 'bag_recorder' and m.node is not None for m in self.members):
-            self._spin_once(0.02)
+        for c in self.circuits.values():
+            c.drain_s = drain_s
+            c.thread = threading.Thread(target=c.run, name=f"circuit:{c.name or '/'}",
+                                        daemon=True)
+            c.thread.start()
+        _apply_realtime_priority(max((m.realtime_priority for m in self.members), default=0),
+                                 self.log)
+        try:
+            while rclpy.ok():
+                self.changed.wait(0.1)
+                self.changed.clear()
+                if not any(c.thread.is_alive() for c in self.circuits.values()):
+                    return
+                if has_plants and not self._plants_left():
+                    break
+        finally:
+            self._join()
+
+    def _join(self, timeout_s=10.0):
+        for c in self.circuits.values():
+            c.finish.set()
+        deadline = time.monotonic() + timeout_s
+        for c in self.circuits.values():
+            if c.thread is not None:
+                c.thread.join(max(0.0, deadline - time.monotonic()))
+                if c.thread.is_alive():
+                    self.log(f"circuit {c.name or '/'}: its thread did not end within "
+                             f'{timeout_s:g} s (a callback that does not return)')
 
     def close(self):
-        for m in self.members:
-            self._end(m, EXIT_OK)
-        if self.executor is not None:
-            self.executor.shutdown()
+        self._join()
+        for c in self.circuits.values():
+            if c.thread is not None and c.thread.is_alive():
+                continue   # still in a callback: its nodes are not destroyed under it
+            for m in c.members:
+                self._end(m, EXIT_OK)
+                if m.retired is not None:
+                    node, m.retired = m.retired, None
+                    node.destroy_node()
+            if c.executor is not None:
+                c.executor.shutdown()
 
     def status(self):
         return {m.label: (m.code if m.code is not None else EXIT_OK) for m in self.members}

@@ -239,9 +239,14 @@ class HeatingController(Node):
 
     def _update_link(self):
         """Matched counts -> the link's state; log its edges."""
+        matched = self.applied_sub.get_publisher_count()
+        # the graph query (its cost grows with the whole graph: 50 circuits in a container
+        # made it a quarter of the 20 Hz check) only when no converter is matched; with one
+        # matched it cannot change the link's answer (ConverterLink.using_converter)
+        on_graph = self.count_publishers(self.applied_sub.topic_name) if matched == 0 else matched
         edge = self.link.set_matched(
-            self.power_pub.get_subscription_count(), self.applied_sub.get_publisher_count(),
-            self.freq_sub.get_publisher_count(), self.count_publishers(self.applied_sub.topic_name))
+            self.power_pub.get_subscription_count(), matched,
+            self.freq_sub.get_publisher_count(), on_graph)
         if edge == 'ready':
             src = 'the converter (heating/applied)' if self.link.using_converter else \
                 "the commander's echo (no converter reports)"

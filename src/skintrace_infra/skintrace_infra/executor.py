@@ -156,8 +156,11 @@ class SampleExecutor(Executor):
         The default context when None.
     """
 
-    def __init__(self, *, context=None, take_all=False):
+    def __init__(self, *, context=None, take_all=False, event_period_s=None):
         super().__init__(context=context)
+        #: longest time between two waits that include the QoS event handlers [s]
+        self.event_period_ns = int((EVENT_PERIOD_S if event_period_s is None
+                                    else float(event_period_s)) * 1e9)
         self._cache = None
         self._events_due_ns = 0   # monotonic time the event handlers are next due [ns]
         #: True: a ready subscription is served until its queue is empty (every
@@ -232,7 +235,7 @@ class SampleExecutor(Executor):
             events = not cache.events or now_ns >= self._events_due_ns
             capped = False
             if events:
-                self._events_due_ns = now_ns + int(EVENT_PERIOD_S * 1e9)
+                self._events_due_ns = now_ns + self.event_period_ns
             else:   # wait no longer than until the event handlers are due
                 left = self._events_due_ns - now_ns
                 if wait_ns < 0 or left < wait_ns:
