@@ -90,3 +90,40 @@ def test_fault_of_one_circuit_does_not_stop_the_other(monkeypatch):
     assert sorted(states) == list(range(len(ref)))
     true = np.array([states[k].true_temperature_c for k in sorted(states)])
     np.testing.assert_allclose(true, ref.true_c, rtol=0, atol=1e-9)
+
+
+def test_ros2_launch_container_true_runs_one_process_equal_to_simulate(tmp_path):
+    """The real `ros2 launch` with the launch argument container:=true: one process
+    (node_container) runs the plant, controller, commander and recorder, ends by itself
+    (on_exit: shutdown), and its bag holds every sample, equal to the in-process loop."""
+    from realtools import missing, tool_env
+    from rosgraph import ros_env
+    import subprocess
+    why = missing()
+    if why:
+        pytest.skip(f'ros2 launch container:=true not run: {why}')
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    steps = 30
+    bag = tmp_path / 'bag'
+    env = tool_env(ros_env(fresh_domain_id()), tmp_path)
+    res = subprocess.run(['ros2', 'launch', 'skintrace_bringup', 'paper.launch.yaml',
+                          'container:=true', f'duration_s:={steps * 10}', 'record:=true',
+                          f'record_dir:={bag}'], env=env, capture_output=True, text=True,
+                         timeout=300)
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out[-4000:]
+    started = sorted(set(__import__('re').findall(r'\[INFO\] \[(\w+)-\d+\]: process started', out)))
+    assert started == ['node_container'], out[-4000:]
+    assert 'process[node_container-1] was required: shutting down launched system' in out
+    assert out.count('process has finished cleanly') == 1, out[-4000:]
+    (path,) = bag.glob('*.mcap')
+    true_c = {}
+    with open(path, 'rb') as fh:
+        for _s, channel, _m, msg in make_reader(fh, decoder_factories=[DecoderFactory()]) \
+                .iter_decoded_messages(topics=['/pipe/state']):
+            true_c[msg.step] = msg.true_temperature_c
+    _, resolved = load(resolve_launch_path('paper.launch.yaml'), {})
+    ref = load_scenario(resolved['config']).simulate(steps * 10.0)
+    assert sorted(true_c) == list(range(len(ref)))
+    np.testing.assert_allclose([true_c[k] for k in sorted(true_c)], ref.true_c, rtol=0, atol=1e-9)

@@ -23,6 +23,8 @@ launch:
         description: "SCHED_FIFO priority of the plant, controller and commander (0: normal; for realtime mode)"}
 - arg: {name: foxglove, default: "false", description: "run the live Foxglove WebSocket view"}
 - arg: {name: foxglove_port, default: "8765", description: "its port on 127.0.0.1"}
+- arg: {name: container, default: "false",
+        description: "every node below in one node_container process (one executor per circuit; the runner's --container)"}
 
 # The plant's first sample waits for the controller's temperature subscription, and for
 # the recorder's when one runs (so the bag is complete from sample 0).
@@ -33,63 +35,83 @@ launch:
     children:
     - let: {name: temperature_readers, value: "2"}
 
+# container:=true: the same nodes, built by node_container (it reads this file with
+# container:=false and the same arguments) in one process
+- group:
+    unless: "$(var container)"
+    scoped: false
+    children:
+    - node:
+        pkg: skintrace_plant
+        exec: pipe_plant
+        name: pipe_plant
+        output: log
+        on_exit: shutdown
+        param:
+        - {from: "$(var config)"}
+        - {name: duration_s, value: "$(var duration_s)", type: float}
+        - {name: mode, value: "$(var mode)"}
+        - {name: real_time_factor, value: "$(var real_time_factor)", type: float}
+        - {name: paused, value: "$(var start_paused)", type: bool}
+        - {name: realtime_priority, value: "$(var rt_priority)", type: int}
+        - {name: min_temperature_subscribers, value: "$(var temperature_readers)", type: int}
+
+    - node:
+        pkg: skintrace_control
+        exec: ladrc_controller
+        name: ladrc_controller
+        output: log
+        respawn: "true"
+        respawn_delay: 2.0
+        param:
+        - {from: "$(var config)"}
+        - {name: realtime_priority, value: "$(var rt_priority)", type: int}
+
+    - node:
+        pkg: skintrace_control
+        exec: frequency_commander
+        name: frequency_commander
+        output: log
+        respawn: "true"
+        respawn_delay: 2.0
+        param:
+        - {from: "$(var config)"}
+        - {name: realtime_priority, value: "$(var rt_priority)", type: int}
+
+    - node:
+        pkg: skintrace_bringup
+        exec: bag_recorder
+        name: bag_recorder
+        if: "$(var record)"
+        output: log
+        respawn: "true"
+        respawn_delay: 2.0
+        param:
+        - {from: "$(var config)"}
+        - {name: output_dir, value: "$(var record_dir)", type: str}
+        # respawned after a kill: a new bag beside the first (record_dir.1, ...)
+        - {name: if_exists, value: next}
+        - {name: subscribe_last, value: pipe/temperature}
+
+    - node:
+        pkg: skintrace_bringup
+        exec: foxglove_bridge
+        name: foxglove_bridge
+        if: "$(var foxglove)"
+        output: log
+        param:
+        - {name: port, value: "$(var foxglove_port)", type: int}
+
 - node:
-    pkg: skintrace_plant
-    exec: pipe_plant
-    name: pipe_plant
+    pkg: skintrace_bringup
+    exec: node_container
+    if: "$(var container)"
     output: log
     on_exit: shutdown
-    param:
-    - {from: "$(var config)"}
-    - {name: duration_s, value: "$(var duration_s)", type: float}
-    - {name: mode, value: "$(var mode)"}
-    - {name: real_time_factor, value: "$(var real_time_factor)", type: float}
-    - {name: paused, value: "$(var start_paused)", type: bool}
-    - {name: realtime_priority, value: "$(var rt_priority)", type: int}
-    - {name: min_temperature_subscribers, value: "$(var temperature_readers)", type: int}
-
-- node:
-    pkg: skintrace_control
-    exec: ladrc_controller
-    name: ladrc_controller
-    output: log
-    respawn: "true"
-    respawn_delay: 2.0
-    param:
-    - {from: "$(var config)"}
-    - {name: realtime_priority, value: "$(var rt_priority)", type: int}
-
-- node:
-    pkg: skintrace_control
-    exec: frequency_commander
-    name: frequency_commander
-    output: log
-    respawn: "true"
-    respawn_delay: 2.0
-    param:
-    - {from: "$(var config)"}
-    - {name: realtime_priority, value: "$(var rt_priority)", type: int}
-
-- node:
-    pkg: skintrace_bringup
-    exec: bag_recorder
-    name: bag_recorder
-    if: "$(var record)"
-    output: log
-    respawn: "true"
-    respawn_delay: 2.0
-    param:
-    - {from: "$(var config)"}
-    - {name: output_dir, value: "$(var record_dir)", type: str}
-    # respawned after a kill: a new bag beside the first (record_dir.1, ...)
-    - {name: if_exists, value: next}
-    - {name: subscribe_last, value: pipe/temperature}
-
-- node:
-    pkg: skintrace_bringup
-    exec: foxglove_bridge
-    name: foxglove_bridge
-    if: "$(var foxglove)"
-    output: log
-    param:
-    - {name: port, value: "$(var foxglove_port)", type: int}
+    args: >-
+      --launch $(find-pkg-share skintrace_bringup)/launch/paper.launch.yaml
+      --arg config:=$(var config) --arg duration_s:=$(var duration_s) --arg mode:=$(var mode)
+      --arg real_time_factor:=$(var real_time_factor) --arg start_paused:=$(var start_paused)
+      --arg record:=$(var record) --arg record_dir:=$(var record_dir)
+      --arg rt_priority:=$(var rt_priority) --arg foxglove:=$(var foxglove)
+      --arg foxglove_port:=$(var foxglove_port)

@@ -395,6 +395,25 @@ class Container:
         return {m.label: (m.code if m.code is not None else EXIT_OK) for m in self.members}
 
 
+def launch_entries(path, items):
+    """The entries (:func:`spec_to_dict`) of the nodes of launch file ``path`` that can
+    share a process, read with the launch arguments ``items`` ('NAME:=VALUE') and
+    ``container:=false`` (the separate-process set the file starts otherwise; the nodes
+    that cannot share a process are started by the launch file itself)."""
+    from .launch_file import load, resolve_launch_path
+    from .parameters import check_specs
+    largs = {}
+    for item in items:
+        if ':=' not in item:
+            raise ValueError(f'--arg takes NAME:=VALUE, got {item!r}')
+        k, v = item.split(':=', 1)
+        largs[k.strip()] = v
+    largs['container'] = 'false'
+    specs, _resolved = load(resolve_launch_path(path), largs)
+    check_specs(specs)
+    return [spec_to_dict(s) for s in specs if containable(s)]
+
+
 def main(argv=None):
     """``node_container --spec FILE [--status FILE]`` (the Jazzy main() shape)."""
     import rclpy
@@ -403,15 +422,30 @@ def main(argv=None):
     from skintrace_infra.node_main import enable_stack_dump, end_process
 
     parser = argparse.ArgumentParser(prog='node_container', description=__doc__.split('\n')[0])
-    parser.add_argument('--spec', required=True, help='JSON list of node specs')
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument('--spec', help='JSON list of node specs (written by skintrace up --container)')
+    source.add_argument('--launch', help='a launch file: its nodes that can share a process '
+                        '(read with container:=false; under ros2 launch, the node_container '
+                        'node of paper.launch.yaml container:=true)')
+    parser.add_argument('--arg', action='append', default=[], metavar='NAME:=VALUE',
+                        help='launch argument of --launch (repeatable)')
     parser.add_argument('--status', default=None, help='write {label: exit code} here at the end')
     argv = list(sys.argv[1:] if argv is None else argv)
     ours = argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv
     args = parser.parse_args(ours)
     enable_stack_dump()
-    with open(args.spec, encoding='utf-8') as fh:
-        entries = json.load(fh)
-    rclpy.init(args=argv)
+    if args.spec:
+        with open(args.spec, encoding='utf-8') as fh:
+            entries = json.load(fh)
+    else:
+        try:
+            entries = launch_entries(args.launch, args.arg)
+        except ValueError as exc:   # LaunchError, a bad NAME:=VALUE, disagreeing values
+            print(f'node_container: error: {exc}', file=sys.stderr, flush=True)
+            end_process(EXIT_CONFIG)
+            return EXIT_CONFIG
+    # only the --ros-args part: rcl would read an --arg NAME:=VALUE as a (deprecated) remap
+    rclpy.init(args=['node_container'] + ros_args_of(argv))
     container = Container(entries)
     code = EXIT_OK
     try:
