@@ -127,3 +127,44 @@ def test_ros2_launch_container_true_runs_one_process_equal_to_simulate(tmp_path)
     ref = load_scenario(resolved['config']).simulate(steps * 10.0)
     assert sorted(true_c) == list(range(len(ref)))
     np.testing.assert_allclose([true_c[k] for k in sorted(true_c)], ref.true_c, rtol=0, atol=1e-9)
+
+
+def test_up_container_two_circuits_record_complete_bags(tmp_path):
+    """`skintrace up --container --circuits 2 --record DIR`: both circuits in one process
+    (one executor each), each with its own recorder, each bag complete and equal to the
+    in-process loop (the recording graph test of the processes mode, in the container)."""
+    import json
+    import subprocess
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosgraph import ros_env
+    steps = 30
+    top = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    rec = tmp_path / 'rec'
+    res = subprocess.run([os.path.join(top, 'skintrace'), 'up', '--container', '--circuits', '2',
+                          '--record', str(rec), '--duration-s', str(steps * 10), '--json',
+                          '--log-dir', str(tmp_path / 'logs')],
+                         env=ros_env(fresh_domain_id()), capture_output=True, text=True,
+                         timeout=300, cwd=top)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    summary = json.loads(res.stdout.strip().splitlines()[-1])
+    assert summary['container'] and summary['ok'] and summary['steps'] == 2 * steps
+    assert set(summary['exit_codes']) == {'node_container'} | {
+        f'circuit_{i}/{n}' for i in (1, 2)
+        for n in ('pipe_plant', 'ladrc_controller', 'frequency_commander', 'bag_recorder')}
+    assert set(summary['exit_codes'].values()) == {0}
+    ref = load_scenario(summary['config']).simulate(steps * 10.0)
+    for i in (1, 2):
+        (path,) = (rec / f'circuit_{i}').glob('*.mcap')
+        true_c, counts = {}, {}
+        with open(path, 'rb') as fh:
+            for _s, channel, _m, msg in make_reader(
+                    fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+                counts[channel.topic] = counts.get(channel.topic, 0) + 1
+                if channel.topic.endswith('/pipe/state'):
+                    true_c[msg.step] = msg.true_temperature_c
+        assert sorted(true_c) == list(range(steps)), (i, counts)
+        np.testing.assert_allclose([true_c[k] for k in sorted(true_c)], ref.true_c, rtol=0,
+                                   atol=1e-9)
+        for topic in ('pipe/temperature', 'heating/power', 'heating/frequency'):
+            assert counts[f'/circuit_{i}/{topic}'] >= steps, (i, counts)
