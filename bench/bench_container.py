@@ -34,16 +34,15 @@ sys.path.insert(0, os.path.join(TOP, 'tests'))
 ROUNDS = int(os.environ.get('SKINTRACE_BENCH_ROUNDS', '2'))   # lockstep 10-circuit rounds
 NOTE = '''
 
-Why the 1x latency target is missed at 50 circuits (the likely cause, from the code; not
-measured separately in this run): the container has one executor
-thread, and every wake-up of it re-adds every entity of all nodes (each node's six
-parameter services, its subscriptions, timers and QoS event handlers: thousands at 150
-nodes) to the wait set before it waits again, while the 50 controllers' 20 Hz wall timers
-(command-timeout check) alone wake it about 1000 times per second: the work per
-sim-second grows with the square of the number of circuits, and on a machine this
-loaded the thread falls seconds behind (the first circuits, released first, fare best).
-Not fixed here: fewer wall timers per circuit (one container-wide timeout check, or
-timeouts armed per sample) or a wait set that is not rebuilt per wake-up would remove it.'''
+Why the 1x latency target is still missed (measured above, the idle cost): every
+controller polls on a 20 Hz wall timer (the applied-power timeout, the wall-clock stale
+check and the link's matched counts), so 50 circuits wake their executors about 1000
+times per second with nothing to do, each wake-up about half a millisecond of CPU under
+the one GIL: about half of one CPU before any sample flows. The separate processes pay
+the same per circuit but spread it over both CPUs; the container's share of a loaded
+machine is one GIL, and samples queue behind the polls. What would remove it: arm the
+controller's timeouts per sample and take the link's state from matched events instead
+of the 20 Hz poll (controller_node.py), in both modes.'''
 HEADING = '## Many circuits in one process (bench/bench_container.py)'
 
 
@@ -171,6 +170,61 @@ def realtime_latency(circuits, wall_s, domain):
     return per, result
 
 
+def idle_cost(circuits, domain, window_s=10.0):
+    """The container's cost with nothing to do: ``circuits`` paper circuits in realtime
+    mode with their plants paused (no sample flows; what runs are the nodes' own timers),
+    built in a child process by :class:`skintrace_bringup.container.Container`. Returns
+    {'wakeups_per_s', 'cpu_fraction' (of one CPU, the whole process), 'cpu_per_wakeup_ms',
+    'callbacks_per_s': {timer callback: calls per second}}."""
+    code = f"""
+import json, os, sys, threading, time
+import rclpy
+from skintrace_bringup.container import Container, spec_to_dict
+from skintrace_bringup.launch_file import load, resolve_launch_path
+from skintrace_infra import executor as exm
+specs = []
+for i in range(1, {circuits} + 1):
+    ns = '/circuit_%d' % i
+    sp, _ = load(resolve_launch_path('paper.launch.yaml'),
+                 {{'duration_s': '100.0', 'mode': 'realtime', 'start_paused': 'true'}})
+    for s in sp:
+        s.namespace = ns + s.namespace
+        s.remaps.append(('/clock', ns + '/clock'))
+    specs += sp
+count = {{'waits': 0, 'timers': {{}}}}
+spin, serve = exm.SampleExecutor._spin_once, exm.SampleExecutor._serve_timer
+def counted_spin(self, t):
+    count['waits'] += 1
+    return spin(self, t)
+def counted_serve(self, tmr):
+    if tmr is not None:
+        k = getattr(tmr.callback, '__qualname__', repr(tmr.callback))
+        count['timers'][k] = count['timers'].get(k, 0) + 1
+    return serve(self, tmr)
+exm.SampleExecutor._spin_once, exm.SampleExecutor._serve_timer = counted_spin, counted_serve
+rclpy.init(domain_id={domain})
+c = Container([spec_to_dict(s) for s in specs], log=lambda t: None)
+c.build()
+threading.Thread(target=c.spin, daemon=True).start()
+time.sleep(5.0)
+w0, t0, c0, cpu0 = count['waits'], dict(count['timers']), time.monotonic(), time.process_time()
+time.sleep({window_s})
+dt = time.monotonic() - c0
+cpu = time.process_time() - cpu0
+dw = count['waits'] - w0
+print(json.dumps({{'wakeups_per_s': dw / dt, 'cpu_fraction': cpu / dt,
+                  'cpu_per_wakeup_ms': 1e3 * cpu / max(dw, 1),
+                  'callbacks_per_s': {{k: (v - t0.get(k, 0)) / dt
+                                      for k, v in count['timers'].items()}}}}), flush=True)
+os._exit(0)
+"""
+    res = subprocess.run([sys.executable, '-c', code], env=env_for(domain), capture_output=True,
+                         text=True, timeout=600, cwd=TOP)
+    if res.returncode != 0:
+        raise RuntimeError(f'idle_cost: exit {res.returncode}\n{res.stderr[-2000:]}')
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
 def update_benchmarks(section):
     from bench_startup import update_benchmarks as upd   # same splice, other heading
     import bench_startup
@@ -206,6 +260,8 @@ def main(argv):
             if not s['ok']:
                 raise RuntimeError(f'{mode}: {s.get("error")}')
             thr[mode].append(s['steps'] / s['loop_wall_s'])
+    load.append(os.getloadavg()[0])
+    idle = idle_cost(50, lo + 7)
     load.append(os.getloadavg()[0])
     rt_circuits, rt_wall = 50, 60.0
     per, rt = realtime_latency(rt_circuits, rt_wall, lo + 6)
@@ -250,7 +306,15 @@ Real time at 1x, {rt_circuits} circuits in the container, {rt_wall:.0f} s of sim
 sample to that of the frequency command answering it): p50 {float(np.median(allv)):.2f} ms,
 p99 over all {float(np.percentile(allv, 99)):.2f} ms, worst circuit's p99 **{worst:.2f} ms**
 (target <= 50 ms for every circuit: {"met" if targets["p99 <= 50 ms for every circuit at 1x"] else "MISSED"};
-{len(p99)} of {rt_circuits} circuits answered), container RSS {rt["rss"]:.0f} MB.{'' if targets['p99 <= 50 ms for every circuit at 1x'] else NOTE}'''
+{len(p99)} of {rt_circuits} circuits answered), container RSS {rt["rss"]:.0f} MB. Each circuit has
+its own executor and thread in the container (one executor for all circuits, before,
+gave a worst p99 of 9934 ms in this benchmark at load 12-30: every wake-up re-added the
+entities of all 150 nodes to its wait set).
+
+Idle cost, 50 circuits in the container with their plants paused (no samples; the
+nodes' own timers only; 10 s): {idle["wakeups_per_s"]:.0f} executor wake-ups per second
+({", ".join(f"{k.split('.')[-1]} {v:.0f}/s" for k, v in sorted(idle["callbacks_per_s"].items(), key=lambda kv: -kv[1]))}),
+{100 * idle["cpu_fraction"]:.0f} % of one CPU, {idle["cpu_per_wakeup_ms"]:.2f} ms of CPU per wake-up.{'' if targets['p99 <= 50 ms for every circuit at 1x'] else NOTE}'''
     print(section)
     if '--update' in argv:
         update_benchmarks(section)
@@ -258,6 +322,7 @@ p99 over all {float(np.percentile(allv, 99)):.2f} ms, worst circuit's p99 **{wor
                       'rss_one_circuit_processes_mb': rss_proc1,
                       'lockstep_10_steps_per_s': thr, 'latency_p99_ms_per_circuit': p99,
                       'latency_worst_p99_ms': worst, 'load_average_1min': load,
+                      'idle_50': idle,
                       'targets_met': targets}))
     return 0 if all(targets.values()) else 1
 

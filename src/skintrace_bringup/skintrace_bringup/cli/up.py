@@ -127,11 +127,11 @@ class Monitor:
         self.node = rclpy.create_node(f'skintrace_up_{os.getpid()}', context=self.ctx)
         # the nodes' lean executor: the monitor takes two messages per sample and
         # circuit, on the CPUs the loop runs on (rclpy's executor cost it a multiple)
-        from skintrace_infra.executor import make_executor
-        self.ex = make_executor(context=self.ctx)
-        # during the run the monitor takes what has arrived every RUN_PERIOD_S
-        # (:meth:`drain`), all of it at once, instead of waking for every message
-        self.ex.take_all = True
+        # (SampleExecutor whatever SKINTRACE_EXECUTOR says for the nodes: during the run
+        # the monitor takes what has arrived every RUN_PERIOD_S (:meth:`drain`), all of
+        # it at once, instead of waking for every message: take_all)
+        from skintrace_infra.executor import SampleExecutor
+        self.ex = SampleExecutor(context=self.ctx, take_all=True)
         self.ex.add_node(self.node)
         self.circuits = []
         for c in circuits_info:
