@@ -114,8 +114,10 @@ class NodeProcess:
     """One node as its own process; output goes to a log file."""
 
     def __init__(self, package, exe, env, log_dir, params=None, remaps=None, name=None,
-                 namespace=None):
-        self.name = name or exe
+                 namespace=None, log_name=None):
+        # name: the node's name (a remap when given); log_name: the log file's stem
+        # (default the node's name), e.g. for a restarted node of the same name
+        self.name = log_name or name or exe
         self.log_path = os.path.join(str(log_dir), f'{self.name}.log')
         self._log = open(self.log_path, 'wb')
         cmd = [executable(package, exe)] + ros_args(params, remaps, name, namespace)
@@ -158,7 +160,8 @@ class NodeProcess:
 def wait_for(predicate, timeout_s, spin=None, what='condition'):
     """Call ``spin()`` (e.g. one executor step) until ``predicate()`` is true.
 
-    Raises AssertionError naming ``what`` at the deadline.
+    Raises AssertionError naming ``what`` (a string, or a callable giving one at the
+    deadline) at the deadline.
     """
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
@@ -170,4 +173,5 @@ def wait_for(predicate, timeout_s, spin=None, what='condition'):
             time.sleep(0.01)
     if predicate():
         return True
+    what = what() if callable(what) else what
     raise AssertionError(f'timed out after {timeout_s:g} s waiting for {what}')

@@ -35,7 +35,6 @@ def steady_power_w():
     return SETPOINT / (m.b1 / (1.0 + m.a1) * sum(DISTURBANCE_COEFFS))
 
 
-@pytest.mark.xfail(reason='KNOWN FAILURE, issue 14 open: failed once in the fresh-clone .ci/run of 2026-12-16 06:47 (the restarted controller under load); passed when run alone; see the closing note. Runs every time; a pass is reported as XPASS', strict=False)
 def test_wait_link_then_controller_restart_from_converter_power(tmp_path):
     did = fresh_domain_id()
     env = ros_env(did)
@@ -103,16 +102,23 @@ def test_wait_link_then_controller_restart_from_converter_power(tmp_path):
                  what=f"the converter's report of interval {k_kill}")
         p_conv = applied[(k_kill, True)].power_w
         n_before = len(ctl_states)
+        # the same node name (a restart as respawn does it: its state on the same topic)
         restarted = NodeProcess('skintrace_control', 'ladrc_controller', env, tmp_path,
-                                params=ctl_params, name='ladrc_controller_restart')
+                                params=ctl_params, name='ladrc_controller',
+                                log_name='ladrc_controller_restart')
         wait_for(lambda: max(states) >= k_kill + 40, 180.0, spin=spin,
                  what='40 samples after the restart')
         # the new controller's state reaches this reader only once discovery has matched
         # them, which under load can come after those 40 lockstep samples (seen in make
         # test -n 2: no 'run' state yet, 'min() arg is an empty sequence')
-        wait_for(lambda: any(s.mode == 'run' for s in ctl_states[n_before:]), 60.0, spin=spin,
+        # (the killed controller's last states may still arrive after n_before: the new
+        # controller's are those of samples after k_kill, which the old one never saw)
+        def new_run():
+            return [s for s in ctl_states[n_before:] if s.mode == 'run'
+                    and time_to_ns(s.header.stamp) > k_kill * H_NS]
+        wait_for(lambda: new_run(), 60.0, spin=spin,
                  what="the restarted controller's state in mode run")
-        new_run = [s for s in ctl_states[n_before:] if s.mode == 'run']
+        new_run = new_run()
         r0 = min(new_run, key=lambda s: time_to_ns(s.header.stamp))
         # the restart started from what the converter reported (not 0 W, not a guess)
         assert r0.converter_feedback and r0.link_ready
@@ -125,7 +131,13 @@ def test_wait_link_then_controller_restart_from_converter_power(tmp_path):
         values = {kv.key: kv.value for kv in ok[-1].values}
         assert values['mode'] == 'run' and values['alarm'] == 'none'
         assert float(values['setpoint_c']) == SETPOINT
-        assert diag('pipe_plant: circuit main') and diag('frequency_commander: circuit main')
+        # the plant's and the commander's statuses come at least once a second (wall
+        # clock); this reader is spun between lockstep floods and, under load, can have
+        # matched their /diagnostics writers late (seen once in a full run: none yet here)
+        seen = lambda: {s.name for a in diags for s in a.status}  # noqa: E731
+        wait_for(lambda: {'pipe_plant: circuit main',
+                          'frequency_commander: circuit main'} <= seen(), 15.0, spin=spin,
+                 what=lambda: f'the plant and commander on /diagnostics (seen: {sorted(seen())})')
     finally:
         codes = {}
         for name, p in (('restarted', restarted), ('cmd', cmd), ('plant', plant)):

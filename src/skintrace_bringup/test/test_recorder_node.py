@@ -311,7 +311,8 @@ def test_records_the_graph_topics_and_sigint_completes_the_bag(graph, tmp_path):
         graph.node.create_subscription(
             cls, t, lambda msg, t=t: received[t].append(msg),
             QoSProfile(depth=1000, reliability=q.reliability))
-    player = Proc('bag_player', {'input_dir': str(bag), 'rate': 5.0},
+    player = Proc('bag_player', {'input_dir': str(bag), 'rate': 5.0,
+                                 'wait_for_subscribers_s': 30.0},
                   graph_domain(graph), tmp_path / 'player.log')
     wait_for(lambda: player.proc.poll() is not None, 60, 'the player to finish',
              graph.executor)
@@ -444,7 +445,6 @@ def test_parameters_have_descriptions_and_bad_output_dir_exits_2(graph, tmp_path
     assert read_info(tmp_path / 'inproc').message_count == 0
 
 
-@pytest.mark.xfail(reason='KNOWN FAILURE, issue 14 open: failed once in the fresh-clone .ci/run of 2026-12-16 06:47 (the player test, after the state history changed to 1000); passed when run alone; see the closing note. Runs every time; a pass is reported as XPASS', strict=False)
 def test_player_topic_selection_without_clock_and_a_cut_short_bag(graph, tmp_path):
     from rclpy.serialization import serialize_message
     from skintrace_bringup.bag.writer import BagWriter
@@ -466,8 +466,11 @@ def test_player_topic_selection_without_clock_and_a_cut_short_bag(graph, tmp_pat
         graph.node.create_subscription(cls, t, lambda m, t=t: got[t].append(m),
                                        QoSProfile(depth=1000,
                                                   reliability=ReliabilityPolicy.RELIABLE))
+    # wait_for_subscribers_s: the readers exist before the player; its default 3 s of
+    # discovery ran out once in a full parallel run (nothing arrived), here as below
     player = Proc('bag_player', {'input_dir': str(bag), 'rate': 4.0, 'publish_clock': False,
-                                 'topics': ['/heating/power', '/clock']},
+                                 'topics': ['/heating/power', '/clock'],
+                                 'wait_for_subscribers_s': 30.0},
                   graph_domain(graph), tmp_path / 'player.log')
     wait_for(lambda: player.proc.poll() is not None, 60, 'the player to finish', graph.executor)
     assert player.stop() == 0, player.log()
@@ -487,7 +490,7 @@ def test_player_topic_selection_without_clock_and_a_cut_short_bag(graph, tmp_pat
     assert 0 < readable < 40
     got['/heating/power'].clear()
     player = Proc('bag_player', {'input_dir': str(cut), 'rate': 4.0,
-                                 'topics': ['/heating/power']},
+                                 'topics': ['/heating/power'], 'wait_for_subscribers_s': 30.0},
                   graph_domain(graph), tmp_path / 'player_cut.log')
     wait_for(lambda: player.proc.poll() is not None, 60, 'the player to finish', graph.executor)
     assert player.stop() == 0, player.log()
