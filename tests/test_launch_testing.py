@@ -24,8 +24,6 @@ if missing():
 
 @pytest.mark.parametrize('path', FILES, ids=[p.name for p in FILES])
 def test_launch_file(path, tmp_path, request):
-    if 'respawn' in str(path):
-        request.applymarker(pytest.mark.xfail(reason='KNOWN FAILURE, issue 14 open: failed once in the fresh-clone .ci/run of 2026-12-16 06:47 (respawn.launch.py: the commander died with -11 at SIGINT and the plant hung 1.5 s in rclpy destroy_node); passed when run alone; see the closing note. Runs every time; a pass is reported as XPASS', strict=False))
     env = tool_env(ros_env(fresh_domain_id()), tmp_path)
     env['SKINTRACE_LT_DIR'] = str(tmp_path)
     t0 = time.monotonic()

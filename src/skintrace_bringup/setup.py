@@ -27,9 +27,9 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'bag_recorder = skintrace_bringup.recorder_node:main',
-            'bag_player = skintrace_bringup.player_node:main',
-            'foxglove_bridge = skintrace_bringup.foxglove_node:main',
+            'bag_recorder = skintrace_bringup.entry:bag_recorder',
+            'bag_player = skintrace_bringup.entry:bag_player',
+            'foxglove_bridge = skintrace_bringup.entry:foxglove_bridge',
             'skintrace_cli = skintrace_bringup.cli:main',
             'node_container = skintrace_bringup.container:main',
         ],

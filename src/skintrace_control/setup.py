@@ -19,9 +19,9 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'ladrc_controller = skintrace_control.controller_node:main',
-            'frequency_commander = skintrace_control.commander_node:main',
-            'exciter = skintrace_control.exciter_node:main',
+            'ladrc_controller = skintrace_control.entry:ladrc_controller',
+            'frequency_commander = skintrace_control.entry:frequency_commander',
+            'exciter = skintrace_control.entry:exciter',
         ],
     },
 )

@@ -19,7 +19,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'pipe_plant = skintrace_plant.plant_node:main',
+            'pipe_plant = skintrace_plant.entry:pipe_plant',
         ],
     },
 )

@@ -21,13 +21,16 @@ NODE_MAIN = NodeSchema('every skintrace node', '', (REALTIME_PRIORITY,),
 
 
 def enable_stack_dump():
-    """SIGUSR1 dumps every thread's Python stack to stderr (the node's log).
+    """SIGUSR1 dumps every thread's Python stack to stderr (the node's log), and so
+    does a crash (SIGSEGV, SIGABRT, SIGBUS, SIGFPE, SIGILL: faulthandler.enable).
 
-    The runner sends it to a node that has not stopped within its SIGINT
-    deadline, before escalating to SIGTERM, so a hang says where it hangs.
+    The runner sends SIGUSR1 to a node that has not stopped within its SIGINT
+    deadline, before escalating to SIGTERM, so a hang says where it hangs; a
+    node killed by a signal in C code says which Python line called into it.
     """
     import faulthandler
     import signal
+    faulthandler.enable(all_threads=True)
     faulthandler.register(signal.SIGUSR1, all_threads=True)
 
 
@@ -108,12 +111,15 @@ def run_node(node_class, args=None, name=None):
     from rclpy.executors import ExternalShutdownException
 
     from .executor import make_executor
+    from .entry import hold, release
     enable_stack_dump()
+    hold()      # a stop signal from here on is kept for the clean path (entry.py)
     rclpy.init(args=args)
     node = None
     executor = None
     code = 0
     try:
+        release()   # a SIGINT during the imports ends the node here, cleanly (entry.py)
         executor = make_executor()
         node = node_class()
         apply_realtime_priority(node)

@@ -1,0 +1,94 @@
+"""Console-script entry of every skintrace node: a SIGINT or SIGTERM that arrives
+while the node is still importing is kept for later, not raised in the middle
+of an import.
+
+Why: a node process spends its first 0.5-3 s (more under load) importing numpy,
+scipy, rclpy and loading the DDS libraries. Python's default SIGINT handler
+raises KeyboardInterrupt wherever the main thread happens to be. Measured with
+``bench/bench_stop.py --hog --hog-procs 6`` (SIGINT 3 s after the start, most
+nodes still importing): every node stopped quickly, but it exited with -2 (an
+unhandled KeyboardInterrupt, traceback in its log) or with 1 and rclpy's
+misleading "The C extension ... isn't present" (the interrupt arrived inside
+the C extension's import). ``ros2 launch`` and launch_testing's exit-code check
+count both as failures, although the node did just what it was told.
+
+:func:`main` installs its own handler for SIGINT and SIGTERM (pure Python,
+nothing imported yet), imports the node module and calls its ``main``. While
+the imports run, a signal ends the process at once with exit code 0: no ROS
+entity exists yet, nothing is to be cleaned up or told to peers. Once
+:func:`skintrace_infra.node_main.run_node` is about to call ``rclpy.init`` it
+calls :func:`hold`: from then a signal is only remembered; right after
+``rclpy.init`` (whose handler chains to this one) it calls :func:`release`: a
+signal raises KeyboardInterrupt from then on (SIGTERM too, a clean stop like
+SIGINT), and one remembered meanwhile ends the node through the same clean path
+as any later SIGINT (exit code 0). A signal in the few
+milliseconds before :func:`main` runs (the console script's own imports) is
+still Python's default behaviour.
+
+This module imports nothing heavy (``signal`` and ``importlib`` only).
+"""
+
+import importlib
+import signal
+
+_pending = []
+_installed = False
+#: What a stop signal does now: 'exit' (importing), 'hold' (ROS initialising),
+#: 'raise' (running: KeyboardInterrupt, Python's default for SIGINT).
+_mode = 'exit'
+
+
+def _on_signal(signum, frame):
+    if _mode == 'exit':
+        import os
+        os._exit(0)
+    if _mode == 'hold':
+        _pending.append(signum)
+        return
+    raise KeyboardInterrupt(f'signal {signum}')
+
+
+def defer():
+    """Take SIGINT and SIGTERM over: exit 0 at once on one (the imports), remember it
+    after :func:`hold`, raise KeyboardInterrupt after :func:`release`."""
+    global _installed, _mode
+    _mode = 'exit'
+    signal.signal(signal.SIGINT, _on_signal)
+    signal.signal(signal.SIGTERM, _on_signal)
+    _installed = True
+
+
+def hold():
+    """From now until :func:`release`, remember a stop signal instead of exiting
+    (ROS is being initialised: a later stop must go through the clean path)."""
+    global _mode
+    if _installed:
+        _mode = 'hold'
+
+
+def release():
+    """From now on a stop signal raises KeyboardInterrupt in the main thread (what
+    Python's default SIGINT handler does; SIGTERM the same); if one came while
+    held, raise it here (the caller's clean stop). A no-op unless :func:`defer` ran
+    (a node started otherwise, e.g. in a test's process).
+
+    The handler is not replaced here: ``rclpy.init`` has installed its own, which
+    wakes the executors and then calls the handler it found, this one.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        When a SIGINT or SIGTERM arrived between :func:`hold` and now.
+    """
+    global _mode
+    if not _installed:
+        return
+    _mode = 'raise'
+    if _pending:
+        raise KeyboardInterrupt(f'signal {_pending[0]} during start-up')
+
+
+def main(module, func='main'):
+    """Defer the stop signals, import ``module`` and return ``module.func()``."""
+    defer()
+    return getattr(importlib.import_module(module), func)()
