@@ -410,8 +410,11 @@ def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
         except Exception as exc:   # noqa: BLE001
             lost = {'error': f'{type(exc).__name__}: {exc}'}
         obs.close()
+        keep = keep or bool(error)   # the logs of a failed mode are what explains it
         if not keep:
             shutil.rmtree(work, ignore_errors=True)
+        else:
+            print(f'  {name}: logs and bag kept in {work}', file=sys.stderr, flush=True)
     return {'mode': name, 'rows': rows, 'stops': stops, 'lost': lost, 'error': error,
             'workdir': work if keep else None}
 

@@ -153,12 +153,14 @@ def test_cut_link_safe_both_sides_then_recover(netns, tmp_path):
         wait(lambda: read(plant_obs)[-1]['k'] > k_back + 20 and near(read(plant_obs)), 120.0,
              'the loop to recover and settle at 80 C again')
         assert read(ctl_obs)[-1]['mode'] == 'run'
-        # issue 14: the restart fills the dead time from the converter's reports of the
-        # gap (before: 132 C and a trip). Measured +2.5 K, the in-process figure of
-        # test_supervised_loop::test_restart_expects_a_heater_gap...; the issue's +2 K is
-        # not met for this cut (the ESO half-answers the dip); this bounds a regression
+        # issue 14: the restart knows the gap from the converter's reports (before: 132 C
+        # and a trip; restarted at once with that history: +2.5 K, the ESO half-answered
+        # the dip) and bridges it with the power before it until the dip has shown
+        # (test_supervised_loop::test_restart_expects_a_heater_gap...: +0.0 K in-process).
+        # The issue's target: never above the setpoint + 2 K
         peak = max(r['t'] for r in read(plant_obs) if r['k'] > k_cut)
-        assert peak <= 85.0, peak
+        print(f'link cut: peak {peak:.3f} C')
+        assert peak <= 82.0, peak
         assert not any(r['mode'] == 'tripped' for r in read(ctl_obs))
     finally:
         for p in procs:

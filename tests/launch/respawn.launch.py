@@ -78,13 +78,16 @@ class TestRespawn(unittest.TestCase):
                   'five controller states')
         old = controller_pids()
         self.assertEqual(len(old), 1, old)
+        # the killed controller's last states may still be on their way: the respawned
+        # one's are those stamped after every state seen before the kill
+        last_ns = max(s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in self.ctrl)
         os.kill(old[0], signal.SIGKILL)
-        n_ctrl = len(self.ctrl)
         self.wait(lambda: any(f.watchdog and f.frequency_hz == 0.0 for f in self.freqs), 60,
                   'the commander watchdog to command 0 Hz')
         self.wait(lambda: controller_pids() and controller_pids() != old, 60,
                   'launch to respawn the controller')
-        self.wait(lambda: len(self.ctrl) > n_ctrl + 5, 120,
+        self.wait(lambda: sum(s.header.stamp.sec * 10**9 + s.header.stamp.nanosec > last_ns
+                              for s in self.ctrl) > 5, 120,
                   'the respawned controller to publish its state')
         steps = [s.step for s in self.states]
         self.assertEqual(steps, list(range(steps[0], steps[0] + len(steps))))

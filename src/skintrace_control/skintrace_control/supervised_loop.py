@@ -59,6 +59,19 @@ bumpless restart after a 50 s link cut, then 132 C and a trip; with the
 history +2.5 K: an observer whose model is not the plant's still half-answers
 a dip it was told of).
 
+Heater-gap bridge: when that history shows a gap (intervals below half the
+power before it) still inside the dead time of a controller that knows its
+dead time (``config.delay_samples``), after steady heating (the intervals before
+the gap within 20 % of their median) and with the pipe at the setpoint (2 %
+band) at the restart, the loop does not restart the controller yet: it holds the
+power before the gap (answers in mode 'run', ``output`` None; event 'bridge')
+until the gap has shown in the measurement and the pipe is back in the 2 % band
+(at the latest d + 1 samples later), then restarts it bumplessly from that
+power (:func:`heater_gap`). The dip the gap causes is then what it would be
+under a perfect feedforward, and no overshoot follows it (the 50 s link cut:
++2.54 K -> +0.00 K in-process, 79.96 C peak through the graph). A sensor
+failure or a trip ends the bridge (the supervisor's own handling applies).
+
 Events (:attr:`SupervisedLoop.events`, emptied by :meth:`take_events`): every
 supervision edge (alarm set/cleared, sensor failure/recovery, trip latched and
 reset, with cause and value), every mode change and every restart and
@@ -79,12 +92,67 @@ from .supervision import SupervisionConfig, Supervisor
 APPLIED_SOURCES = ('assumed', 'echo', 'converter')
 
 
+def heater_gap(history_w, delay_samples, min_before=3, deficit=0.5, spread=0.2):
+    """A heater gap still inside the dead time, in the applied-power history of a
+    restart: (samples to bridge, power before the gap [W]) or None.
+
+    Parameters
+    ----------
+    history_w : sequence of float
+        Powers applied over the intervals before the restart [W], oldest first,
+        the newest last (the interval just before the restart's sample).
+    delay_samples : int
+        The process dead time d [samples]: an interval's power shows in the
+        measurement d + 1 samples later, so the newest d + 1 intervals are not
+        seen yet.
+    min_before : int
+        Intervals before those d + 1 that must be known. The newest
+        ``max(min_before, d + 1)`` of them are the power before the gap: their
+        median, if they were steady (``spread``).
+    deficit : float
+        An interval is part of a gap when its power is below ``deficit`` times
+        that median.
+    spread : float
+        The intervals before the gap count as steady when their range (max - min)
+        is at most ``spread`` times their median.
+
+    Returns
+    -------
+    (int, float) or None
+        ``n``: samples from the restart's on until the newest gap interval has
+        shown in the measurement (d + 1 samples after it); the power before the
+        gap [W]. None without a gap in the unseen intervals, with fewer than
+        ``min_before`` known intervals before them, or no steady heating before
+        them (a gap while the pipe was heating up or changing is not bridged: the
+        controller answers it).
+    """
+    d = int(delay_samples)
+    hist = [float(p) for p in history_w]
+    unseen = d + 1
+    if d <= 0 or len(hist) < unseen + int(min_before):
+        return None
+    before = sorted(hist[:-unseen][-max(int(min_before), unseen):])
+    ref = before[len(before) // 2] if len(before) % 2 else 0.5 * (
+        before[len(before) // 2 - 1] + before[len(before) // 2])
+    if not (ref > 0.0 and math.isfinite(ref)) or before[-1] - before[0] > spread * ref:
+        return None
+    window = hist[-unseen:]
+    low = [i for i, p in enumerate(window) if not p >= deficit * ref]
+    if not low:
+        return None
+    newest = low[-1]            # window index, 0 = oldest unseen interval
+    # the interval at window index i was applied over t_(k-unseen+i); it shows in
+    # the sample t_(k-unseen+i+d+1) = t_(k+i): from the restart's sample k on, i + 1
+    # samples until it has been measured once
+    return newest + 1, ref
+
+
 @dataclass(frozen=True)
 class LoopEvent:
     """One line for the log, never throttled.
 
     ``kind``: a supervision event kind (:data:`~skintrace_control.supervision.EVENT_KINDS`)
-    or 'mode', 'restart', 'applied_timeout'. ``level``: 'info', 'warn' or
+    or 'mode', 'restart', 'bridge', 'applied_timeout'. ``level``: 'info', 'warn' or
     'error'. ``stamp_ns``: sample or tick time [ns] (None if unknown).
     ``value``: the measurement [degC] or power [W] it is about (NaN if none).
     """
@@ -242,6 +310,9 @@ class SupervisedLoop:
         self.trips = 0
         self.events = []
         self._restart_requested = ''    # request_restart(): the reason, '' when none
+        #: a heater gap being bridged (:func:`heater_gap`): {'end_ns', 'cap_ns', 'power_w',
+        #: 'why'} or None
+        self._bridge = None
 
     # --- settings ------------------------------------------------------------
     @property
@@ -382,22 +453,42 @@ class SupervisedLoop:
         restart = None
         if verdict.use_measurement and self.supervisor.mode == 'run':
             if verdict.reinit or self._restart_requested:
+                self._bridge = None
                 restart, why = self._restart_power()
                 if self._restart_requested and not verdict.reinit:
                     why = f'{self._restart_requested}; {why}'
                 self._restart_requested = ''
                 earlier = self.earlier_power_w(stamp)
-                self.controller.reset(verdict.measurement_c, restart, setpoint_c=self._setpoint_c,
-                                      earlier_power_w=earlier)
-                hist = (f'; the {len(earlier)} intervals before from the applied history, '
-                        f'{min(earlier):g} to {max(earlier):g} W' if earlier else '')
-                self._event('restart', 'info', f'bumpless restart at t = {stamp * 1e-9:g} s from '
-                            f'{verdict.measurement_c:g} degC and {restart:g} W ({why}{hist})',
-                            stamp, restart)
+                band = max(0.02 * abs(self._setpoint_c), 0.5)
+                # bridged only from a settled loop: the pipe still at the setpoint
+                gap = (self._gap(earlier + [restart])
+                       if earlier and abs(verdict.measurement_c - self._setpoint_c) <= band
+                       else None)
+                if gap is not None:
+                    n, p_before = gap
+                    self._bridge = {'end_ns': stamp + n * self._h_ns,
+                                    'cap_ns': stamp + (n + self._delay() + 1) * self._h_ns,
+                                    'power_w': p_before, 'why': why}
+                    self._event('bridge', 'info', (
+                        f'heater gap inside the dead time at t = {stamp * 1e-9:g} s ({why}): '
+                        f'{p_before:g} W, the power before the gap, held for at least {n} '
+                        'samples, then a bumpless restart'), stamp, p_before)
+                else:
+                    self._reset_controller(stamp, verdict.measurement_c, restart, why, earlier)
                 self._stale_since = None
-            out = self.controller.update(verdict.measurement_c, self._setpoint_c)
-            requested = out.power_w
+            elif self._bridge is not None and self._bridge_ends(stamp, verdict.measurement_c):
+                b, self._bridge = self._bridge, None
+                self._reset_controller(stamp, verdict.measurement_c, b['power_w'],
+                                       f"after bridging a heater gap; {b['why']}",
+                                       self.earlier_power_w(stamp))
+                restart = b['power_w']
+            if self._bridge is not None:
+                requested = self._bridge['power_w']
+            else:
+                out = self.controller.update(verdict.measurement_c, self._setpoint_c)
+                requested = out.power_w
         else:
+            self._bridge = None
             requested = self.last_good_power_w
         power, mode = self.supervisor.power_override(requested, self.last_good_power_w)
         if mode == 'run':
@@ -436,6 +527,32 @@ class SupervisedLoop:
         if a.stamp_ns is None:
             return 0.0, 'assumed: no applied power reported yet'
         return a.power_w, f'{a.source} of the command for t = {a.stamp_ns * 1e-9:g} s'
+
+    def _reset_controller(self, stamp, y, power, why, earlier):
+        self.controller.reset(y, power, setpoint_c=self._setpoint_c, earlier_power_w=earlier)
+        hist = (f'; the {len(earlier)} intervals before from the applied history, '
+                f'{min(earlier):g} to {max(earlier):g} W' if earlier else '')
+        self._event('restart', 'info', f'bumpless restart at t = {stamp * 1e-9:g} s from '
+                    f'{y:g} degC and {power:g} W ({why}{hist})', stamp, power)
+
+    def _delay(self):
+        return int(getattr(getattr(self.controller, 'config', None), 'delay_samples', 0) or 0)
+
+    def _gap(self, history_w):
+        """:func:`heater_gap` of a restart's history, for a controller with a known dead
+        time (``config.delay_samples``) and a sample period; None otherwise."""
+        if self._h_ns is None or self._delay() <= 0:
+            return None
+        return heater_gap(history_w, self._delay())
+
+    def _bridge_ends(self, stamp, y):
+        """The bridge ends once the gap has shown in the measurement and the pipe is
+        back within 2 % of the setpoint (at the latest d + 1 samples after that)."""
+        b = self._bridge
+        if stamp < b['end_ns']:
+            return False
+        band = max(0.02 * abs(self._setpoint_c), 0.5)
+        return abs(y - self._setpoint_c) <= band or stamp >= b['cap_ns']
 
     def request_restart(self, reason):
         """Re-initialise the controller bumplessly on the next valid sample in 'run', from

@@ -245,9 +245,14 @@ def test_restart_expects_a_heater_gap_still_inside_the_dead_time(history):
     and the controller restarted, while the gap was still inside the paper plant's
     dead time (d = 6 plus the hold). Restarted from the newest power as if it had
     been applied for ever, it took the dip for a disturbance: 156 C, trip (132 C and
-    a trip through the graph). With the reported history in its delay line it
-    half-expects the dip: +2.54 K (its ESO's integrator model is not the plant's
-    fast first-order lag), the same +2.5 K the graph gives."""
+    a trip through the graph). With the history but a restart at once (the ESO told
+    of the gap) it still half-answered the dip: +2.54 K (its integrator model is not
+    the plant's fast first-order lag; the same +2.5 K the graph gave). Now the loop
+    bridges the gap: the power before it (steady, the pipe at the setpoint) is held
+    until the dip has shown and the pipe is back in the 2 % band, then the restart:
+    no overshoot (the timing by hand: the last 0 W interval is t_26, in the
+    measurement from t_26+7 = t_33 on; the sample at t_37 is back within 1.6 K of
+    the setpoint, the restart then)."""
     from skintrace_plant.simulator import PlantSimulator
     pc = PlantConfig(disturbance='input')
     ctl, cmd = build('ladrc', 'robust', pc)
@@ -274,11 +279,37 @@ def test_restart_expects_a_heater_gap_still_inside_the_dead_time(history):
             rec = sim.step(f_sent)
             loop.on_applied(stamp, rec.power_w, source='converter')
         temps.append(rec.true_temperature_c)
-    restarts = [e.stamp_ns // H for e in loop.take_events() if e.kind == 'restart']
-    assert restarts == [27, 28]
+    events = loop.take_events()
+    restarts = [e.stamp_ns // H for e in events if e.kind == 'restart']
+    bridges = [e.stamp_ns // H for e in events if e.kind == 'bridge']
     peak = max(temps[21:])
     if history:
-        assert peak == pytest.approx(82.54, abs=0.01) and loop.trips == 0
+        # bridged from the first restart request (t_27); the request at t_28 finds
+        # the same gap in the history and bridges on
+        assert bridges and bridges[0] == 27 and restarts == [37], (bridges, restarts)
+        assert peak <= R + 0.05 and loop.trips == 0, peak
         assert abs(temps[-1] - R) <= 0.02 * R
+        assert all(abs(temps[k] - R) <= 0.02 * R for k in range(38, 100)), temps[38:]
     else:
+        assert restarts == [27, 28] and not bridges
         assert peak > R + 10.0 and loop.trips == 1, peak   # the failure the history removes
+
+
+def test_heater_gap_by_hand():
+    """heater_gap on hand-made histories (d = 2: the newest 3 intervals are unseen)."""
+    from skintrace_control.supervised_loop import heater_gap
+    steady = [10.0] * 6
+    # a gap in the unseen intervals t_(k-3), t_(k-2): the newest low one is window
+    # index 1, shown in the measurement at t_(k+1): 2 samples from the restart's on
+    assert heater_gap(steady + [0.0, 0.0, 10.0], 2) == (2, 10.0)
+    assert heater_gap(steady + [10.0, 10.0, 0.0], 2) == (3, 10.0)
+    assert heater_gap(steady + [10.0, 4.9, 10.0], 2) == (2, 10.0)   # below half of 10 W
+    assert heater_gap(steady + [10.0, 5.0, 10.0], 2) is None        # not below half
+    assert heater_gap(steady + [10.0] * 3, 2) is None               # no gap
+    # a gap already seen (older than the unseen intervals) is not bridged
+    assert heater_gap([10.0, 10.0, 10.0, 0.0, 10.0, 10.0, 10.0, 10.0, 10.0], 2) is None
+    # heating up (range 4 W > 0.2 x 10 W), the converter idle before, too short, no d
+    assert heater_gap([2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 0.0, 0.0, 12.0], 2) is None
+    assert heater_gap([0.0] * 6 + [5.0, 0.0, 5.0], 2) is None
+    assert heater_gap([10.0, 10.0, 0.0, 0.0, 10.0], 2) is None
+    assert heater_gap(steady + [0.0], 0) is None
