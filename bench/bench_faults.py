@@ -398,6 +398,11 @@ def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
     except Exception as exc:   # noqa: BLE001 - reported in the table, the run goes on
         error = f'{type(exc).__name__}: {exc}'
         print(f'  {name}: {error}', file=sys.stderr, flush=True)
+        # where every node is now: each dumps its threads' Python stacks into its log
+        # (SIGUSR1, faulthandler: skintrace_infra.node_main.enable_stack_dump)
+        for p in circ.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGUSR1)
     finally:
         t_end = time.monotonic() + 2.0
         while time.monotonic() < t_end:
