@@ -250,11 +250,26 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
             obs.spin()
         extra = None
         if exe == 'pipe_plant':
+            # the dead plant's last samples are still being answered: wait until the
+            # graph is quiet (nothing new for 0.5 s, at most 10 s) so that this observer
+            # has seen the newest answer (seen: it was two samples behind under load)
+            quiet_since, seen = time.monotonic(), (len(obs.powers), len(obs.ctl_states))
+            t_quiet_end = time.monotonic() + 10.0
+            while time.monotonic() - quiet_since < 0.5 and time.monotonic() < t_quiet_end:
+                obs.spin()
+                now_seen = (len(obs.powers), len(obs.ctl_states))
+                if now_seen != seen:
+                    seen, quiet_since = now_seen, time.monotonic()
             k = obs.newest()
             st = obs.states[k]
             # the sample the loop had reached: a state or a sample the dead plant sent may
-            # not have reached this observer, but the controller's answers tell
-            k_next = max(k + 1, max(obs.powers, default=0) // H_NS)
+            # not have reached this observer, but the controller's answers and states
+            # tell. The plant must not resume behind a sample the controller has already
+            # taken: the controller ignores samples older than its last one, and a
+            # lockstep plant waiting for the answer to one of those waits for ever (seen:
+            # the campaign stalled after a plant kill, the plant resumed at 6000 s)
+            k_next = max(k + 1, max(obs.powers, default=0) // H_NS,
+                         max(obs.ctl_states, default=0) // H_NS)
             extra = {'resume_step': int(k_next),
                      'resume_temperature_c': float(st.true_temperature_c),
                      'resume_power_w': float(st.applied_power_w), 'paused': False}
