@@ -251,11 +251,11 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
         extra = None
         if exe == 'pipe_plant':
             # the dead plant's last samples are still being answered: wait until the
-            # graph is quiet (nothing new for 0.5 s, at most 10 s) so that this observer
+            # graph is quiet (nothing new for 1 s, at most 10 s) so that this observer
             # has seen the newest answer (seen: it was two samples behind under load)
             quiet_since, seen = time.monotonic(), (len(obs.powers), len(obs.ctl_states))
             t_quiet_end = time.monotonic() + 10.0
-            while time.monotonic() - quiet_since < 0.5 and time.monotonic() < t_quiet_end:
+            while time.monotonic() - quiet_since < 1.0 and time.monotonic() < t_quiet_end:
                 obs.spin()
                 now_seen = (len(obs.powers), len(obs.ctl_states))
                 if now_seen != seen:
@@ -268,8 +268,10 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
             # taken: the controller ignores samples older than its last one, and a
             # lockstep plant waiting for the answer to one of those waits for ever (seen:
             # the campaign stalled after a plant kill, the plant resumed at 6000 s)
-            k_next = max(k + 1, max(obs.powers, default=0) // H_NS,
-                         max(obs.ctl_states, default=0) // H_NS)
+            # (and one sample past the newest answer seen: an answer still in flight when
+            # the graph looked quiet was seen once more, 8190 s against a resume at 8180 s)
+            k_next = max(k + 1, max(obs.powers, default=0) // H_NS + 1,
+                         max(obs.ctl_states, default=0) // H_NS + 1)
             extra = {'resume_step': int(k_next),
                      'resume_temperature_c': float(st.true_temperature_c),
                      'resume_power_w': float(st.applied_power_w), 'paused': False}
