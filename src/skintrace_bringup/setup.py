@@ -31,7 +31,7 @@ setup(
             'bag_player = skintrace_bringup.entry:bag_player',
             'foxglove_bridge = skintrace_bringup.entry:foxglove_bridge',
             'skintrace_cli = skintrace_bringup.cli:main',
-            'node_container = skintrace_bringup.container:main',
+            'node_container = skintrace_bringup.entry:node_container',
         ],
     },
 )

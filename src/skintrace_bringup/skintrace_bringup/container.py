@@ -156,7 +156,9 @@ def _guarded_executor_class():
                 serve(entity)
             except Exception as exc:  # noqa: BLE001 - one node's fault, not the container's
                 node = self._owner(entity)
-                if node is None:
+                if node is None or not self._context.ok():
+                    # after SIGINT (context shut down) a callback that still publishes
+                    # fails; that is the shutdown, as run_node treats it, not a fault
                     raise
                 self.faults.append((node, exc, traceback.format_exc()))
 
@@ -444,11 +446,14 @@ def main(argv=None):
             print(f'node_container: error: {exc}', file=sys.stderr, flush=True)
             end_process(EXIT_CONFIG)
             return EXIT_CONFIG
+    from skintrace_infra.entry import hold, release
+    hold()      # a stop signal from here on is kept for the clean path (as run_node)
     # only the --ros-args part: rcl would read an --arg NAME:=VALUE as a (deprecated) remap
     rclpy.init(args=['node_container'] + ros_args_of(argv))
     container = Container(entries)
     code = EXIT_OK
     try:
+        release()
         container.build()
         container.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

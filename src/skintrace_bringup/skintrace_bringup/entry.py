@@ -18,3 +18,8 @@ def bag_player():
 def foxglove_bridge():
     """``foxglove_bridge``: :func:`skintrace_bringup.foxglove_node.main`."""
     return main('skintrace_bringup.foxglove_node')
+
+
+def node_container():
+    """``node_container``: :func:`skintrace_bringup.container.main`."""
+    return main('skintrace_bringup.container')
