@@ -110,9 +110,25 @@ def up(args, domain, timeout=900):
         out, err = proc.communicate(timeout=timeout)
         done.set()
         t.join()
+    try:
+        summary = json.loads(out.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        summary = None
     if proc.returncode != 0:
-        raise RuntimeError(f'up {args}: exit {proc.returncode}\n{out[-1500:]}{err[-1500:]}')
-    return json.loads(out.strip().splitlines()[-1]), peak['container'], peak['nodes']
+        # a run whose loop completed but whose exit was not clean (a node's nonzero
+        # exit at the stop) still measured its loop; it is counted and said, not hidden
+        bad = {k: v for k, v in (summary or {}).get('exit_codes', {}).items() if v}
+        print(f'bench_container: up {" ".join(args)}: exit {proc.returncode}, nonzero exit '
+              f'codes {bad}, error {(summary or {}).get("error")!r}\n{err[-800:]}',
+              file=sys.stderr, flush=True)
+        if summary is None or summary.get('steps') is None or not summary.get('loop_wall_s'):
+            raise RuntimeError(f'up {args}: exit {proc.returncode}\n{out[-1500:]}{err[-1500:]}')
+        UNCLEAN.append((' '.join(args), bad, summary.get('error')))
+    return summary, peak['container'], peak['nodes']
+
+
+#: runs of this benchmark that completed their loop but did not exit cleanly
+UNCLEAN = []
 
 
 def realtime_latency(circuits, wall_s, domain):
@@ -257,8 +273,8 @@ def main(argv):
             args = ['--circuits', '10', '--duration-s', '2000'] + (
                 ['--container'] if mode == 'container' else [])
             s, _, _ = up(args, lo + 4 + r)
-            if not s['ok']:
-                raise RuntimeError(f'{mode}: {s.get("error")}')
+            if s['steps'] != 2000:   # every sample of every circuit (an unclean exit: UNCLEAN)
+                raise RuntimeError(f'{mode}: {s["steps"]} of 2000 steps; {s.get("error")}')
             thr[mode].append(s['steps'] / s['loop_wall_s'])
     load.append(os.getloadavg()[0])
     idle = idle_cost(50, lo + 7)
@@ -275,6 +291,9 @@ def main(argv):
     t_proc = float(np.median(thr['processes']))
     targets = {'<= 30 MB per added circuit': per_added <= 30.0,
                'p99 <= 50 ms for every circuit at 1x': len(p99) == rt_circuits and worst <= 50.0}
+    unclean = ('' if not UNCLEAN else '\n\nRuns that completed their loop (counted above) but '
+               'did not exit cleanly: ' + '; '.join(f'`up {a}`: exit codes {b}, error {e!r}'
+                                                    for a, b, e in UNCLEAN) + '.')
     section = f'''{HEADING}
 
 `./skintrace up --container --circuits N`: every node of every circuit in one process
@@ -299,7 +318,7 @@ Lockstep aggregate throughput, 10 circuits of 200 samples, median of {ROUNDS} in
 {t_cont:.0f} steps/s ({", ".join(f"{x:.0f}" for x in thr["container"])}), separate
 processes (30 node processes) {t_proc:.0f} steps/s ({", ".join(f"{x:.0f}" for x in thr["processes"])}):
 ratio container / processes = **{t_cont / t_proc:.2f}**. In the container every circuit's
-callbacks share one Python thread; as processes they spread over the CPUs.
+callbacks share one GIL; as processes they spread over the CPUs.{unclean}
 
 Real time at 1x, {rt_circuits} circuits in the container, {rt_wall:.0f} s of sim time
 ({allv.size} samples answered in all; latency from the DDS source timestamp of a temperature
@@ -322,7 +341,7 @@ nodes' own timers only; 10 s): {idle["wakeups_per_s"]:.0f} executor wake-ups per
                       'rss_one_circuit_processes_mb': rss_proc1,
                       'lockstep_10_steps_per_s': thr, 'latency_p99_ms_per_circuit': p99,
                       'latency_worst_p99_ms': worst, 'load_average_1min': load,
-                      'idle_50': idle,
+                      'idle_50': idle, 'unclean_runs': UNCLEAN,
                       'targets_met': targets}))
     return 0 if all(targets.values()) else 1
 
