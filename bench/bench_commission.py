@@ -118,6 +118,21 @@ def perturbed_runs(params_file, base, disturbance, v, setpoint, floor):
     return out
 
 
+def settling_bounds(pre, m, disturbance, setpoint):
+    """What the true plant allows, in floors (:mod:`skintrace_control.settling_bound`): the
+    time-optimal settling with perfect knowledge within the converter's power range, and
+    the least nominal settling any causal controller reaches while the perturbed truth
+    keeps overshoot <= 10 % and settling <= 6 floors (noise-free, a lower bound)."""
+    from skintrace_control.settling_bound import robust_settling_bound, time_optimal_settling
+    nl = pre.nonlinearity(300.0)
+    rise = setpoint - pre.ambient_c
+    filt = (1.0, 0.5) if disturbance == 'input' else (1.0,)
+    lo, hi = float(nl.power_w(0.0)), float(nl.max_power_w)
+    to = time_optimal_settling(m, rise, lo, hi, input_filter=filt)
+    rb = robust_settling_bound(m, rise, lo, hi, input_filter=filt)
+    return (None if to is None else to['floors']), (None if rb is None else rb['floors'])
+
+
 def bare_graph_wall(tmp, samples):
     """Wall time of a bare `skintrace up` (paper launch, same number of samples)."""
     t = time.monotonic()
@@ -204,6 +219,8 @@ def main(argv=None):
             'tune_s': res['wall_tune_s'], 'wall_s': wall, 'command': ' '.join(cmd),
             'perturbed': perturbed_runs(res['params_file'], pre, dist, v, sp, floor),
         }
+        row['bound_time_optimal_floors'], row['bound_robust_floors'] = settling_bounds(
+            pre, m, dist, sp)
         rows.append(row)
         print(f"{name}: d {row['d_id']}/{row['d_true']} gain {row['gain_error_pct']:+.2f} % "
               f"settle {row['settling_floors']} fl os {row['overshoot_pct']:.2f} dip "
@@ -237,9 +254,9 @@ def markdown(rep):
              f"{len(rep['rows'])} plants, {len(rows)} commissioned; machine load average "
              f"{rep['load_average'][0]:.1f} on 2 cores during the run.", '',
              '| plant | d id/true | gain err % | curve | exp. samples | exp. max / limit C | '
-             'settle / floor (pred.) | overshoot % | dip % | perturbed worst settle / floor, '
+             'settle / floor (pred.) | bound / floor: time-opt., robust | overshoot % | dip % | perturbed worst settle / floor, '
              'overshoot % | IAE ratio step / load | wall s |',
-             '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
+             '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
     for r in rows:
         pv = [p for p in r['perturbed'].values() if p['reachable']]
         ws = max((p['settling_floors'] or 99.0) for p in pv) if pv else None
@@ -248,6 +265,7 @@ def markdown(rep):
             f"| {r['plant']} | {r['d_id']}/{r['d_true']} | {r['gain_error_pct']:+.2f} | "
             f"{r['static_curve']} | {r['experiment_samples']} | {r['experiment_max_c']:.1f} / "
             f"{r['limit_c']:g} | {_fmt(r['settling_floors'])} ({_fmt(r['predicted_settling_floors'])}) | "
+            f"{_fmt(r.get('bound_time_optimal_floors'))}, {_fmt(r.get('bound_robust_floors'))} | "
             f"{r['overshoot_pct']:.2f} | {r['undershoot_pct']:.2f} | {_fmt(ws)}, {_fmt(wo)} | "
             f"{r['iae_ratio_setpoint']:.2f} / {r['iae_ratio_load']:.2f} | {r['wall_s']:.0f} |")
     for r in rep['rows']:
@@ -269,7 +287,13 @@ def markdown(rep):
         t('experiment <= 150 samples', f'max {es}', es <= 150)
         ex = max(r['experiment_max_c'] - r['limit_c'] for r in rows)
         t('max_temperature_c never exceeded', f'closest {ex:+.2f} K to the limit', ex < 0)
-        t('settling <= 4 x floor on every plant', f'max {max(st):.2f}', max(st) <= 4)
+        bt = [r.get('bound_time_optimal_floors') for r in rows]
+        br = [r.get('bound_robust_floors') for r in rows]
+        bound = ''
+        if all(b is not None for b in bt + br):
+            bound = (f' (bounds: time-optimal max {max(bt):.2f}, robust max {max(br):.2f}; '
+                     f'median {float(np.median(bt)):.2f}, {float(np.median(br)):.2f})')
+        t('settling <= 4 x floor on every plant', f'max {max(st):.2f}' + bound, max(st) <= 4)
         t('median settling <= 2.5 x floor', f'{float(np.median(st)):.2f}', np.median(st) <= 2.5)
         om = max(r['overshoot_pct'] for r in rows)
         t('overshoot <= 5 %', f'max {om:.2f} %', om <= 5)
@@ -290,7 +314,13 @@ def markdown(rep):
             bw = rep['bare_graph_wall_s']
             t('whole command <= 30 s (paper plant)', f"{w:.1f} s; bare graph run "
               + (f"{bw:.1f} s (ratio {w / bw:.2f})" if bw else 'not measured'), w <= 30)
-    lines += ['', 'Where each figure is scored: settling / overshoot / dip are measured on the '
+    lines += ['', 'Bounds (`skintrace_control.settling_bound`, on the true plant with its D(z) '
+              'and power range, noise-free): "time-opt." is the time-optimal settling with '
+              'perfect knowledge (full power, then hold: what the converter allows); "robust" '
+              'is the least nominal settling any causal controller can reach while the '
+              'perturbed truth keeps overshoot <= 10 % and settling <= 6 floors (told the plant '
+              'as soon as any measurement could tell it apart: a lower bound).',
+              '', 'Where each figure is scored: settling / overshoot / dip are measured on the '
               '*true* plant through the graph (unseen by the tuning: the plant node with its '
               'D(z), noise and true static curve; "pred." is the identified model\'s prediction). '
               'Perturbed truth: the tuning in-process on the true plant with b1 x0.8/x1.25 and '

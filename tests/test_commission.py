@@ -31,7 +31,6 @@ def _plant(tmp_path, name, a1, d, gain_x):
     ('slow-d3', -0.6, 3, 1.6, 'none', 'open_loop'),
     ('fast-d8', -0.15, 8, 0.8, 'input', 'closed_loop'),
 ])
-@pytest.mark.xfail(reason='KNOWN FAILURE, issue 11 open: failed once in the fresh-clone .ci/run of 2026-12-16 06:47 (slow-d3: the experiment bag had no frequency commands); passed when run alone; see the closing note. Runs every time; a pass is reported as XPASS', strict=False)
 def test_commission_chain_through_the_graph(tmp_path, name, a1, d, gain_x, dist, experiment):
     plant, gain = _plant(tmp_path, name, a1, d, gain_x)
     if dist == 'input':
@@ -67,6 +66,13 @@ def test_commission_chain_through_the_graph(tmp_path, name, a1, d, gain_x, dist,
     p = doc['/**/ladrc_controller']['ros__parameters']
     assert p['delay_samples'] == d and os.path.exists(p['plant_preset'])
     assert os.path.isdir(summary['bag'])
+    # every exciter command is in the bag from the first sample on: the recorder subscribes
+    # to the temperature (which the plant waits for) only once it has matched the exciter
+    with open(os.path.join(summary['bag'], 'metadata.yaml')) as fh:
+        meta = yaml.safe_load(fh)['rosbag2_bagfile_information']
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in meta['topics_with_message_count']}
+    assert counts['/heating/frequency'] >= summary['experiment_samples'] - 1, counts
 
 
 def test_commission_pipe_that_does_not_respond(tmp_path):

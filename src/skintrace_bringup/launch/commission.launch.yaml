@@ -34,3 +34,11 @@ launch:
     param:
     - {from: "$(var plant_config)"}
     - {name: output_dir, value: "$(var record_dir)"}
+    # the experiment's topics (no controller, no commander here) ...
+    - {name: topics, value: ['/clock', 'pipe/temperature', 'pipe/state', 'heating/frequency', 'heating/applied']}
+    # ... and the temperature subscribed only once the others have a matched publisher:
+    # the plant (min_temperature_subscribers: exciter + recorder) then starts only when
+    # the recorder has matched the exciter's commands. The graph monitor sees endpoints,
+    # not matches: without this, a recorder that had not matched the exciter under load
+    # recorded a bag without a single frequency command
+    - {name: subscribe_last, value: pipe/temperature}
