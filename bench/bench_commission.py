@@ -217,6 +217,9 @@ def main(argv=None):
             'iae_setpoint': {k: b[k]['iae_setpoint'] for k in b},
             'iae_load': {k: b[k]['iae_load'] for k in b},
             'tune_s': res['wall_tune_s'], 'wall_s': wall, 'command': ' '.join(cmd),
+            'wall_parts_s': {k: res.get(k) for k in ('wall_experiment_s', 'wall_tune_s',
+                                                     'wall_baselines_wait_s', 'wall_verify_s')},
+            'wall_breakdown_s': res.get('wall_breakdown_s'),
             'perturbed': perturbed_runs(res['params_file'], pre, dist, v, sp, floor),
         }
         row['bound_time_optimal_floors'], row['bound_robust_floors'] = settling_bounds(
@@ -312,7 +315,18 @@ def markdown(rep):
         if paper:
             w = paper[0]['wall_s']
             bw = rep['bare_graph_wall_s']
-            t('whole command <= 30 s (paper plant)', f"{w:.1f} s; bare graph run "
+            parts = ''
+            wp, bd = paper[0].get('wall_parts_s') or {}, paper[0].get('wall_breakdown_s')
+            if bd and all(wp.get(k) is not None for k in ('wall_experiment_s', 'wall_tune_s',
+                                                         'wall_baselines_wait_s',
+                                                         'wall_verify_s')):
+                parts = (f" (experiment {wp['wall_experiment_s']:.1f} s of which start-up "
+                         f"{bd['experiment']['startup_s']:.1f}; identification "
+                         f"{bd['identify_s']:.1f}; LADRC search {wp['wall_tune_s']:.1f}; "
+                         f"baseline wait {wp['wall_baselines_wait_s']:.1f}; verification "
+                         f"{wp['wall_verify_s']:.1f} of which start-up "
+                         f"{bd['verify']['startup_s']:.1f})")
+            t('whole command <= 30 s (paper plant)', f"{w:.1f} s{parts}; bare graph run "
               + (f"{bw:.1f} s (ratio {w / bw:.2f})" if bw else 'not measured'), w <= 30)
     lines += ['', 'Bounds (`skintrace_control.settling_bound`, on the true plant with its D(z) '
               'and power range, noise-free): "time-opt." is the time-optimal settling with '

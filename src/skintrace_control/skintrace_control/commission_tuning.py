@@ -161,6 +161,14 @@ def commissioning_objective(make_controller, model, rise_k, power_min_w, power_m
     h = model.sample_period_s
     fl = floor_s(model)
     n = horizon_samples(model)
+    k_gain = model.gain_k_per_w
+    p_hold = rise_k / k_gain
+    dp = LOAD_FRACTION * p_hold
+    # the load run: the nominal step (its first n samples: the load acts from sample n on,
+    # so they are the nominal box run, sample for sample), then the load
+    y_load, _ = simulate_model(make_controller(), model, rise_k, 2 * n, power_min_w,
+                               power_max_w, load_at=n, load_w=-dp)
+    load_iae = float(np.sum(np.abs(rise_k - y_load[n:])) * h)
     box = {}
     for g in GAIN_BOX:
         if g * model.gain_k_per_w * power_max_w < 1.02 * rise_k and g != 1.0:
@@ -168,15 +176,12 @@ def commissioning_objective(make_controller, model, rise_k, power_min_w, power_m
         for ds in DELAY_BOX:
             if model.d + ds < 0:
                 continue
-            y, _ = simulate_model(make_controller(), model, rise_k, n, power_min_w, power_max_w,
-                                  gain=g, d_shift=ds)
+            if g == 1.0 and ds == 0:
+                y = y_load[:n]
+            else:
+                y, _ = simulate_model(make_controller(), model, rise_k, n, power_min_w,
+                                      power_max_w, gain=g, d_shift=ds)
             box[(g, ds)] = scenario_metrics(y, rise_k, h)
-    k_gain = model.gain_k_per_w
-    p_hold = rise_k / k_gain
-    dp = LOAD_FRACTION * p_hold
-    y, _ = simulate_model(make_controller(), model, rise_k, 2 * n, power_min_w, power_max_w,
-                          load_at=n, load_w=-dp)
-    load_iae = float(np.sum(np.abs(rise_k - y[n:])) * h)
     nom = box[(1.0, 0)]
     ts_box = max(m['settling_time_s'] for m in box.values())
     os_box = max(m['overshoot_pct'] for m in box.values())
@@ -366,7 +371,7 @@ def controller_from_config(cfg):
 
 # --- searches ------------------------------------------------------------------------
 #: The differential-evolution budget of both searches (LADRC and PID).
-SEARCH_BUDGET = dict(popsize=8, maxiter=20, polish_evaluations=60)
+SEARCH_BUDGET = dict(popsize=8, maxiter=20, polish_evaluations=60, tol=1e-6)
 
 
 def _prefilter_of(x, h):
@@ -447,7 +452,7 @@ def _search(from_vector, bounds, model, rise_k, pmin, pmax, seed, budget, seeds_
             pop[i] = np.clip(xs, lo, hi)
         init = pop
     res = differential_evolution(obj, bounds, seed=seed, maxiter=b['maxiter'],
-                                 popsize=b['popsize'], tol=1e-6, polish=False, init=init)
+                                 popsize=b['popsize'], tol=b['tol'], polish=False, init=init)
     x, fun = res.x, float(res.fun)
     if b['polish_evaluations']:
         nm = minimize(obj, x, method='Nelder-Mead',

@@ -77,9 +77,12 @@ def add_arguments(parser):
 
 # --- graph runs --------------------------------------------------------------------
 def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeout_s,
-              temperature_subscribers=2, progress=None):
+              temperature_subscribers=2, progress=None, timings=None):
     """Start a launch file's nodes, release the plant, wait until one of ``end_execs``
-    exits; stop everything (the recorder last). Returns (exit codes, failure or None)."""
+    exits; stop everything (the recorder last). Returns (exit codes, failure or None).
+    ``timings`` (a dict), when given, receives the wall time [s] of the start-up (processes
+    started until the graph is discovered and the plant released: ``startup_s``), of the
+    run (``run_s``) and of the stop (``stop_s``)."""
     from ..graph import graph_ready, missing_endpoints
     from ..launch_file import resolve_launch_path
     from ..runner import ProcessGroup
@@ -96,6 +99,7 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
     exp['pipe/state'] = (pubs, subs + 1)   # the monitor's own subscription
     failure = None
     t0 = time.monotonic()
+    t_run = None
     try:
         group.start()
         deadline = t0 + 60.0
@@ -115,6 +119,7 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
         res = client.set({'paused': False})
         if not res['paused'][0]:
             raise RuntimeError(f'pipe_plant refused paused:=false: {res["paused"][1]}')
+        t_run = time.monotonic()
         ended = False
         while not ended:
             mon.spin(0.02)
@@ -133,8 +138,13 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
     except (TimeoutError, RuntimeError) as exc:
         failure = str(exc)
     finally:
+        t_stop = time.monotonic()
         codes = group.stop(timeout_s=10.0)
         mon.close()
+        if timings is not None:
+            t_run = t_stop if t_run is None else t_run
+            timings.update(startup_s=t_run - t0, run_s=t_stop - t_run,
+                           stop_s=time.monotonic() - t_stop)
     return codes, failure
 
 
@@ -387,6 +397,7 @@ def run(args):
         'max_samples': int(args.max_samples), 'seed': int(args.seed),
         'status_file': status_file}}})
     t_exp = time.monotonic()
+    exp_timing = {}
     codes, failure = run_graph(
         'commission.launch.yaml',
         {'plant_config': plant_cfg, 'exciter_config': exc_cfg,
@@ -394,7 +405,7 @@ def run(args):
         exp_bag, os.path.join(logs, 'experiment'),
         {'pipe/temperature': (1, 2), 'heating/frequency': (1, 2), 'pipe/state': (1, 1)},
         ('exciter', 'pipe_plant'), args.timeout_s,
-        progress=lambda n: _progress('experiment', f'{n} samples'))
+        progress=lambda n: _progress('experiment', f'{n} samples'), timings=exp_timing)
     wall_experiment = time.monotonic() - t_exp
     status = None
     if os.path.exists(status_file):
@@ -409,6 +420,7 @@ def run(args):
 
     # 2. identification from the graph's bag
     _progress('identify')
+    t_identify = time.monotonic()
     try:
         res, k0, curve, note = identify_from_bag(data, f_max)
     except ValueError as exc:
@@ -432,6 +444,7 @@ def run(args):
                        f'{res.ambient_c + pmax * model.gain_k_per_w:.1f} C')
     from skintrace_control import commission_tuning as ct
     t_tune = time.monotonic()
+    wall_identify = t_tune - t_identify
     # the baselines (the PID search) run in a second process beside the LADRC search and
     # the verification graph: only the LADRC is needed before the verification
     import multiprocessing
@@ -442,7 +455,8 @@ def run(args):
         wall_tune = time.monotonic() - t_tune
         return _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res,
                                   k0, curve, note, model, rise, pmin, pmax, v0, ct, cmp_, fut,
-                                  wall_experiment, wall_tune, status, t_start)
+                                  wall_experiment, wall_tune, status, t_start,
+                                  dict(experiment=exp_timing, identify_s=wall_identify))
     finally:
         pool.terminate()   # done (or failed): no baseline search left running
         pool.join()
@@ -450,7 +464,7 @@ def run(args):
 
 def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res, k0, curve,
                        note, model, rise, pmin, pmax, v0, ct, cmp_, fut, wall_experiment,
-                       wall_tune, status, t_start):
+                       wall_tune, status, t_start, breakdown):
     """Stages 4 and 5: the verification graph, the files, the summary (after the tuning)."""
     lad = cmp_['ladrc']['config']
 
@@ -473,12 +487,16 @@ def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max,
                               '/**/bag_recorder': {'ros__parameters': {'use_sim_time': True}}})
     from ..graph import circuit_expectations
     ver_bag = os.path.join(out, 'verify_bag')
+    ver_timing = {}
+    t_verify = time.monotonic()
     codes, failure = run_graph('paper.launch.yaml',
                                {'config': verify_cfg, 'duration_s': repr((n_sp + n_load) * h)},
                                ver_bag, os.path.join(logs, 'verify'),
                                circuit_expectations(recording=True), ('pipe_plant',),
                                args.timeout_s,
-                               progress=lambda n: _progress('verify', f'{n} samples'))
+                               progress=lambda n: _progress('verify', f'{n} samples'),
+                               timings=ver_timing)
+    wall_verify = time.monotonic() - t_verify
     if failure:
         raise CliError(f'verification failed: {failure}')
     vd = read_samples(ver_bag)
@@ -539,6 +557,10 @@ def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max,
         'wall_experiment_s': wall_experiment,
         'wall_tune_s': wall_tune,
         'wall_baselines_wait_s': wall_baselines_wait,
+        'wall_verify_s': wall_verify,
+        # where the time went: each graph's start-up (processes started until discovered
+        # and the plant released), run and stop; identification
+        'wall_breakdown_s': dict(breakdown, verify=ver_timing),
         'applied_live': applied,
         'wall_s': time.monotonic() - t_start,
     }
