@@ -269,8 +269,15 @@ def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
             # reports); the observer is told the commander's power whenever the converter
             # applied the command as asked (ConverterLink.observer_power_w), so a static
             # curve error is a plant gain error the ESO absorbs, not a power limit (with
-            # the metered power the physical pipe at 0.3 m/s held 73.8 C against 80 C)
-            'converter_feedback': 'auto',
+            # the metered power the physical pipe at 0.3 m/s held 73.8 C against 80 C).
+            # 'converter', not 'auto': this pipe was identified from its converter's
+            # reports, so one exists, and the controller waits for it. With 'auto' a
+            # controller that had not yet discovered the converter's heating/applied
+            # publisher started on the commander's echo; when the publisher then appeared
+            # after the first sample the link dropped and the controller restarted one
+            # sample into the step, bypassing the setpoint prefilter (bench d8-slow under
+            # load: 8.05 % overshoot and a 2.56 % dip against 0.71 % / 0.69 %)
+            'converter_feedback': 'converter',
             'plant_preset': model_path, 'sample_period_s': float(h), 'f_max_hz': float(f_max_hz),
             'setpoint_c': float(setpoint_c), 'order': int(cfg.order),
             'dead_time_handling': cfg.dead_time_handling, 'delay_samples': int(cfg.delay_samples),
