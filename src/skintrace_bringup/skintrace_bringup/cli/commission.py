@@ -99,7 +99,7 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
     exp['pipe/state'] = (pubs, subs + 1)   # the monitor's own subscription
     failure = None
     t0 = time.monotonic()
-    t_run = None
+    t_run = t_found = None
     try:
         group.start()
         deadline = t0 + 60.0
@@ -112,6 +112,7 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
                 raise RuntimeError(f'{dead[0].spec.label} exited with code {dead[0].returncode} '
                                    f'during start-up: ' + group.tail(dead[0], 3))
             mon.spin()
+        t_found = time.monotonic()
         client = mon.param_client('/pipe_plant')
         res = client.set({'min_temperature_subscribers': temperature_subscribers})
         if not res['min_temperature_subscribers'][0]:
@@ -145,6 +146,10 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
             t_run = t_stop if t_run is None else t_run
             timings.update(startup_s=t_run - t0, run_s=t_stop - t_run,
                            stop_s=time.monotonic() - t_stop)
+            if t_found is not None:
+                # of the start-up: processes started until the monitor saw every endpoint,
+                # then the plant's two parameter calls (min_temperature_subscribers, paused)
+                timings.update(discovery_s=t_found - t0, release_s=t_run - t_found)
     return codes, failure
 
 
