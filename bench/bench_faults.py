@@ -250,11 +250,26 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
             obs.spin()
         extra = None
         if exe == 'pipe_plant':
+            # the dead plant's last samples are still being answered: wait until the
+            # graph is quiet (nothing new for 0.5 s, at most 10 s) so that this observer
+            # has seen the newest answer (seen: it was two samples behind under load)
+            quiet_since, seen = time.monotonic(), (len(obs.powers), len(obs.ctl_states))
+            t_quiet_end = time.monotonic() + 10.0
+            while time.monotonic() - quiet_since < 0.5 and time.monotonic() < t_quiet_end:
+                obs.spin()
+                now_seen = (len(obs.powers), len(obs.ctl_states))
+                if now_seen != seen:
+                    seen, quiet_since = now_seen, time.monotonic()
             k = obs.newest()
             st = obs.states[k]
             # the sample the loop had reached: a state or a sample the dead plant sent may
-            # not have reached this observer, but the controller's answers tell
-            k_next = max(k + 1, max(obs.powers, default=0) // H_NS)
+            # not have reached this observer, but the controller's answers and states
+            # tell. The plant must not resume behind a sample the controller has already
+            # taken: the controller ignores samples older than its last one, and a
+            # lockstep plant waiting for the answer to one of those waits for ever (seen:
+            # the campaign stalled after a plant kill, the plant resumed at 6000 s)
+            k_next = max(k + 1, max(obs.powers, default=0) // H_NS,
+                         max(obs.ctl_states, default=0) // H_NS)
             extra = {'resume_step': int(k_next),
                      'resume_temperature_c': float(st.true_temperature_c),
                      'resume_power_w': float(st.applied_power_w), 'paused': False}
@@ -398,6 +413,11 @@ def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
     except Exception as exc:   # noqa: BLE001 - reported in the table, the run goes on
         error = f'{type(exc).__name__}: {exc}'
         print(f'  {name}: {error}', file=sys.stderr, flush=True)
+        # where every node is now: each dumps its threads' Python stacks into its log
+        # (SIGUSR1, faulthandler: skintrace_infra.node_main.enable_stack_dump)
+        for p in circ.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGUSR1)
     finally:
         t_end = time.monotonic() + 2.0
         while time.monotonic() < t_end:
@@ -410,8 +430,11 @@ def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
         except Exception as exc:   # noqa: BLE001
             lost = {'error': f'{type(exc).__name__}: {exc}'}
         obs.close()
+        keep = keep or bool(error)   # the logs of a failed mode are what explains it
         if not keep:
             shutil.rmtree(work, ignore_errors=True)
+        else:
+            print(f'  {name}: logs and bag kept in {work}', file=sys.stderr, flush=True)
     return {'mode': name, 'rows': rows, 'stops': stops, 'lost': lost, 'error': error,
             'workdir': work if keep else None}
 
