@@ -87,6 +87,24 @@ def test_commission_pipe_that_does_not_respond(tmp_path):
     assert (out / 'experiment_bag').is_dir()        # the bag is kept
 
 
+def test_identification_refuses_an_experiment_bag_with_missing_commands(tmp_path):
+    """A recorder that fell behind leaves samples without the exciter's command; the bag
+    layer would hold the last one over them (an input never applied): one clear line."""
+    import numpy as np
+    from skintrace_bringup.bag.samples import write_bag
+    from skintrace_bringup.cli import CliError
+    from skintrace_bringup.cli.commission import identification_samples
+    t = np.arange(60) * 10.0
+    f = np.where(t >= 20.0, 75.0, 0.0)
+    y = 20.0 + np.cumsum(f) * 1e-3
+    good, bad = str(tmp_path / 'good'), str(tmp_path / 'bad')
+    write_bag(good, t, y, f, power_w=0.67 * f ** 2)
+    write_bag(bad, t, y, f, power_w=0.67 * f ** 2, skip_commands=range(50, 58))
+    assert identification_samples(good)['y'].size == 60
+    with pytest.raises(CliError, match='lacks 8 of the exciter'):
+        identification_samples(bad)
+
+
 def test_commission_rejects_a_limit_below_the_setpoint(tmp_path):
     res, _ = run_cli(['commission', '--setpoint-c', '80', '--max-temperature-c', '70',
                       '--out', str(tmp_path / 'o')], ros_env(fresh_domain_id()), timeout_s=300)

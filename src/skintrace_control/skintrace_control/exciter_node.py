@@ -16,6 +16,7 @@ import json
 import math
 import os
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.task import Future
@@ -72,6 +73,13 @@ class Exciter(Node):
                 self.get_logger().error(f'experiment aborted: {self.exp.reason}')
             else:
                 self.get_logger().info(f'experiment done after {self.exp.k} samples')
+            # the experiment ends when this node exits, and with it the commands' history:
+            # wait until every reliable reader (the plant, the bag recorder) acknowledged
+            # them (a recorder lagging under load lost the last 12 commands of an
+            # experiment, and the identification then held the last one recorded)
+            if not self.pub.wait_for_all_acked(Duration(seconds=5.0)):
+                self.get_logger().warning('not every reader acknowledged the experiment\'s '
+                                          'commands within 5 s')
             if self.status_file:
                 tmp = self.status_file + '.tmp'
                 with open(tmp, 'w', encoding='utf-8') as fh:

@@ -193,6 +193,11 @@ def identification_samples(bag_dir):
         raise CliError(f'cannot read the experiment bag {bag_dir}: {exc}') from None
     if bd.power_w is None:
         raise CliError(f'the experiment bag {bag_dir} has no delivered power (/pipe/state)')
+    if bd.held_commands:
+        # the bag layer holds the last command over a sample without one: for the
+        # identification that would be an input never applied
+        raise CliError(f'the experiment bag {bag_dir} lacks {bd.held_commands} of the '
+                       'exciter\'s frequency commands (recorder behind): not identified')
     n = bd.n_samples
     f = np.append(np.asarray(bd.frequency_hz, dtype=float)[:n], np.nan)[:n]
     p = np.append(np.asarray(bd.power_w, dtype=float)[:n], np.nan)[:n]
