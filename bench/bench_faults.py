@@ -262,16 +262,13 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
                     seen, quiet_since = now_seen, time.monotonic()
             k = obs.newest()
             st = obs.states[k]
-            # the sample the loop had reached: a state or a sample the dead plant sent may
-            # not have reached this observer, but the controller's answers and states
-            # tell. The plant must not resume behind a sample the controller has already
-            # taken: the controller ignores samples older than its last one, and a
-            # lockstep plant waiting for the answer to one of those waits for ever (seen:
-            # the campaign stalled after a plant kill, the plant resumed at 6000 s)
-            # (and one sample past the newest answer seen: an answer still in flight when
-            # the graph looked quiet was seen once more, 8190 s against a resume at 8180 s)
-            k_next = max(k + 1, max(obs.powers, default=0) // H_NS + 1,
-                         max(obs.ctl_states, default=0) // H_NS + 1)
+            # the sample the loop had reached, as this observer saw it: a state or a
+            # sample the dead plant sent may not have reached it, nor the newest answers
+            # (seen: two and four samples behind under load). A plant resumed behind the
+            # controller's newest sample is followed by the controller once three of its
+            # samples came (SupervisedLoop: the converter's time went back); before that,
+            # the lockstep campaign stalled there
+            k_next = max(k + 1, max(obs.powers, default=0) // H_NS)
             extra = {'resume_step': int(k_next),
                      'resume_temperature_c': float(st.true_temperature_c),
                      'resume_power_w': float(st.applied_power_w), 'paused': False}

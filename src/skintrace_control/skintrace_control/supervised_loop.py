@@ -92,6 +92,11 @@ from .supervision import SupervisionConfig, Supervisor
 APPLIED_SOURCES = ('assumed', 'echo', 'converter')
 
 
+#: Consecutive samples stamped before the last answered one after which the loop
+#: takes the converter's time to have gone back (it restarted) and follows it.
+TIME_BACK_SAMPLES = 3
+
+
 def heater_gap(history_w, delay_samples, min_before=3, deficit=0.5, spread=0.2):
     """A heater gap still inside the dead time, in the applied-power history of a
     restart: (samples to bridge, power before the gap [W]) or None.
@@ -300,6 +305,7 @@ class SupervisedLoop:
         self._buffer = deque()          # _Waiting samples
         self._last_stamp = None         # last answered sample
         self._last_answer = None
+        self._behind = 0                # consecutive samples older than the last answered
         self._updated_last = False      # did the last answer update the controller?
         self._notice_stamp = None       # stamp of the last notice (its echo is accepted)
         self._stale_since = None        # stamp at which stale data was detected (restart policy)
@@ -428,9 +434,17 @@ class SupervisedLoop:
         """
         if self._last_stamp is not None:
             if stamp_ns == self._last_stamp:
+                self._behind = 0
                 return [self._repeat()]
             if stamp_ns < self._last_stamp:
-                return []
+                # an old sample (ignored); TIME_BACK_SAMPLES of them in a row (new ones, or
+                # one sample published again and again while its plant waits for the
+                # answer) say the plant's clock started over: it restarted behind us
+                self._behind += 1
+                if self._behind < TIME_BACK_SAMPLES:
+                    return []
+                self._time_went_back(stamp_ns)
+        self._behind = 0
         if self._buffer and stamp_ns <= self._buffer[-1].stamp_ns:
             return []
         if self._awaiting is not None:
@@ -441,6 +455,32 @@ class SupervisedLoop:
         if setpoint_c is not None:
             self.setpoint_c = setpoint_c
         return [self._process(stamp_ns, temperature_c)]
+
+    def _time_went_back(self, stamp_ns):
+        """The converter's samples come from an earlier time than the last one answered
+        (a simulated plant restarted, a bag replayed from its start): forget the old
+        timeline (its answered stamp, awaited report and applied history) and restart
+        the controller bumplessly on this sample."""
+        old = self._last_stamp
+        self._event('restart', 'warn', f'the converter\'s samples went back in time from '
+                    f't = {old * 1e-9:g} s to t = {stamp_ns * 1e-9:g} s: it restarted; the '
+                    'loop follows its new time', stamp_ns)
+        self._last_stamp = None
+        self._last_answer = None
+        self._awaiting = None
+        self._buffer.clear()
+        self._reported = {}
+        # the newest applied power, re-stamped as the interval just before this sample
+        # (the restart starts from it; the new timeline's reports then replace it)
+        a = self._applied
+        if a.stamp_ns is not None:
+            self._applied = _Applied(stamp_ns - (self._h_ns or 1), a.power_w, a.source)
+        self._bridge = None
+        self._behind = 0
+        self._stale_since = None
+        if hasattr(self.supervisor, 'restart_time'):
+            self.supervisor.restart_time(stamp_ns)
+        self.request_restart('the converter\'s time went back')
 
     def _repeat(self):
         a = self._last_answer

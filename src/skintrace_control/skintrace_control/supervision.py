@@ -750,6 +750,14 @@ class Supervisor:
         return self._verdict('stale', messages)
 
     # --- trip and power -------------------------------------------------------
+    def restart_time(self, stamp_ns):
+        """The samples' time started over at ``stamp_ns`` (the converter restarted
+        behind the loop): the stamp order and the staleness reference begin again
+        there; alarms, failure and trip state are kept (a latched trip stays latched)."""
+        self._last_stamp = None
+        self._last_valid_stamp = None
+        self._ref_ns = int(stamp_ns)
+
     def reset_trip(self, reason=''):
         """Clear the latched trip if it is safe; never raises.
 

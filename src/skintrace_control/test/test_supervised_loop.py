@@ -313,3 +313,32 @@ def test_heater_gap_by_hand():
     assert heater_gap([0.0] * 6 + [5.0, 0.0, 5.0], 2) is None
     assert heater_gap([10.0, 10.0, 0.0, 0.0, 10.0], 2) is None
     assert heater_gap(steady + [0.0], 0) is None
+
+
+@pytest.mark.parametrize('republished', [True, False])
+def test_a_converter_that_restarted_behind_the_loop_is_followed(republished):
+    """A plant restarted behind the loop (the campaign resumed a killed lockstep plant
+    two samples back; a plant respawned at step 0): its samples are older than the
+    last one answered. One such sample is ignored (a late duplicate); three in a
+    row (the same one published again while its plant waits, or new ones) say its
+    clock went back: the loop restarts on the new time, from the newest power."""
+    from skintrace_control.supervised_loop import TIME_BACK_SAMPLES
+    loop, cmd, twin = pair()
+    last = run_samples(loop, cmd, twin, [79.0 + 0.1 * k for k in range(12)])
+    p_last = loop._applied.power_w
+    assert last.stamp_ns == 11 * H
+    back = [9 * H] * TIME_BACK_SAMPLES if republished else [
+        (7 + i) * H for i in range(TIME_BACK_SAMPLES)]
+    for s in back[:-1]:
+        assert loop.on_sample(s, 80.0) == []                 # ignored, for now
+    (ans,) = loop.on_sample(back[-1], 80.0)
+    assert ans.stamp_ns == back[-1] and ans.mode == 'run'
+    assert ans.restart_power_w == p_last                     # from the newest power
+    msgs = [e.message for e in loop.take_events() if e.kind == 'restart']
+    assert any('went back in time from t = 110 s' in m for m in msgs), msgs
+    # the loop goes on in the new time: the next sample is answered
+    loop.on_applied(ans.stamp_ns, cmd.command(ans.power_w).expected_power_w)
+    (nxt,) = loop.on_sample(back[-1] + H, 80.0)
+    assert nxt.stamp_ns == back[-1] + H and nxt.mode == 'run'
+    # a single old sample later is still ignored (a late duplicate)
+    assert loop.on_sample(back[-1] - 5 * H, 80.0) == []
