@@ -32,7 +32,7 @@ from skintrace_plant.presets import get_preset
 from skintrace_infra.node_main import run_node
 from skintrace_infra.params import ParameterValidator, declare_all
 from skintrace_infra.qos import COMMAND_PUB_QOS, LATEST_QOS
-from skintrace_infra.stamps import ns_to_time, time_to_ns
+from skintrace_infra.stamps import StampOrder, ns_to_time, time_to_ns
 from skintrace_infra.diagnostics import commander_status
 from skintrace_infra.diagnostics_ros import DiagnosticsPublisher
 
@@ -55,6 +55,7 @@ class FrequencyCommanderNode(Node):
         self.pub = self.create_publisher(FrequencyCommand, 'heating/frequency', COMMAND_PUB_QOS)
         self.create_subscription(HeatingPower, 'heating/power', self._on_power, LATEST_QOS)
         self.last_stamp_ns = None
+        self.order = StampOrder()     # the requests' stamps (time going back: followed)
         self.last_key = None
         self.last_cmd = None
         self.last_request_clock_ns = None
@@ -101,12 +102,18 @@ class FrequencyCommanderNode(Node):
     def _on_power(self, msg):
         stamp = time_to_ns(msg.header.stamp)
         key = (stamp, msg.mode, msg.power_w)
+        order = self.order.classify(stamp)
         if self.last_stamp_ns is not None:
             if key == self.last_key and self.last_cmd is not None:
                 self.pub.publish(self.last_cmd)   # the same request again: same answer
                 return
-            if stamp < self.last_stamp_ns:
+            if order == 'old':
                 return
+            if order == 'back':    # the loop's time started over (its converter restarted)
+                self.get_logger().warn(
+                    f'power requests went back in time from t = {self.last_stamp_ns * 1e-9:g} s '
+                    f'to t = {stamp * 1e-9:g} s: following them')
+        self.order.accept(stamp)
         if self.last_cmd is None and self.converter_frequency_hz is not None:
             # first request since start: slew from what the converter applies
             self.commander.reset(self.converter_frequency_hz)

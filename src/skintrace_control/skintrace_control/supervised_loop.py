@@ -86,6 +86,8 @@ from collections import deque
 from dataclasses import dataclass, field
 import math
 
+from skintrace_infra.stamps import TIME_BACK_STAMPS
+
 from .supervision import SupervisionConfig, Supervisor
 
 #: ``on_applied`` sources, from the least to the most authoritative.
@@ -93,8 +95,9 @@ APPLIED_SOURCES = ('assumed', 'echo', 'converter')
 
 
 #: Consecutive samples stamped before the last answered one after which the loop
-#: takes the converter's time to have gone back (it restarted) and follows it.
-TIME_BACK_SAMPLES = 3
+#: takes the converter's time to have gone back (it restarted) and follows it
+#: (the commander applies the same rule to the power requests: one constant).
+TIME_BACK_SAMPLES = TIME_BACK_STAMPS
 
 
 def heater_gap(history_w, delay_samples, min_before=3, deficit=0.5, spread=0.2):
