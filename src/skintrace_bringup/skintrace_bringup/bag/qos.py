@@ -143,13 +143,23 @@ def dump_profiles(profiles):
     return yaml.safe_dump(items, sort_keys=False, default_flow_style=False).rstrip('\n')
 
 
+#: libyaml's safe loader where PyYAML was built with it (the same safe schema, ~20x
+#: faster than the pure-Python one: a bag's reader parses the QoS YAML of every channel)
+_SAFE_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+
+
+def safe_load(stream):
+    """``yaml.safe_load(stream)``, with libyaml when it is there."""
+    return yaml.load(stream, Loader=_SAFE_LOADER)  # noqa: S506 - a safe loader
+
+
 def load_profiles(value, version=9):
     """The channel-metadata YAML string or a metadata.yaml list -> list of version-9 dicts."""
     if value is None or value == '':
         return []
     if isinstance(value, (bytes, str)):
         try:
-            value = yaml.safe_load(value)
+            value = safe_load(value)
         except yaml.YAMLError as exc:
             raise ValueError(f'offered_qos_profiles is not valid YAML: {exc}') from None
     if value is None:

@@ -288,7 +288,7 @@ def _parse_serialized(meta, problems):
     if not text:
         return None
     try:
-        data = yaml.safe_load(text)
+        data = qos_mod.safe_load(text)
     except yaml.YAMLError as exc:
         problems.append(f'rosbag2 metadata record is not valid YAML ({exc.__class__.__name__})')
         return None
@@ -301,7 +301,7 @@ def _parse_serialized(meta, problems):
 def _load_metadata_yaml(path, problems):
     try:
         with open(path, encoding='utf-8') as f:
-            data = yaml.safe_load(f)
+            data = qos_mod.safe_load(f)
     except yaml.YAMLError as exc:
         problems.append(f'metadata.yaml is not valid YAML ({exc.__class__.__name__})')
         return None
