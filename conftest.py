@@ -138,17 +138,27 @@ def pytest_collection_modifyitems(items):
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_protocol(item, nextitem):
     """``SKINTRACE_TEST_TIMELINE=FILE``: one JSON line per test (worker, nodeid, wall
-    start and end of its set-up + call + tear-down), for bench/bench_suite.py."""
+    start and end of its set-up + call + tear-down, and the CPU seconds of the worker and
+    of the processes it waited for in that time), for bench/bench_suite.py."""
     path = os.environ.get('SKINTRACE_TEST_TIMELINE')
     if not path:
         yield
         return
     import json
+    import resource
     import time
-    t0 = time.time()
+
+    def cpu_s():
+        # this process and its children that have been waited for (the node processes
+        # a test starts and stops; not those still running at the end of the test)
+        return sum(u.ru_utime + u.ru_stime for u in
+                   (resource.getrusage(resource.RUSAGE_SELF),
+                    resource.getrusage(resource.RUSAGE_CHILDREN)))
+    t0, c0 = time.time(), cpu_s()
     yield
-    t1 = time.time()
+    t1, c1 = time.time(), cpu_s()
     line = json.dumps({'worker': os.environ.get('PYTEST_XDIST_WORKER', 'main'),
-                       'nodeid': plain_nodeid(item.nodeid), 'start': t0, 'end': t1})
+                       'nodeid': plain_nodeid(item.nodeid), 'start': t0, 'end': t1,
+                       'cpu_s': round(c1 - c0, 3)})
     with open(path, 'a', encoding='utf-8') as fh:
         fh.write(line + '\n')
