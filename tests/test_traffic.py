@@ -24,8 +24,13 @@ def test_every_datagram_goes_to_loopback(tmp_path):
         pytest.skip('strace is not installed: cannot trace the datagrams')
     trace = tmp_path / 'trace'
     env = ros_env(fresh_domain_id())
+    # --seccomp-bpf (strace >= 5.3): the traced processes stop only at the three traced
+    # calls, not at every system call (the run takes half the CPU time); same trace
+    probe = subprocess.run(['strace', '-f', '--seccomp-bpf', '-qq', '-e', 'trace=sendto',
+                            '-o', os.devnull, 'true'], capture_output=True, text=True)
+    seccomp = ['--seccomp-bpf'] if probe.returncode == 0 and not probe.stderr else []
     res = subprocess.run(
-        ['strace', '-f', '-qq', '-e', 'trace=sendto,sendmsg,sendmmsg', '-e', 'signal=none',
+        ['strace', '-f', *seccomp, '-qq', '-e', 'trace=sendto,sendmsg,sendmmsg', '-e', 'signal=none',
          '-o', str(trace), os.path.join(TOP, 'skintrace'), 'up', '--duration-s', '300',
          '--json', '--log-dir', str(tmp_path / 'logs')],
         env=env, capture_output=True, text=True, timeout=300, cwd=TOP)
