@@ -77,12 +77,15 @@ def test_lockstep_up_reproduces_simulate(tmp_path, mode):
 
 @pytest.fixture(params=MODES)
 def running_graph(tmp_path, request):
-    """paper.launch.yaml, run until stopped, as processes or in the node container;
-    yields (node, executor, states, group, env)."""
+    """paper.launch.yaml, run until stopped, as processes or in the node container,
+    in real time at 50x (a sample every 0.2 s: lockstep, a loop run until stopped steps
+    as fast as the CPU allows and takes the CPU the CLI calls need; the lockstep graph is
+    test_lockstep_up_reproduces_simulate's); yields (node, executor, states, group, env)."""
     did = fresh_domain_id()
     env = ros_env(did)
     specs, _ = load(resolve_launch_path('paper.launch.yaml'),
-                    {'duration_s': '0.0', 'start_paused': 'true'})
+                    {'duration_s': '0.0', 'start_paused': 'true', 'mode': 'realtime',
+                     'real_time_factor': '50.0'})
     if request.param == 'container':
         specs, _plan = containerize(specs, str(tmp_path / 'logs'))
     group = ProcessGroup(specs, env, str(tmp_path / 'logs')).start()
@@ -118,7 +121,7 @@ def test_parameters_set_and_reject_while_running(running_graph):
     spin = lambda: ex.spin_once(0.02)  # noqa: E731
     plant = ParamClient(node, ex, '/pipe_plant')
     assert plant.set({'paused': False}) == {'paused': (True, '')}
-    wait_for(lambda: len(states) > 30, 30.0, spin=spin, what='30 lockstep samples')
+    wait_for(lambda: len(states) > 30, 30.0, spin=spin, what='30 samples')
     ctl = ParamClient(node, ex, '/ladrc_controller')
     before = ctl.get(['omega_c', 'setpoint_c', 'power_max_w', 'order'])
     # invalid values are rejected with the node's reason, and nothing changes

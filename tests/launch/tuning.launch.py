@@ -1,6 +1,9 @@
 """launch_testing: tuning a running loop with the real ROS 2 command line.
 
-Start: paper.launch.yaml (lockstep, duration_s:=0: until stopped). Active tests,
+Start: paper.launch.yaml (real time at 50x, a sample every 0.2 s; duration_s:=0: until
+stopped; lockstep under launch_ros is paper_record.launch.py's: a lockstep loop that
+runs until stopped steps as fast as the CPU allows, ~200 samples/s, and takes the CPU
+the `ros2` calls need). Active tests,
 each with the real `ros2` verbs (--no-daemon, retried to a deadline while discovery
 completes):
 - `ros2 node list` shows the plant, the controller and the commander;
@@ -38,7 +41,8 @@ def generate_test_description():
                          'paper.launch.yaml')
     return launch.LaunchDescription([
         IncludeLaunchDescription(AnyLaunchDescriptionSource(paper),
-                                 launch_arguments={'duration_s': '0'}.items()),
+                                 launch_arguments={'duration_s': '0', 'mode': 'realtime',
+                                                   'real_time_factor': '50.0'}.items()),
         launch_testing.actions.ReadyToTest(),
     ])
 
