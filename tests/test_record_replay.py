@@ -26,7 +26,7 @@ from rosgraph import fresh_domain_id, ros_env, run_cli  # noqa: E402
 TOP = pathlib.Path(__file__).resolve().parents[1]
 SKINTRACE = str(TOP / 'skintrace')
 MSG_DIR = TOP / 'src' / 'skintrace_msgs' / 'msg'
-STEPS = 60
+STEPS = 30   # 300 s of sim time: past the 60 s dead time, the tunings answer differently
 GRAPH_TOPICS = {
     '/pipe/temperature': 'sensor_msgs/msg/Temperature',
     '/pipe/state': 'skintrace_msgs/msg/PlantState',
