@@ -74,15 +74,23 @@ def coerce(value):
     return float(value) if isinstance(value, int) and not isinstance(value, bool) else value
 
 
+#: the parameter values read after the last set of the previous example
+_LAST = {}
+
+
 @settings(max_examples=1000, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(change=changes)
 def test_parameter_sets_accepted_exactly_or_rejected_with_reason(live_controller, change):
     proc, client = live_controller
     change = {k: coerce(v) for k, v in change.items()}
-    before = client.get(NAMES)
+    # the values before this set: those read after the previous one (nothing else sets
+    # this node's parameters; a third of the service calls less), read again when the
+    # previous example did not get that far
+    before = _LAST.pop('after', None) or client.get(NAMES)
     result = client.set(change)
     after = client.get(NAMES)
+    _LAST['after'] = after
     assert proc.poll() is None, proc.output()[-3000:]
     for name, (ok, reason) in result.items():
         if ok:
