@@ -2,9 +2,13 @@
 processes. No clock drift (every PlantState stamp is exactly k h, the last one
 (N - 1) h), no lost sample, and no memory leak in any node.
 
-``make test`` runs 1 day (8640 samples, ~30 s on a quiet 2-core machine);
-``make bench`` runs the 7 days of the original soak (60480 samples,
-``bench/bench_soak.py``: this same test with ``SKINTRACE_SOAK_SAMPLES=60480``).
+The soak runs when ``SKINTRACE_SOAK_SAMPLES`` says how long: ``make bench`` runs the
+7 days of the original soak (60480 samples, ``bench/bench_soak.py``: this same test
+with ``SKINTRACE_SOAK_SAMPLES=60480``), ``SKINTRACE_SOAK_SAMPLES=8640 python -m pytest
+tests/test_soak.py`` 1 day (~30 s on a quiet 2-core machine). ``make test`` skips it,
+saying so: 1 day is ~60 CPU seconds, and the suite is CPU-bound on 2 cores (its
+pytest-phase target, issue 13: <= 210 s; BENCHMARKS.md "Test suite"). The check of the
+leak verdict itself (below) runs in ``make test``.
 The leak check is the same for both lengths: the resident memory of every node,
 read at every 5 % of the run from 10 % to 95 % (at least to 80 %: on a loaded
 machine this reader can lag the plant, which may have finished before the last
@@ -41,7 +45,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.graph, pytest.mark.slow]
 
 DAY = 24 * 360                     # samples of 10 s in one day
 SEVEN_DAYS = 7 * DAY               # 60480: the length the leak bound is stated for
-SAMPLES = int(os.environ.get('SKINTRACE_SOAK_SAMPLES', DAY))
+SAMPLES = int(os.environ.get('SKINTRACE_SOAK_SAMPLES') or DAY)
 H_NS = 10_000_000_000
 #: readings of the resident memory: at 10 %, 15 %, ... 95 % of the run
 RSS_AT_PERCENT = list(range(10, 96, 5))
@@ -71,6 +75,10 @@ def leak_verdict(steps, kib):
 
 
 def test_lockstep_soak_no_drift_no_leak(tmp_path):
+    if not os.environ.get('SKINTRACE_SOAK_SAMPLES'):
+        pytest.skip('the lockstep soak is not run by make test (1 day: ~60 CPU s, over the '
+                    "suite's time target): make bench runs it for 7 days (bench/bench_soak.py), "
+                    'SKINTRACE_SOAK_SAMPLES=8640 python -m pytest tests/test_soak.py for 1 day')
     did = fresh_domain_id()
     specs, _ = load(resolve_launch_path('paper.launch.yaml'),
                     {'duration_s': repr(SAMPLES * 10.0), 'start_paused': 'true'})
