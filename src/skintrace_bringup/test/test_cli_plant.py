@@ -1,10 +1,12 @@
 """CLI verbs em, thermal and design.
 
 JSON keys are a contract; values must equal what the pure modules compute;
-bad input exits 2 with one line on stderr and no traceback. A few cases run
-as the user runs them (``./skintrace ...`` in a subprocess); the parametrised
-ones call the same dispatcher, ``skintrace_bringup.cli.main(argv)``, in
-process, because every Python start costs seconds on a loaded machine.
+bad input exits 2 with one line on stderr and no traceback. One case of each
+verb, and one bad input, run as the user runs them (``./skintrace ...`` in a
+subprocess: em's table and plot, thermal's JSON, design's "not feasible", em's
+bad frequency); the others call the same dispatcher,
+``skintrace_bringup.cli.main(argv)``, in process, because every Python start
+costs seconds on a loaded machine (em and design import scipy: ~1.2 CPU s).
 """
 
 import json
@@ -57,8 +59,8 @@ EM_KEYS = ('skin_depth_m', 'kr', 'M', 'N', 'resistance_ohm_eq13', 'reactance_ohm
            'k0_eq16', 'wire_ac_resistance_ratio', 'pipe_resistance_ohm', 'power_w')
 
 
-def test_em_json_matches_module():
-    out = skintrace_json('em', '--frequency-hz', '200')
+def test_em_json_matches_module(capsys):
+    out = inproc_json(capsys, 'em', '--frequency-hz', '200')
     ref = em.em_summary(200.0)
     for key in EM_KEYS:
         assert key in out
@@ -117,8 +119,8 @@ def test_thermal_table(capsys):
     assert 'K/W' in out and 'samples' in out
 
 
-def test_design_defaults():
-    out = skintrace_json('design')
+def test_design_defaults(capsys):
+    out = inproc_json(capsys, 'design')
     for key in ('heat_loss_w_per_m', 'power_w', 'frequency_hz', 'supply_voltage_v', 'power_factor',
                 'feasible', 'reason', 'paper_frequency_hz', 'current_at_f_max_a',
                 'margin_to_f_max_hz'):
