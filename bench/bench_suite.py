@@ -8,7 +8,7 @@
 
 The pytest phase runs as ``make test`` runs it (``-n 2 --dist loadfile
 --no-loadscope-reorder``) with ``SKINTRACE_TEST_TIMELINE`` (root conftest.py: one line
-per test, worker, start, end), so the report has each file's seconds, each worker's busy
+per test, worker, start, end, CPU seconds), so the report has each file's seconds, each worker's busy
 seconds and how long a worker sat idle at the end. ``--clone`` times what CI pays in a
 clean clone (.ci/run): bootstrap (.venv from the lock file), colcon build, the upstream
 ROS tools (``--upstream-ros DIR``, as ``make test UPSTREAM_ROS=DIR``) and pytest.
@@ -57,18 +57,22 @@ def pytest_phase(top, env, upstream, log):
 
 
 def analyse(rows):
-    per_file, per_test = collections.Counter(), {}
+    """(seconds per file, seconds per test, busy seconds per worker, idle seconds at the
+    end per worker, CPU seconds per file: the worker's and those of the processes it
+    waited for, the nodes a file's tests start and stop; 0 for a timeline without them)"""
+    per_file, per_test, cpu_file = collections.Counter(), {}, collections.Counter()
     busy = collections.Counter()
     ends = collections.defaultdict(float)
     for r in rows:
         d = r['end'] - r['start']
         per_test[r['nodeid']] = per_test.get(r['nodeid'], 0.0) + d
         per_file[r['nodeid'].split('::')[0]] += d
+        cpu_file[r['nodeid'].split('::')[0]] += r.get('cpu_s', 0.0)
         busy[r['worker']] += d
         ends[r['worker']] = max(ends[r['worker']], r['end'])
     last = max(ends.values()) if ends else 0.0
     idle_end = {w: last - e for w, e in ends.items()}
-    return per_file, per_test, busy, idle_end
+    return per_file, per_test, busy, idle_end, cpu_file
 
 
 def measure(top, upstream, clone, log):
@@ -118,7 +122,7 @@ def main(argv):
         top = clone_of(rev, log) if args.clone or label == 'baseline' else TOP
         runs[label] = measure(top, upstream, args.clone or label == 'baseline', log)
     phases, rows = runs['HEAD']
-    per_file, per_test, busy, idle_end = analyse(rows)
+    per_file, per_test, busy, idle_end, cpu_file = analyse(rows)
     total = sum(s for s, _, _ in phases.values())
     print('## Test suite (`make test`, bench/bench_suite.py)\n')
     print('| phase | ' + ' | '.join(runs) + ' | load (1 min) before |')
@@ -137,11 +141,12 @@ def main(argv):
     print(f'\nPytest phase: {len(per_test)} tests, worker busy '
           + ', '.join(f'{w} {b:.0f} s' for w, b in sorted(busy.items()))
           + '; idle at the end ' + ', '.join(f'{w} {i:.0f} s' for w, i in sorted(idle_end.items()))
-          + '.\n')
-    print('| test file | seconds (set-up + call + tear-down) |')
-    print('| --- | --- |')
+          + f'; CPU {sum(cpu_file.values()):.0f} s (the workers and the processes they '
+          'waited for).\n')
+    print('| test file | seconds (set-up + call + tear-down) | CPU seconds |')
+    print('| --- | --- | --- |')
     for f, s in per_file.most_common(15):
-        print(f'| {f} | {s:.1f} |')
+        print(f'| {f} | {s:.1f} | {cpu_file[f]:.1f} |')
     if args.update_durations and per_test:
         with open(os.path.join(TOP, 'tests', 'durations.json'), 'w', encoding='utf-8') as fh:
             json.dump({k: round(v, 1) for k, v in sorted(per_test.items()) if v >= 0.5}, fh,
@@ -150,7 +155,10 @@ def main(argv):
     print(json.dumps({'phases_s': {k: {n: round(v[0], 1) for n, v in r[0].items()}
                                    for k, r in runs.items()},
                       'total_s': round(total, 1), 'busy_s': busy, 'idle_end_s': idle_end,
-                      'per_file_s': dict(per_file.most_common(30))}))
+                      'per_file_s': dict(per_file.most_common(30)),
+                      'cpu_s': round(sum(cpu_file.values()), 1),
+                      'per_file_cpu_s': {f: round(cpu_file[f], 1) for f, _ in
+                                         per_file.most_common(30)}}))
     return 0 if all(v[2] == 0 for v in phases.values()) else 1
 
 
