@@ -78,14 +78,16 @@ def test_lockstep_up_reproduces_simulate(tmp_path, mode):
 @pytest.fixture(params=MODES)
 def running_graph(tmp_path, request):
     """paper.launch.yaml, run until stopped, as processes or in the node container,
-    in real time at 50x (a sample every 0.2 s: lockstep, a loop run until stopped steps
+    in real time at 20x (a sample every 0.5 s: lockstep, a loop run until stopped steps
     as fast as the CPU allows and takes the CPU the CLI calls need; the lockstep graph is
-    test_lockstep_up_reproduces_simulate's); yields (node, executor, states, group, env)."""
+    test_lockstep_up_reproduces_simulate's; not 50x: under a full run's load the
+    commander's 0.3 s watchdog fires between late answers, tuning.launch.py tripped);
+    yields (node, executor, states, group, env)."""
     did = fresh_domain_id()
     env = ros_env(did)
     specs, _ = load(resolve_launch_path('paper.launch.yaml'),
                     {'duration_s': '0.0', 'start_paused': 'true', 'mode': 'realtime',
-                     'real_time_factor': '50.0'})
+                     'real_time_factor': '20.0'})
     if request.param == 'container':
         specs, _plan = containerize(specs, str(tmp_path / 'logs'))
     group = ProcessGroup(specs, env, str(tmp_path / 'logs')).start()

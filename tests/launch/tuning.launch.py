@@ -1,9 +1,11 @@
 """launch_testing: tuning a running loop with the real ROS 2 command line.
 
-Start: paper.launch.yaml (real time at 50x, a sample every 0.2 s; duration_s:=0: until
+Start: paper.launch.yaml (real time at 20x, a sample every 0.5 s; duration_s:=0: until
 stopped; lockstep under launch_ros is paper_record.launch.py's: a lockstep loop that
 runs until stopped steps as fast as the CPU allows, ~200 samples/s, and takes the CPU
-the `ros2` calls need). Active tests,
+the `ros2` calls need. Not 50x: in a full `make test` at load ~10 the controller's
+answers came later than the 0.3 s watchdog of the commander, the loop overshot to the
+110 C trip and never settled). Active tests,
 each with the real `ros2` verbs (--no-daemon, retried to a deadline while discovery
 completes):
 - `ros2 node list` shows the plant, the controller and the commander;
@@ -42,7 +44,7 @@ def generate_test_description():
     return launch.LaunchDescription([
         IncludeLaunchDescription(AnyLaunchDescriptionSource(paper),
                                  launch_arguments={'duration_s': '0', 'mode': 'realtime',
-                                                   'real_time_factor': '50.0'}.items()),
+                                                   'real_time_factor': '20.0'}.items()),
         launch_testing.actions.ReadyToTest(),
     ])
 
