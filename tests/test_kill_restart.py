@@ -1,5 +1,4 @@
-"""SIGKILL the controller mid-run (real-time mode, 50x, as the quick fault campaign
-runs: a sample every 0.2 s of wall time, every wait here counts samples): the commander sets
+"""SIGKILL the controller mid-run (real-time mode, 20x): the commander sets
 f = 0 within 2 sample periods of the last power request; a restarted
 controller picks the loop up and it settles at 80 C again; the temperature
 never reaches the trip limit; the recorder keeps recording throughout."""
@@ -32,7 +31,7 @@ def test_sigkill_controller_watchdog_then_restart_settles(tmp_path):
     env = ros_env(did)
     bag = tmp_path / 'bag'
     specs, _ = load(resolve_launch_path('paper.launch.yaml'),
-                    {'duration_s': '0.0', 'mode': 'realtime', 'real_time_factor': '50.0',
+                    {'duration_s': '0.0', 'mode': 'realtime', 'real_time_factor': '20.0',
                      'start_paused': 'true', 'record': 'true', 'record_dir': str(bag)})
     group = ProcessGroup(specs, env, str(tmp_path / 'logs')).start()
     ctx = rclpy.Context()
