@@ -76,8 +76,9 @@ if _TESTS not in sys.path:
 
 #: measured wall seconds (set-up + call + tear-down) of the tests that take more than a
 #: fraction of a second (``python bench/bench_suite.py --update-durations``; the file of
-#: 2026-12-16 holds the larger of two loaded runs); only the order of the tests under
-#: pytest-xdist depends on it (nothing is asserted from it)
+#: 2026-12-16 08:20 UTC: a full make test at load 8-13, three tests re-run alone after
+#: it); only the order of the tests under pytest-xdist depends on it (nothing is
+#: asserted from it)
 _DURATIONS = os.path.join(_TESTS, 'durations.json')
 
 
