@@ -31,7 +31,6 @@ def _plant(tmp_path, name, a1, d, gain_x):
     ('slow-d3', -0.6, 3, 1.6, 'none', 'open_loop'),
     ('fast-d8', -0.15, 8, 0.8, 'input', 'closed_loop'),
 ])
-@pytest.mark.xfail(reason='KNOWN FAILURE, issue 11 open: failed once in the fresh-clone .ci/run of 2026-12-16 06:47 (slow-d3: the experiment bag had no frequency commands); passed when run alone; see the closing note. Runs every time; a pass is reported as XPASS', strict=False)
 def test_commission_chain_through_the_graph(tmp_path, name, a1, d, gain_x, dist, experiment):
     plant, gain = _plant(tmp_path, name, a1, d, gain_x)
     if dist == 'input':
@@ -67,6 +66,13 @@ def test_commission_chain_through_the_graph(tmp_path, name, a1, d, gain_x, dist,
     p = doc['/**/ladrc_controller']['ros__parameters']
     assert p['delay_samples'] == d and os.path.exists(p['plant_preset'])
     assert os.path.isdir(summary['bag'])
+    # every exciter command is in the bag from the first sample on: the recorder subscribes
+    # to the temperature (which the plant waits for) only once it has matched the exciter
+    with open(os.path.join(summary['bag'], 'metadata.yaml')) as fh:
+        meta = yaml.safe_load(fh)['rosbag2_bagfile_information']
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in meta['topics_with_message_count']}
+    assert counts['/heating/frequency'] >= summary['experiment_samples'] - 1, counts
 
 
 def test_commission_pipe_that_does_not_respond(tmp_path):
@@ -79,6 +85,24 @@ def test_commission_pipe_that_does_not_respond(tmp_path):
     assert 'does not respond' in err
     assert not (out / 'params.yaml').exists() and not (out / 'model.yaml').exists()
     assert (out / 'experiment_bag').is_dir()        # the bag is kept
+
+
+def test_identification_refuses_an_experiment_bag_with_missing_commands(tmp_path):
+    """A recorder that fell behind leaves samples without the exciter's command; the bag
+    layer would hold the last one over them (an input never applied): one clear line."""
+    import numpy as np
+    from skintrace_bringup.bag.samples import write_bag
+    from skintrace_bringup.cli import CliError
+    from skintrace_bringup.cli.commission import identification_samples
+    t = np.arange(60) * 10.0
+    f = np.where(t >= 20.0, 75.0, 0.0)
+    y = 20.0 + np.cumsum(f) * 1e-3
+    good, bad = str(tmp_path / 'good'), str(tmp_path / 'bad')
+    write_bag(good, t, y, f, power_w=0.67 * f ** 2)
+    write_bag(bad, t, y, f, power_w=0.67 * f ** 2, skip_commands=range(50, 58))
+    assert identification_samples(good)['y'].size == 60
+    with pytest.raises(CliError, match='lacks 8 of the exciter'):
+        identification_samples(bad)
 
 
 def test_commission_rejects_a_limit_below_the_setpoint(tmp_path):

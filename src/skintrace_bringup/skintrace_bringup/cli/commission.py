@@ -77,9 +77,12 @@ def add_arguments(parser):
 
 # --- graph runs --------------------------------------------------------------------
 def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeout_s,
-              temperature_subscribers=2, progress=None):
+              temperature_subscribers=2, progress=None, timings=None):
     """Start a launch file's nodes, release the plant, wait until one of ``end_execs``
-    exits; stop everything (the recorder last). Returns (exit codes, failure or None)."""
+    exits; stop everything (the recorder last). Returns (exit codes, failure or None).
+    ``timings`` (a dict), when given, receives the wall time [s] of the start-up (processes
+    started until the graph is discovered and the plant released: ``startup_s``), of the
+    run (``run_s``) and of the stop (``stop_s``)."""
     from ..graph import graph_ready, missing_endpoints
     from ..launch_file import resolve_launch_path
     from ..runner import ProcessGroup
@@ -96,6 +99,7 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
     exp['pipe/state'] = (pubs, subs + 1)   # the monitor's own subscription
     failure = None
     t0 = time.monotonic()
+    t_run = t_found = None
     try:
         group.start()
         deadline = t0 + 60.0
@@ -108,6 +112,7 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
                 raise RuntimeError(f'{dead[0].spec.label} exited with code {dead[0].returncode} '
                                    f'during start-up: ' + group.tail(dead[0], 3))
             mon.spin()
+        t_found = time.monotonic()
         client = mon.param_client('/pipe_plant')
         res = client.set({'min_temperature_subscribers': temperature_subscribers})
         if not res['min_temperature_subscribers'][0]:
@@ -115,6 +120,7 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
         res = client.set({'paused': False})
         if not res['paused'][0]:
             raise RuntimeError(f'pipe_plant refused paused:=false: {res["paused"][1]}')
+        t_run = time.monotonic()
         ended = False
         while not ended:
             mon.spin(0.02)
@@ -133,8 +139,17 @@ def run_graph(launch, largs, record_dir, log_dir, expectations, end_execs, timeo
     except (TimeoutError, RuntimeError) as exc:
         failure = str(exc)
     finally:
+        t_stop = time.monotonic()
         codes = group.stop(timeout_s=10.0)
         mon.close()
+        if timings is not None:
+            t_run = t_stop if t_run is None else t_run
+            timings.update(startup_s=t_run - t0, run_s=t_stop - t_run,
+                           stop_s=time.monotonic() - t_stop)
+            if t_found is not None:
+                # of the start-up: processes started until the monitor saw every endpoint,
+                # then the plant's two parameter calls (min_temperature_subscribers, paused)
+                timings.update(discovery_s=t_found - t0, release_s=t_run - t_found)
     return codes, failure
 
 
@@ -178,6 +193,11 @@ def identification_samples(bag_dir):
         raise CliError(f'cannot read the experiment bag {bag_dir}: {exc}') from None
     if bd.power_w is None:
         raise CliError(f'the experiment bag {bag_dir} has no delivered power (/pipe/state)')
+    if bd.held_commands:
+        # the bag layer holds the last command over a sample without one: for the
+        # identification that would be an input never applied
+        raise CliError(f'the experiment bag {bag_dir} lacks {bd.held_commands} of the '
+                       'exciter\'s frequency commands (recorder behind): not identified')
     n = bd.n_samples
     f = np.append(np.asarray(bd.frequency_hz, dtype=float)[:n], np.nan)[:n]
     p = np.append(np.asarray(bd.power_w, dtype=float)[:n], np.nan)[:n]
@@ -259,8 +279,15 @@ def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
             # reports); the observer is told the commander's power whenever the converter
             # applied the command as asked (ConverterLink.observer_power_w), so a static
             # curve error is a plant gain error the ESO absorbs, not a power limit (with
-            # the metered power the physical pipe at 0.3 m/s held 73.8 C against 80 C)
-            'converter_feedback': 'auto',
+            # the metered power the physical pipe at 0.3 m/s held 73.8 C against 80 C).
+            # 'converter', not 'auto': this pipe was identified from its converter's
+            # reports, so one exists, and the controller waits for it. With 'auto' a
+            # controller that had not yet discovered the converter's heating/applied
+            # publisher started on the commander's echo; when the publisher then appeared
+            # after the first sample the link dropped and the controller restarted one
+            # sample into the step, bypassing the setpoint prefilter (bench d8-slow under
+            # load: 8.05 % overshoot and a 2.56 % dip against 0.71 % / 0.69 %)
+            'converter_feedback': 'converter',
             'plant_preset': model_path, 'sample_period_s': float(h), 'f_max_hz': float(f_max_hz),
             'setpoint_c': float(setpoint_c), 'order': int(cfg.order),
             'dead_time_handling': cfg.dead_time_handling, 'delay_samples': int(cfg.delay_samples),
@@ -387,6 +414,7 @@ def run(args):
         'max_samples': int(args.max_samples), 'seed': int(args.seed),
         'status_file': status_file}}})
     t_exp = time.monotonic()
+    exp_timing = {}
     codes, failure = run_graph(
         'commission.launch.yaml',
         {'plant_config': plant_cfg, 'exciter_config': exc_cfg,
@@ -394,7 +422,7 @@ def run(args):
         exp_bag, os.path.join(logs, 'experiment'),
         {'pipe/temperature': (1, 2), 'heating/frequency': (1, 2), 'pipe/state': (1, 1)},
         ('exciter', 'pipe_plant'), args.timeout_s,
-        progress=lambda n: _progress('experiment', f'{n} samples'))
+        progress=lambda n: _progress('experiment', f'{n} samples'), timings=exp_timing)
     wall_experiment = time.monotonic() - t_exp
     status = None
     if os.path.exists(status_file):
@@ -409,6 +437,7 @@ def run(args):
 
     # 2. identification from the graph's bag
     _progress('identify')
+    t_identify = time.monotonic()
     try:
         res, k0, curve, note = identify_from_bag(data, f_max)
     except ValueError as exc:
@@ -432,6 +461,7 @@ def run(args):
                        f'{res.ambient_c + pmax * model.gain_k_per_w:.1f} C')
     from skintrace_control import commission_tuning as ct
     t_tune = time.monotonic()
+    wall_identify = t_tune - t_identify
     # the baselines (the PID search) run in a second process beside the LADRC search and
     # the verification graph: only the LADRC is needed before the verification
     import multiprocessing
@@ -442,7 +472,8 @@ def run(args):
         wall_tune = time.monotonic() - t_tune
         return _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res,
                                   k0, curve, note, model, rise, pmin, pmax, v0, ct, cmp_, fut,
-                                  wall_experiment, wall_tune, status, t_start)
+                                  wall_experiment, wall_tune, status, t_start,
+                                  dict(experiment=exp_timing, identify_s=wall_identify))
     finally:
         pool.terminate()   # done (or failed): no baseline search left running
         pool.join()
@@ -450,7 +481,7 @@ def run(args):
 
 def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res, k0, curve,
                        note, model, rise, pmin, pmax, v0, ct, cmp_, fut, wall_experiment,
-                       wall_tune, status, t_start):
+                       wall_tune, status, t_start, breakdown):
     """Stages 4 and 5: the verification graph, the files, the summary (after the tuning)."""
     lad = cmp_['ladrc']['config']
 
@@ -473,12 +504,16 @@ def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max,
                               '/**/bag_recorder': {'ros__parameters': {'use_sim_time': True}}})
     from ..graph import circuit_expectations
     ver_bag = os.path.join(out, 'verify_bag')
+    ver_timing = {}
+    t_verify = time.monotonic()
     codes, failure = run_graph('paper.launch.yaml',
                                {'config': verify_cfg, 'duration_s': repr((n_sp + n_load) * h)},
                                ver_bag, os.path.join(logs, 'verify'),
                                circuit_expectations(recording=True), ('pipe_plant',),
                                args.timeout_s,
-                               progress=lambda n: _progress('verify', f'{n} samples'))
+                               progress=lambda n: _progress('verify', f'{n} samples'),
+                               timings=ver_timing)
+    wall_verify = time.monotonic() - t_verify
     if failure:
         raise CliError(f'verification failed: {failure}')
     vd = read_samples(ver_bag)
@@ -539,6 +574,10 @@ def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max,
         'wall_experiment_s': wall_experiment,
         'wall_tune_s': wall_tune,
         'wall_baselines_wait_s': wall_baselines_wait,
+        'wall_verify_s': wall_verify,
+        # where the time went: each graph's start-up (processes started until discovered
+        # and the plant released), run and stop; identification
+        'wall_breakdown_s': dict(breakdown, verify=ver_timing),
         'applied_live': applied,
         'wall_s': time.monotonic() - t_start,
     }
