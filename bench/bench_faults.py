@@ -429,7 +429,18 @@ def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
         except Exception as exc:   # noqa: BLE001
             lost = {'error': f'{type(exc).__name__}: {exc}'}
         obs.close()
-        keep = keep or bool(error)   # the logs of a failed mode are what explains it
+        bad_stop = {exe: rc for exe, (t, rc) in stops.items() if rc != 0 or t > 2.0}
+        for exe in bad_stop:   # a node that did not stop cleanly: say why, from its log
+            n = circ.starts.get(exe, 1) - 1
+            try:
+                with open(os.path.join(work, f'{exe}.{n}.log'), errors='replace') as fh:
+                    tail = fh.read()[-1500:]
+            except OSError:
+                tail = '(no log)'
+            print(f'  {name}: {exe} stopped with {stops[exe]}; its log ends:\n{tail}',
+                  file=sys.stderr, flush=True)
+        # the logs of a failed mode are what explains it
+        keep = keep or bool(error) or bool(bad_stop)
         if not keep:
             shutil.rmtree(work, ignore_errors=True)
         else:
@@ -552,13 +563,15 @@ def main(argv=None):
               "'at_kills' = samples of a killed publisher within 3 samples before (1 after) "
               'its SIGKILL, which may die with it (not counted against the target).',
               '', '| mode | samples lost from the bag | slowest stop after SIGINT [s] | '
-              'targets missed | error |', '| --- | --- | --- | --- | --- |']
+              'exit codes at the stop | targets missed | error |',
+              '| --- | --- | --- | --- | --- | --- |']
     for res in results:
         v = summary[res['mode']]['verdicts']
         stops = res['stops']
         slow = max((t for t, _ in stops.values()), default=math.nan)
         missed = ', '.join(k for k, ok_ in v.items() if not ok_) or 'none'
-        lines.append(f'| {res["mode"]} | {res["lost"]} | {slow:.2f} | {missed} | '
+        codes = {exe: rc for exe, (_, rc) in stops.items()}
+        lines.append(f'| {res["mode"]} | {res["lost"]} | {slow:.2f} | {codes} | {missed} | '
                      f'{res["error"] or ""} |')
     lines += ['', f'All targets met: {"yes" if ok else "no"} ({time.monotonic() - t0:.0f} s wall).']
     print('\n'.join(lines))

@@ -32,6 +32,7 @@ def test_quick_fault_campaign_meets_the_targets():
     mode = summary['modes']['rt50']
     assert mode['error'] == '', (mode['error'], res.stderr[-3000:])
     for target, ok in mode['verdicts'].items():
-        assert ok, f'{target} missed:\n{table}\n{res.stderr[-2000:]}'
+        assert ok, (f'{target} missed:\n{table}\nexit codes at the stop: {mode.get("stop_codes")}'
+                    f'\n{res.stderr[-3000:]}')
     assert set(mode['faults']) == {'kill_controller', 'link_cut', 'sensor_failure'}
     assert res.returncode == 0 and summary['ok'], table
