@@ -708,8 +708,23 @@ class SupervisedLoop:
     def initialise(self, stamp_ns, measurement_c, applied_power_w):
         """First start of the controller at the sample ``stamp_ns`` from ``applied_power_w``
         [W] (a node restarted beside a heating converter), with the history kept."""
-        self.controller.reset(measurement_c, applied_power_w,
-                              earlier_power_w=self.earlier_power_w(stamp_ns))
+        earlier = self.earlier_power_w(stamp_ns)
+        self.controller.reset(measurement_c, applied_power_w, earlier_power_w=earlier)
+        # a controller started beside a converter that held 0 Hz while no controller
+        # ran (its watchdog): the same heater gap as at a restart, bridged the same way
+        band = max(0.02 * abs(self._setpoint_c), 0.5)
+        gap = (self._gap(earlier + [float(applied_power_w)])
+               if earlier and abs(float(measurement_c) - self._setpoint_c) <= band else None)
+        if gap is not None:
+            n, p_before = gap
+            why = f'first start beside the converter at {float(applied_power_w):g} W'
+            self._bridge = {'end_ns': stamp_ns + n * self._h_ns,
+                            'cap_ns': stamp_ns + (n + self._delay() + 1) * self._h_ns,
+                            'power_w': p_before, 'why': why}
+            self._event('bridge', 'info', (
+                f'heater gap inside the dead time at t = {stamp_ns * 1e-9:g} s ({why}): '
+                f'{p_before:g} W, the power before the gap, held for at least {n} samples, '
+                'then a bumpless restart'), stamp_ns, p_before)
 
 
     def _release(self):

@@ -342,3 +342,42 @@ def test_a_converter_that_restarted_behind_the_loop_is_followed(republished):
     assert nxt.stamp_ns == back[-1] + H and nxt.mode == 'run'
     # a single old sample later is still ignored (a late duplicate)
     assert loop.on_sample(back[-1] - 5 * H, 80.0) == []
+
+
+def test_a_first_start_beside_a_converter_that_held_0_hz_bridges_the_gap():
+    """A controller killed at steady state and started again (a new process: a new
+    loop): the converter's watchdog held 0 Hz for the samples without a controller.
+    Its first start (initialise, from the converter's history) finds that gap inside
+    the dead time and bridges it like a restart: no overshoot after the dip
+    (measured: +2.9 K in the rt20 fault campaign before, when only restarts bridged)."""
+    from skintrace_plant.simulator import PlantSimulator
+    pc = PlantConfig(disturbance='input')
+    ctl, cmd = build('ladrc', 'robust', pc)
+    loop = SupervisedLoop(ctl, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0)
+    sim = PlantSimulator(pc)
+    ctl.reset(sim.measurement(), 0.0)
+    temps, reports = [], []
+    for k in range(40):          # settle at the setpoint
+        (ans,) = loop.on_sample(k * H, sim.measurement())
+        rec = sim.step(cmd.command(ans.power_w).frequency_hz)
+        loop.on_applied(k * H, rec.power_w, source='converter')
+        reports.append((k * H, rec.power_w))
+        temps.append(rec.true_temperature_c)
+    for k in range(40, 43):      # the controller is dead: 0 Hz from the converter's watchdog
+        rec = sim.step(0.0)
+        reports.append((k * H, rec.power_w))
+        temps.append(rec.true_temperature_c)
+    ctl2, cmd2 = build('ladrc', 'robust', pc)
+    new = SupervisedLoop(ctl2, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0)
+    for st, p in reports:        # the converter's history, received at the new start
+        new.note_applied(st, p)
+    new.initialise(43 * H, sim.measurement(), reports[-1][1])
+    assert [e.kind for e in new.take_events()] == ['bridge']
+    for k in range(43, 100):
+        (ans,) = new.on_sample(k * H, sim.measurement())
+        rec = sim.step(cmd2.command(ans.power_w).frequency_hz)
+        new.on_applied(k * H, rec.power_w, source='converter')
+        temps.append(rec.true_temperature_c)
+    assert max(temps[40:]) <= R + 0.05, max(temps[40:])
+    assert abs(temps[-1] - R) <= 0.02 * R
+    assert 'restart' in [e.kind for e in new.take_events()]
