@@ -38,7 +38,16 @@ _installed = False
 _mode = 'exit'
 
 
+_signalled = []
+
+
+def stop_requested():
+    """True once a stop signal (SIGINT, SIGTERM) has reached this process's handler."""
+    return bool(_signalled)
+
+
 def _on_signal(signum, frame):
+    _signalled.append(signum)
     if _mode == 'exit':
         import os
         os._exit(0)

@@ -111,7 +111,7 @@ def run_node(node_class, args=None, name=None):
     from rclpy.executors import ExternalShutdownException
 
     from .executor import make_executor
-    from .entry import hold, release
+    from .entry import hold, release, stop_requested
     enable_stack_dump()
     hold()      # a stop signal from here on is kept for the clean path (entry.py)
     rclpy.init(args=args)
@@ -136,7 +136,10 @@ def run_node(node_class, args=None, name=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        if rclpy.ok():
+        # after a stop signal any RuntimeError of the spin is the stop: the
+        # KeyboardInterrupt the signal raises can surface inside a pybind11 call as
+        # "Unable to convert call argument" (seen once at SIGINT, exit 1)
+        if rclpy.ok() and not stop_requested():
             raise
     except (ValueError, ParameterException) as exc:
         # a bad configuration (a parameter out of its range, of the wrong type, a

@@ -101,3 +101,17 @@ def test_release_without_defer_changes_nothing():
     entry.hold()
     entry.release()
     assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_stop_requested_says_a_signal_came(tmp_path):
+    code, out = _run(tmp_path, '''
+        import sys
+        from skintrace_infra import entry
+        entry.defer()
+        entry.hold()
+        print('before', entry.stop_requested(), flush=True)
+        import slowmod
+        print('after', entry.stop_requested(), flush=True)
+        sys.exit(0)
+    ''')
+    assert code == 0 and 'before False' in out and 'after True' in out, out
