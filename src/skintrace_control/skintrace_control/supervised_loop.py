@@ -502,21 +502,7 @@ class SupervisedLoop:
                     why = f'{self._restart_requested}; {why}'
                 self._restart_requested = ''
                 earlier = self.earlier_power_w(stamp)
-                band = max(0.02 * abs(self._setpoint_c), 0.5)
-                # bridged only from a settled loop: the pipe still at the setpoint
-                gap = (self._gap(earlier + [restart])
-                       if earlier and abs(verdict.measurement_c - self._setpoint_c) <= band
-                       else None)
-                if gap is not None:
-                    n, p_before = gap
-                    self._bridge = {'end_ns': stamp + n * self._h_ns,
-                                    'cap_ns': stamp + (n + self._delay() + 1) * self._h_ns,
-                                    'power_w': p_before, 'why': why}
-                    self._event('bridge', 'info', (
-                        f'heater gap inside the dead time at t = {stamp * 1e-9:g} s ({why}): '
-                        f'{p_before:g} W, the power before the gap, held for at least {n} '
-                        'samples, then a bumpless restart'), stamp, p_before)
-                else:
+                if not self._start_bridge(stamp, verdict.measurement_c, earlier, restart, why):
                     self._reset_controller(stamp, verdict.measurement_c, restart, why, earlier)
                 self._stale_since = None
             elif self._bridge is not None and self._bridge_ends(stamp, verdict.measurement_c):
@@ -712,20 +698,28 @@ class SupervisedLoop:
         self.controller.reset(measurement_c, applied_power_w, earlier_power_w=earlier)
         # a controller started beside a converter that held 0 Hz while no controller
         # ran (its watchdog): the same heater gap as at a restart, bridged the same way
-        band = max(0.02 * abs(self._setpoint_c), 0.5)
-        gap = (self._gap(earlier + [float(applied_power_w)])
-               if earlier and abs(float(measurement_c) - self._setpoint_c) <= band else None)
-        if gap is not None:
-            n, p_before = gap
-            why = f'first start beside the converter at {float(applied_power_w):g} W'
-            self._bridge = {'end_ns': stamp_ns + n * self._h_ns,
-                            'cap_ns': stamp_ns + (n + self._delay() + 1) * self._h_ns,
-                            'power_w': p_before, 'why': why}
-            self._event('bridge', 'info', (
-                f'heater gap inside the dead time at t = {stamp_ns * 1e-9:g} s ({why}): '
-                f'{p_before:g} W, the power before the gap, held for at least {n} samples, '
-                'then a bumpless restart'), stamp_ns, p_before)
+        self._start_bridge(stamp_ns, float(measurement_c), earlier, float(applied_power_w),
+                           f'first start beside the converter at {float(applied_power_w):g} W')
 
+    def _start_bridge(self, stamp, y, earlier, newest_w, why):
+        """Begin bridging a heater gap (:func:`heater_gap` of ``earlier`` + the newest
+        interval's ``newest_w``) if there is one and the pipe is at the setpoint (a
+        settled loop); True when it began."""
+        band = max(0.02 * abs(self._setpoint_c), 0.5)
+        if not earlier or abs(y - self._setpoint_c) > band:
+            return False
+        gap = self._gap(earlier + [newest_w])
+        if gap is None:
+            return False
+        n, p_before = gap
+        self._bridge = {'end_ns': stamp + n * self._h_ns,
+                        'cap_ns': stamp + (n + self._delay() + 1) * self._h_ns,
+                        'power_w': p_before, 'why': why}
+        self._event('bridge', 'info', (
+            f'heater gap inside the dead time at t = {stamp * 1e-9:g} s ({why}): '
+            f'{p_before:g} W, the power before the gap, held for at least {n} samples, '
+            'then a bumpless restart'), stamp, p_before)
+        return True
 
     def _release(self):
         out = []
