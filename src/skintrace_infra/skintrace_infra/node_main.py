@@ -84,6 +84,52 @@ def end_process(code):
     os._exit(int(code))
 
 
+#: Longest wait after a stop signal for rclpy's signal thread to have handled it
+#: (:func:`settle_stop_signal`) [s]; it normally takes milliseconds.
+SIGNAL_SETTLE_S = 0.5
+
+
+def settle_stop_signal(context=None, timeout_s=SIGNAL_SETTLE_S):
+    """After SIGINT/SIGTERM, wait until rclpy's signal thread is done with it, at most ``timeout_s``.
+
+    Why: rclpy (Jazzy) handles a stop signal on a native thread of its own: it
+    triggers every executor's SIGINT guard condition, reading a global list
+    without a lock, then shuts every context down. The KeyboardInterrupt in the
+    main thread comes from the same signal and is not ordered with that thread.
+    Under load the thread can run late, while the main thread is already
+    tearing down: shutting the executor down unregisters its guard condition
+    (the list is swapped and freed) and destroys it, so the late thread touches
+    freed memory. Seen once in a fresh-clone CI run: the bag recorder ended with
+    SIGSEGV (exit -11) while it wrote the bag's metadata, its Python stack in
+    pure YAML code, i.e. the crash on another, native thread.
+
+    The thread shuts the contexts down *after* it has triggered the guard
+    conditions, so a context that is no longer ``ok()`` says it is done.
+
+    Parameters
+    ----------
+    context : rclpy.context.Context, optional
+        The context to watch (the default context when None).
+    timeout_s : float
+        Longest wait [s]; the teardown goes on after it anyway (bounded stop).
+
+    Returns
+    -------
+    bool
+        True when the context is shut down (the signal handled), False at the timeout.
+    """
+    import time
+
+    from rclpy.utilities import get_default_context
+    ctx = context if context is not None else get_default_context()
+    deadline = time.monotonic() + float(timeout_s)
+    while ctx.ok():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.002)
+    return True
+
+
 #: Longest teardown (executor shutdown, destroy_node, rclpy shutdown) after the spin
 #: ended before the process dumps its stacks and exits (code 1): every node stops
 #: within 2 s of SIGINT [s].
@@ -117,6 +163,7 @@ def run_node(node_class, args=None, name=None):
     rclpy.init(args=args)
     node = None
     executor = None
+    signalled = False
     code = 0
     try:
         release()   # a SIGINT during the imports ends the node here, cleanly (entry.py)
@@ -134,7 +181,7 @@ def run_node(node_class, args=None, name=None):
         else:
             rclpy.spin(node, executor=executor)
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        signalled = True
     except RuntimeError:
         # after a stop signal any RuntimeError of the spin is the stop: the
         # KeyboardInterrupt the signal raises can surface inside a pybind11 call as
@@ -147,6 +194,8 @@ def run_node(node_class, args=None, name=None):
         print(f'{name or node_class.__name__}: error: {exc}', file=sys.stderr, flush=True)
         code = 2
     finally:
+        if signalled or stop_requested():
+            settle_stop_signal()   # rclpy's signal thread first, then the teardown
         # bounded stop: should the teardown hang (seen once in destroy_node under
         # load), faulthandler's own C thread (it needs no GIL) dumps every thread's
         # stack into the log and ends the process with exit code 1 after this long
