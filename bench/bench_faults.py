@@ -29,6 +29,12 @@ measured (target: within 2 s), and the bag is compared with what an observer
 saw: samples of /pipe/state, /heating/power and /ladrc_controller/state it
 lacks are "lost".
 
+At 1x real time one fault cycle takes minutes of wall time, so that mode runs
+``--rt1-circuits`` (10) circuits side by side, each in its own ROS domain, the
+faults shared out over them and one hog for all (``--circuits`` does the same
+for the other modes): the issue's counts in under an hour, every fault still
+in real time under the hog.
+
 Targets (exit code 1 when one is missed): excursion <= 2 K, no trip, 0 Hz
 within 2 periods, recovered within 400 s of sim time, no sample lost from the
 bag, every node stopped within 2 s of SIGINT.
@@ -48,6 +54,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -82,6 +89,43 @@ class Hog:
             p.kill()
         for p in self.procs:
             p.wait(10)
+
+
+class SharedHog:
+    """One :class:`Hog` for circuits run side by side (``--circuits``): it starts once
+    every circuit still running has settled (each calls ``__enter__`` then, and waits
+    for it), and stops when the last circuit is done (``__exit__``; a circuit that
+    failed before it settled leaves without waiting)."""
+
+    def __init__(self, hog, parties):
+        self.hog, self.n = hog, hog.n
+        self.total = parties               # circuits in all
+        self.parties, self.arrived, self.exited, self.started = parties, 0, 0, False
+        self.entered = set()
+        self.cv = threading.Condition()
+
+    def _start_if_all_in(self):
+        if not self.started and self.arrived >= self.parties:
+            self.hog.__enter__()
+            self.started = True
+            self.cv.notify_all()
+
+    def __enter__(self):
+        with self.cv:
+            self.entered.add(threading.get_ident())
+            self.arrived += 1
+            self._start_if_all_in()
+            self.cv.wait_for(lambda: self.started)
+        return self
+
+    def __exit__(self, *exc):
+        with self.cv:
+            self.exited += 1
+            if threading.get_ident() not in self.entered:
+                self.parties -= 1          # never settled: the others do not wait for it
+                self._start_if_all_in()
+            if self.exited == self.total and self.started:
+                self.hog.__exit__(None, None, None)
 
 
 def steady_power_w():
@@ -175,7 +219,8 @@ class Observer:
         self.rclpy = rclpy
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain)
-        self.node = rclpy.create_node('fault_campaign', context=self.ctx)
+        # one per circuit in a process (--circuits): a name of its own (rosout's logger)
+        self.node = rclpy.create_node(f'fault_campaign_{domain}', context=self.ctx)
         self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
         self.states, self.powers, self.ctl_states, self.freqs, self.diags = {}, {}, {}, [], []
@@ -375,9 +420,10 @@ def _lost(bag, obs):
     return out
 
 
-def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
+def run_mode(name, counts, domain, respawn_delay_s, keep, hog, label=None):
     from rosgraph import ros_env
     mode, rtf = MODES[name]
+    tag = label or name
     env = ros_env(domain)
     work = tempfile.mkdtemp(prefix=f'skintrace-faults-{name}-')
     circ = Circuit(mode, rtf, env, work)
@@ -406,12 +452,12 @@ def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
         for kind in plan:
             rows.append(run_fault(kind, circ, obs, mode, rtf, settle_timeout, respawn_delay_s))
             r = rows[-1]
-            print(f'  {name} {kind}: peak {r["peak_c"]:.3f} C, trip {r["trip"]}, recover '
+            print(f'  {tag} {kind}: peak {r["peak_c"]:.3f} C, trip {r["trip"]}, recover '
                   f'{r["recover_s"]} s, 0 Hz after {r["zero_hz_after_periods"]} periods',
                   file=sys.stderr, flush=True)
     except Exception as exc:   # noqa: BLE001 - reported in the table, the run goes on
         error = f'{type(exc).__name__}: {exc}'
-        print(f'  {name}: {error}', file=sys.stderr, flush=True)
+        print(f'  {tag}: {error}', file=sys.stderr, flush=True)
         # where every node is now: each dumps its threads' Python stacks into its log
         # (SIGUSR1, faulthandler: skintrace_infra.node_main.enable_stack_dump)
         for p in circ.procs.values():
@@ -437,16 +483,64 @@ def run_mode(name, counts, domain, respawn_delay_s, keep, hog):
                     tail = fh.read()[-1500:]
             except OSError:
                 tail = '(no log)'
-            print(f'  {name}: {exe} stopped with {stops[exe]}; its log ends:\n{tail}',
+            print(f'  {tag}: {exe} stopped with {stops[exe]}; its log ends:\n{tail}',
                   file=sys.stderr, flush=True)
         # the logs of a failed mode are what explains it
         keep = keep or bool(error) or bool(bad_stop)
         if not keep:
             shutil.rmtree(work, ignore_errors=True)
         else:
-            print(f'  {name}: logs and bag kept in {work}', file=sys.stderr, flush=True)
+            print(f'  {tag}: logs and bag kept in {work}', file=sys.stderr, flush=True)
     return {'mode': name, 'rows': rows, 'stops': stops, 'lost': lost, 'error': error,
             'workdir': work if keep else None}
+
+
+def split_counts(counts, circuits):
+    """``counts`` (fault -> cycles) shared out over ``circuits`` as evenly as can be."""
+    return [{f: n // circuits + (1 if i < n % circuits else 0) for f, n in counts.items()}
+            for i in range(circuits)]
+
+
+def run_mode_parallel(name, counts, domain, respawn_delay_s, keep, hog, circuits):
+    """:func:`run_mode` on ``circuits`` circuits at once (domains ``domain`` ..
+    ``domain + circuits - 1``), the faults shared out over them and one CPU hog for
+    all; the result is one mode's, every row and stop labelled with its circuit.
+
+    Why: at 1x real time one fault cycle takes minutes of wall time (a restart and
+    the recovery to the band, up to 400 s of sim time), so the issue's counts on one
+    circuit would take hours; side by side, each circuit loads the machine little
+    (a sample per 10 s) and every fault still runs in real time under the hog."""
+    if circuits <= 1:
+        return run_mode(name, counts, domain, respawn_delay_s, keep, hog)
+    shared = SharedHog(hog, circuits) if hog is not None else None
+    results = [None] * circuits
+
+    def work(i, share):
+        results[i] = run_mode(name, share, domain + i, respawn_delay_s, keep, shared,
+                              label=f'{name}#{i}')
+
+    threads = [threading.Thread(target=work, args=(i, share), name=f'circuit{i}')
+               for i, share in enumerate(split_counts(counts, circuits))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    rows, stops, lost, errors = [], {}, {}, []
+    for i, res in enumerate(results):
+        if res is None:
+            errors.append(f'circuit {i}: no result')
+            continue
+        rows += [dict(r, circuit=i) for r in res['rows']]
+        stops.update({f'{exe}#{i}': v for exe, v in res['stops'].items()})
+        if not isinstance(res['lost'], dict) or 'error' in res['lost']:
+            lost = {'error': f'circuit {i}: {res["lost"]}'}
+        elif 'error' not in lost:
+            for t, v in res['lost'].items():
+                lost[t] = lost.get(t, 0) + v
+        if res['error']:
+            errors.append(f'circuit {i}: {res["error"]}')
+    return {'mode': name, 'rows': rows, 'stops': stops, 'lost': lost, 'error': '; '.join(errors),
+            'workdir': None, 'circuits': circuits}
 
 
 def verdicts(res):
@@ -485,13 +579,19 @@ def main(argv=None):
     ap.add_argument('--cuts', type=int, default=10)
     ap.add_argument('--sensor-failures', type=int, default=10)
     ap.add_argument('--respawn-delay-s', type=float, default=0.5)
-    ap.add_argument('--rt1-cycles', type=int, default=3,
-                    help='cycles of each fault at 1x real time (a cycle takes minutes of wall '
-                         'time there; --rt1-cycles 20 for the full count)')
+    ap.add_argument('--rt1-cycles', type=int, default=20,
+                    help='at most this many cycles of each fault at 1x real time (a cycle takes '
+                         'minutes of wall time there)')
+    ap.add_argument('--rt1-circuits', type=int, default=10,
+                    help='circuits side by side at 1x real time (see --circuits): the full '
+                         'counts in under an hour')
     ap.add_argument('--faults', default=None, help='comma list of ' + ', '.join(FAULTS))
     ap.add_argument('--no-hog', action='store_true', help='without the CPU hog (for comparison)')
     ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0') or 0) or 199)
     ap.add_argument('--keep', action='store_true', help='keep the bags and logs')
+    ap.add_argument('--circuits', type=int, default=1,
+                    help='run each mode but rt1 on this many circuits side by side (domains '
+                         '--domain and up), the faults shared out over them, one hog for all')
     args = ap.parse_args(argv)
     if args.quick:
         modes = (args.modes or 'rt50').split(',')
@@ -520,13 +620,20 @@ def main(argv=None):
     per_mode = {m: (counts if m != 'rt1' or args.quick else
                     {f: min(n, args.rt1_cycles) for f, n in counts.items()}) for m in modes}
     hog = Hog() if not args.no_hog else None
+
+    def circuits_of(m):
+        return 1 if args.quick else (args.rt1_circuits if m == 'rt1' else args.circuits)
     for m in modes:
-        results.append(run_mode(m, per_mode[m], args.domain, args.respawn_delay_s, args.keep, hog))
+        results.append(run_mode_parallel(m, per_mode[m], args.domain, args.respawn_delay_s,
+                                         args.keep, hog, circuits_of(m)))
     ok = True
     lines = ['## Fault campaign (bench_faults.py)', '',
              f'{"Quick run" if args.quick else "Campaign"} (graph started unloaded; faults and the final SIGINT stop) under a CPU hog on '
              f'{hog.n if hog else 0} cores, paper circuit, setpoint {SETPOINT_C:g} C, '
-             f'respawn delay {args.respawn_delay_s:g} s. Excursion = largest true temperature '
+             f'respawn delay {args.respawn_delay_s:g} s'
+             + ''.join(f', {m}: {circuits_of(m)} circuits side by side (domains {args.domain}-'
+                       f'{args.domain + circuits_of(m) - 1}; the faults shared out over them)'
+                       for m in modes if circuits_of(m) > 1) + '. Excursion = largest true temperature '
              'above the setpoint from the fault until back in the 2 % band; recovery = sim time '
              'from the end of the fault (the restarted process back in the loop) to 3 samples in the '
              'band; command age = the largest age, in sample periods, of the command behind an '
