@@ -74,8 +74,11 @@ class TestRespawn(unittest.TestCase):
         wait_for(pred, timeout_s, spin=lambda: self.ex.spin_once(timeout_sec=0.05), what=what)
 
     def test_sigkill_controller_is_respawned_and_the_loop_goes_on(self):
-        self.wait(lambda: len(self.ctrl) >= 5 and controller_pids(), 120,
-                  'five controller states')
+        # five samples acted on (mode 'run'): states of a controller still waiting for its
+        # link (mode 'wait_link') do not count: killed then, it never sent the commander
+        # a request, and a watchdog that never had one has nothing to time out
+        self.wait(lambda: sum(s.mode == 'run' for s in self.ctrl) >= 5 and controller_pids(),
+                  120, 'five controller states in mode run')
         old = controller_pids()
         self.assertEqual(len(old), 1, old)
         # the killed controller's last states may still be on their way: the respawned

@@ -58,8 +58,8 @@ def test_after_sigint_it_returns_once_rclpys_signal_thread_shut_the_context_down
         node = rclpy.create_node('settle_probe')
         ex = SingleThreadedExecutor()
         ex.add_node(node)
-        print('ready', flush=True)
         try:
+            print('ready', flush=True)   # inside: the SIGINT may come at once
             deadline = time.monotonic() + 30
             while time.monotonic() < deadline:
                 ex.spin_once(timeout_sec=0.05)
