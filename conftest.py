@@ -163,3 +163,45 @@ def pytest_runtest_protocol(item, nextitem):
                        'cpu_s': round(c1 - c0, 3)})
     with open(path, 'a', encoding='utf-8') as fh:
         fh.write(line + '\n')
+
+
+# --- every node stop of the run (issue 14: within 2 s of SIGINT, never escalated) -----
+# The process supervisors append each stop to the file SKINTRACE_STOP_LEDGER names
+# (skintrace_bringup.stop_ledger); the controlling pytest process creates it before the
+# workers start (they inherit the environment), prints the summary at the end, and the
+# run fails when a node needed the escalation (SIGTERM/SIGKILL) after SIGINT.
+
+def pytest_configure(config):
+    if os.environ.get('PYTEST_XDIST_WORKER') or os.environ.get('SKINTRACE_STOP_LEDGER'):
+        return
+    import tempfile
+    fd, path = tempfile.mkstemp(prefix='skintrace-stops-', suffix='.jsonl')
+    os.close(fd)
+    os.environ['SKINTRACE_STOP_LEDGER'] = path
+    config._skintrace_stop_ledger = path
+
+
+def _stop_summary(config):
+    path = getattr(config, '_skintrace_stop_ledger', None)
+    if not path:
+        return None, []
+    try:
+        from skintrace_bringup.stop_ledger import read, summarise
+    except ImportError:
+        return None, []
+    return summarise(read(path))
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    summary, lines = _stop_summary(config)
+    if summary is None or not summary['stops']:
+        return
+    terminalreporter.section('node stops')
+    for line in lines:
+        terminalreporter.write_line(line)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    summary, lines = _stop_summary(session.config)
+    if summary is not None and summary['escalated'] and session.exitstatus == 0:
+        session.exitstatus = 1   # a node that did not stop on SIGINT is a safety fault

@@ -15,6 +15,15 @@ TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SKINTRACE = os.path.join(TOP, 'skintrace')
 
 
+def record_stop(label, seconds, code, escalated):
+    """One node stop into make test's stop ledger (skintrace_bringup.stop_ledger)."""
+    try:
+        from skintrace_bringup.stop_ledger import record
+    except ImportError:   # not built: the tests that start nodes skip or fail on their own
+        return
+    record(label, seconds, code, escalated)
+
+
 def run_cli(args, env, timeout_s=180):
     """``./skintrace ARGS``; returns (CompletedProcess, the JSON summary of the last
     stdout line or None when there is none)."""
@@ -130,9 +139,13 @@ class NodeProcess:
     def stop(self, sig=signal.SIGINT, timeout_s=10.0):
         if self.proc.poll() is None:
             self.proc.send_signal(sig)
+            t0 = time.monotonic()
             try:
                 self.proc.wait(timeout_s)
+                if sig == signal.SIGINT:   # the 2 s target (stop_ledger, make test's summary)
+                    record_stop(self.name, time.monotonic() - t0, self.proc.returncode, False)
             except subprocess.TimeoutExpired:
+                record_stop(self.name, None, None, True)
                 # a hang: the node dumps its threads' stacks into its log (SIGUSR1,
                 # registered by every skintrace node), then it is killed
                 self.proc.send_signal(signal.SIGUSR1)

@@ -183,13 +183,27 @@ class ProcessGroup:
             vals = [getattr(p.spec, attr, None) for p in procs]
             vals = [v for v in vals if v is not None]
             return max(vals) if vals else default
+        from .stop_ledger import record
+        t_int = time.monotonic()
+        stopped = [p for p in procs if p.returncode is None and p.popen.poll() is None]
+        exited_at = {}
+        escalated = set()
+
+        def note_exits():
+            for p in stopped:
+                if id(p) not in exited_at and p.popen.poll() is not None:
+                    exited_at[id(p)] = time.monotonic()
+
         for sig, wait_s in ((signal.SIGINT, longest('sigterm_timeout_s', timeout_s)),
                             (signal.SIGUSR1, 0.5),
                             (signal.SIGTERM, longest('sigkill_timeout_s', 5.0)),
                             (signal.SIGKILL, 5.0)):
             alive = [p for p in procs if p.returncode is None and p.popen.poll() is None]
+            note_exits()
             if not alive:
-                return
+                break
+            if sig in (signal.SIGTERM, signal.SIGKILL):
+                escalated.update(id(p) for p in alive)
             if sig == signal.SIGUSR1:
                 # still running after SIGINT: have each dump its threads' stacks into
                 # its log (skintrace nodes register faulthandler for SIGUSR1), then escalate
@@ -204,6 +218,12 @@ class ProcessGroup:
             deadline = time.monotonic() + wait_s
             while time.monotonic() < deadline and any(p.popen.poll() is None for p in alive):
                 time.sleep(0.02)
+                note_exits()
+        note_exits()
+        for p in stopped:   # how long each took (stop_ledger: the 2 s target)
+            t = exited_at.get(id(p))
+            record(p.spec.label, None if t is None else t - t_int, p.popen.poll(),
+                   id(p) in escalated)
 
     def exit_codes(self):
         return {p.spec.label: (p.returncode if p.returncode is not None else p.popen.poll())
