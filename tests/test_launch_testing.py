@@ -35,3 +35,9 @@ def test_launch_file(path, tmp_path, request):
     assert res.returncode == 0, out[-6000:]
     # the runner ran active and post-shutdown tests, all passed
     assert out.count('\nOK') >= 2 or out.count('OK\n') >= 2, out[-3000:]
+    # every node stopped on launch's SIGINT: its escalation (SIGTERM after
+    # sigterm_timeout, then SIGKILL) was never needed; a SIGTERM'd skintrace node
+    # still exits 0, so the exit codes alone would not show it (issue 14)
+    escalated = [ln for ln in out.splitlines()
+                 if "sending signal 'SIGTERM'" in ln or "sending signal 'SIGKILL'" in ln]
+    assert not escalated, '\n'.join(escalated) + '\n' + out[-3000:]
