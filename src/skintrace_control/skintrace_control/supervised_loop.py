@@ -71,6 +71,14 @@ power (:func:`heater_gap`). The dip the gap causes is then what it would be
 under a perfect feedforward, and no overshoot follows it (the 50 s link cut:
 +2.54 K -> +0.00 K in-process, 79.96 C peak through the graph). A sensor
 failure or a trip ends the bridge (the supervisor's own handling applies).
+The same bridge answers a gap in mid-run: a converter report for the sample
+just answered that is below half the power asked for
+(:data:`HEATER_GAP_DEFICIT`: the commander's watchdog sent 0 Hz before a late
+answer, in real time under load) begins one at the next sample, or extends the
+running one until that gap too has shown. Answered by the LADRC instead (told
+the metered power), one such interval on the paper plant was followed by
+82.2 C, and 3 % of the intervals at random at 0.3 m/s by 90.4 C; bridged,
+80.0 C (``test_supervised_loop``).
 
 Events (:attr:`SupervisedLoop.events`, emptied by :meth:`take_events`): every
 supervision edge (alarm set/cleared, sensor failure/recovery, trip latched and
@@ -93,6 +101,10 @@ from .supervision import SupervisionConfig, Supervisor
 #: ``on_applied`` sources, from the least to the most authoritative.
 APPLIED_SOURCES = ('assumed', 'echo', 'converter')
 
+#: A converter report below this share of the power the loop asked for over that
+#: interval is a heater gap (mid-run bridge; :func:`heater_gap` uses the same share).
+HEATER_GAP_DEFICIT = 0.5
+
 
 #: Consecutive samples stamped before the last answered one after which the loop
 #: takes the converter's time to have gone back (it restarted) and follows it
@@ -100,7 +112,8 @@ APPLIED_SOURCES = ('assumed', 'echo', 'converter')
 TIME_BACK_SAMPLES = TIME_BACK_STAMPS
 
 
-def heater_gap(history_w, delay_samples, min_before=3, deficit=0.5, spread=0.2):
+def heater_gap(history_w, delay_samples, min_before=3, deficit=HEATER_GAP_DEFICIT,
+               spread=0.2):
     """A heater gap still inside the dead time, in the applied-power history of a
     restart: (samples to bridge, power before the gap [W]) or None.
 
@@ -132,16 +145,28 @@ def heater_gap(history_w, delay_samples, min_before=3, deficit=0.5, spread=0.2):
         gap [W]. None without a gap in the unseen intervals, with fewer than
         ``min_before`` known intervals before them, or no steady heating before
         them (a gap while the pipe was heating up or changing is not bridged: the
-        controller answers it).
+        controller answers it). An earlier gap among the intervals before (below
+        ``deficit`` times their median) does not count against steady heating: two
+        gaps a few samples apart are both bridged.
     """
     d = int(delay_samples)
     hist = [float(p) for p in history_w]
     unseen = d + 1
     if d <= 0 or len(hist) < unseen + int(min_before):
         return None
-    before = sorted(hist[:-unseen][-max(int(min_before), unseen):])
-    ref = before[len(before) // 2] if len(before) % 2 else 0.5 * (
-        before[len(before) // 2 - 1] + before[len(before) // 2])
+    def median(xs):
+        xs = sorted(xs)
+        return xs[len(xs) // 2] if len(xs) % 2 else 0.5 * (xs[len(xs) // 2 - 1] + xs[len(xs) // 2])
+
+    want = max(int(min_before), unseen)
+    ref = median(hist[:-unseen][-want:])
+    # an earlier gap among them (already shown in the measurement) is not the heating
+    # the pipe was held at: the steady intervals are the newest others, further back
+    # if need be, at least min_before of them
+    before = sorted([p for p in hist[:-unseen] if p >= deficit * ref][-want:])
+    if len(before) < int(min_before):
+        return None
+    ref = median(before)
     if not (ref > 0.0 and math.isfinite(ref)) or before[-1] - before[0] > spread * ref:
         return None
     window = hist[-unseen:]
@@ -319,6 +344,7 @@ class SupervisedLoop:
         self.trips = 0
         self.events = []
         self._restart_requested = ''    # request_restart(): the reason, '' when none
+        self._gap_seen = None           # a heater gap reported mid-run: (stamp, W, W asked)
         #: a heater gap being bridged (:func:`heater_gap`): {'end_ns', 'cap_ns', 'power_w',
         #: 'why'} or None
         self._bridge = None
@@ -497,6 +523,7 @@ class SupervisedLoop:
         if verdict.use_measurement and self.supervisor.mode == 'run':
             if verdict.reinit or self._restart_requested:
                 self._bridge = None
+                self._gap_seen = None
                 restart, why = self._restart_power()
                 if self._restart_requested and not verdict.reinit:
                     why = f'{self._restart_requested}; {why}'
@@ -505,7 +532,9 @@ class SupervisedLoop:
                 if not self._start_bridge(stamp, verdict.measurement_c, earlier, restart, why):
                     self._reset_controller(stamp, verdict.measurement_c, restart, why, earlier)
                 self._stale_since = None
-            elif self._bridge is not None and self._bridge_ends(stamp, verdict.measurement_c):
+            elif self._gap_seen is not None and self._gap_seen[0] < stamp:
+                self._bridge_gap(stamp, verdict.measurement_c)
+            if self._bridge is not None and self._bridge_ends(stamp, verdict.measurement_c):
                 b, self._bridge = self._bridge, None
                 self._reset_controller(stamp, verdict.measurement_c, b['power_w'],
                                        f"after bridging a heater gap; {b['why']}",
@@ -518,6 +547,7 @@ class SupervisedLoop:
                 requested = out.power_w
         else:
             self._bridge = None
+            self._gap_seen = None
             requested = self.last_good_power_w
         power, mode = self.supervisor.power_override(requested, self.last_good_power_w)
         if mode == 'run':
@@ -573,6 +603,28 @@ class SupervisedLoop:
         if self._h_ns is None or self._delay() <= 0:
             return None
         return heater_gap(history_w, self._delay())
+
+    def _bridge_gap(self, stamp, y):
+        """A heater gap the converter reported in mid-run (``_gap_seen``), at the first
+        sample after it: a bridge already running is extended until this gap too has
+        shown; else one begins if the gap qualifies (:meth:`_start_bridge`: steady
+        heating before, the pipe at the setpoint); otherwise the controller goes on, told
+        of the metered power like any other interval."""
+        g, self._gap_seen = self._gap_seen, None
+        gap_s, got_w, asked_w = g[0] * 1e-9, g[1], g[2]
+        why = f'the converter applied {got_w:g} W over t = {gap_s:g} s, {asked_w:g} W asked'
+        b = self._bridge
+        if b is not None:
+            d = self._delay()
+            shows = g[0] + (d + 1) * self._h_ns        # the sample that gap interval shows in
+            if shows > b['end_ns']:
+                b['end_ns'] = shows
+                b['cap_ns'] = max(b['cap_ns'], shows + (d + 1) * self._h_ns)
+                self._event('bridge', 'info', f'heater gap at t = {gap_s:g} s while bridging '
+                            f'({why}): {b["power_w"]:g} W held until it has shown', stamp,
+                            b['power_w'])
+            return
+        self._start_bridge(stamp, float(y), self.earlier_power_w(stamp), float(got_w), why)
 
     def _bridge_ends(self, stamp, y):
         """The bridge ends once the gap has shown in the measurement and the pipe is
@@ -631,6 +683,14 @@ class SupervisedLoop:
                 if self._updated_last and stamp_ns == self._last_stamp and (
                         awaited or source == 'converter'):
                     self.controller.set_applied_power(p)
+            a = self._last_answer
+            if (source == 'converter' and stamp_ns == self._last_stamp and a is not None
+                    and a.mode == 'run' and not a.notice
+                    and p < HEATER_GAP_DEFICIT * a.power_w):
+                # the converter heated far less than this loop asked for (the commander's
+                # watchdog sent 0 Hz before a late answer, a command lost): a heater gap
+                # in mid-run, bridged like the gap of a restart (module doc)
+                self._gap_seen = (stamp_ns, p, a.power_w)
         if awaited:
             self._awaiting = None
             return self._release()

@@ -381,3 +381,67 @@ def test_a_first_start_beside_a_converter_that_held_0_hz_bridges_the_gap():
     assert max(temps[40:]) <= R + 0.05, max(temps[40:])
     assert abs(temps[-1] - R) <= 0.02 * R
     assert 'restart' in [e.kind for e in new.take_events()]
+
+
+def run_with_gaps(gaps, n=900, velocity_m_s=0.5):
+    """The paper plant in-process under the loop, the converter reporting what it applied:
+    0 Hz over the intervals in ``gaps`` (the commander's watchdog before a late answer)
+    whatever the loop asked. Returns (peak true temperature from sample 300 on [degC],
+    events)."""
+    from skintrace_plant.simulator import PlantSimulator
+    from skintrace_control.supervision import Supervisor
+    pc = PlantConfig(flow_velocity_m_s=velocity_m_s)
+    ctl, com = build('ladrc', 'robust', pc)     # designed for 0.5 m/s, whatever the flow
+    sim = PlantSimulator(pc)
+    loop = SupervisedLoop(ctl, Supervisor(SupervisionConfig()), setpoint_c=R,
+                          applied_power_timeout_s=0.0, sample_period_s=10.0)
+    ctl.reset(sim.measurement(), 0.0)
+    com.reset(0.0)
+    peak, events = -math.inf, []
+    for k in range(n):
+        (ans,) = loop.on_sample(k * H, sim.measurement())
+        c = com.command(ans.power_w)
+        f, p = (0.0, 0.0) if k in gaps else (c.frequency_hz, c.expected_power_w)
+        loop.on_applied(k * H, p, source='converter')
+        sim.step(f)
+        events += loop.take_events()
+        if k >= 300:
+            peak = max(peak, sim.true_temperature_c())
+    return peak, events
+
+
+def test_a_heater_gap_in_mid_run_is_bridged_not_answered():
+    """One interval at 0 Hz that the loop did not ask for (the commander's watchdog fired
+    before a late answer, in real time under load), reported by the converter: the
+    paper plant dips (60 K: its time constant is short against its 6-sample dead time)
+    whatever the controller does; answered by the LADRC (told the metered 0 W) the
+    dip was followed by 82.23 C (measured before the bridge); bridged, the loop holds
+    the power before the gap until the dip has shown and the pipe is back in band."""
+    peak, events = run_with_gaps({400})
+    assert peak <= R + 0.05, peak
+    bridges = [e for e in events if e.kind == 'bridge']
+    assert len(bridges) == 1 and 'the converter applied 0 W over t = 4000 s' in bridges[0].message
+
+
+@pytest.mark.parametrize('share, velocity', [(0.1, 0.5), (0.03, 0.3)])
+def test_random_heater_gaps_never_take_the_pipe_above_the_setpoint(share, velocity):
+    """Gaps at random (a share of the intervals, seeded), two of them often a few
+    samples apart, also at a flow the controller was not designed for. Without the
+    mid-run bridge these cases reached 82.23 C (10 %, 0.5 m/s) and 90.37 C (3 %,
+    0.3 m/s: the LADRC answering each dip); an earlier gap in the history no longer
+    stops a later one from being bridged (heater_gap)."""
+    rng = np.random.default_rng(7)
+    gaps = {k for k in range(300, 900) if rng.random() < share}
+    peak, events = run_with_gaps(gaps, velocity_m_s=velocity)
+    assert len(gaps) >= 10
+    assert peak <= R + 0.1, (peak, len(gaps))
+    assert sum(e.kind == 'bridge' for e in events) >= len(gaps) // 2
+
+
+def test_heater_gap_two_gaps_apart():
+    """heater_gap: an earlier gap among the intervals before the unseen ones (already
+    shown) does not count against steady heating, if min_before steady ones remain."""
+    from skintrace_control.supervised_loop import heater_gap
+    assert heater_gap([10.0] * 4 + [0.0] + [10.0] * 2 + [10.0, 0.0, 10.0], 2) == (2, 10.0)
+    # too few steady intervals left beside it: not bridged
+    assert heater_gap([10.0, 0.0, 0.0, 10.0, 10.0, 0.0, 10.0], 2) is None
