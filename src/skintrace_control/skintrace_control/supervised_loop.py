@@ -753,13 +753,45 @@ class SupervisedLoop:
 
     def initialise(self, stamp_ns, measurement_c, applied_power_w):
         """First start of the controller at the sample ``stamp_ns`` from ``applied_power_w``
-        [W] (a node restarted beside a heating converter), with the history kept."""
+        [W] (a node restarted beside a heating converter), with the history kept.
+
+        The power over the interval just before the sample is the report for it when
+        the history has one; when the history has reports, but not that one yet (a
+        restarted node's first sample can come before the converter's transient-local
+        history has all arrived), it is taken as 0 W, as :meth:`earlier_power_w` takes
+        every interval without a report: a converter that heated is then answered
+        with less heating (the safe side). ``applied_power_w`` is used only without
+        such a history. (Seen in the fault campaign at 50x: a controller started
+        while the converter's reports had arrived up to 110 s before its first
+        sample was told the newest of them, 17.8 kW, while its watchdog had held
+        0 Hz since: the observer expected the heat to show, boosted to 25.8 kW when
+        it did not, and the pipe reached 104.7 C.)"""
         earlier = self.earlier_power_w(stamp_ns)
+        applied_power_w, why = self._newest_interval_w(stamp_ns, applied_power_w)
+        if why:
+            self._event('restart', 'warn', f'first start at t = {stamp_ns * 1e-9:g} s: {why}',
+                        stamp_ns, applied_power_w)
         self.controller.reset(measurement_c, applied_power_w, earlier_power_w=earlier)
         # a controller started beside a converter that held 0 Hz while no controller
         # ran (its watchdog): the same heater gap as at a restart, bridged the same way
         self._start_bridge(stamp_ns, float(measurement_c), earlier, float(applied_power_w),
                            f'first start beside the converter at {float(applied_power_w):g} W')
+
+    def _newest_interval_w(self, stamp_ns, given_w):
+        """(power over the interval before ``stamp_ns`` [W], why it is not ``given_w``
+        or ''): :meth:`initialise`."""
+        if self._h_ns is None or not self._reported:
+            return float(given_w), ''
+        h = self._h_ns
+        near = [s for s in self._reported if abs(s - (stamp_ns - h)) <= h // 2]
+        if near:
+            return float(self._reported[near[0]][1]), ''
+        older = [s for s in self._reported if s < stamp_ns - h - h // 2]
+        if not older:
+            return float(given_w), ''
+        return 0.0, (f'no report yet for the interval at t = {(stamp_ns - h) * 1e-9:g} s '
+                     f'(the newest is for t = {max(older) * 1e-9:g} s): taken as 0 W, '
+                     f'not {float(given_w):g} W')
 
     def _start_bridge(self, stamp, y, earlier, newest_w, why):
         """Begin bridging a heater gap (:func:`heater_gap` of ``earlier`` + the newest

@@ -445,3 +445,36 @@ def test_heater_gap_two_gaps_apart():
     assert heater_gap([10.0] * 4 + [0.0] + [10.0] * 2 + [10.0, 0.0, 10.0], 2) == (2, 10.0)
     # too few steady intervals left beside it: not bridged
     assert heater_gap([10.0, 0.0, 0.0, 10.0, 10.0, 0.0, 10.0], 2) is None
+
+
+def test_a_first_start_before_the_converters_history_has_all_arrived_assumes_0_w():
+    """The 50x fault campaign's 104.7 C: a controller restarted while the converter's
+    watchdog had held 0 Hz for 10 samples (the pipe back at ambient) took its first
+    sample when the converter's transient-local history had arrived only up to 110 s
+    before it; the node handed it the newest report, 17.8 kW, as the power over the
+    interval just before. The observer then expected that heat to show 7 samples later,
+    boosted when it did not, and the pipe overshot. The interval without a report is
+    now taken as 0 W (as every other one without a report), said in an event."""
+    from skintrace_plant.simulator import PlantSimulator
+    from skintrace_control.supervision import Supervisor
+    pc = PlantConfig(disturbance='input')
+    ctl, com = build('ladrc', 'robust', pc)
+    sim = PlantSimulator(pc)                     # at ambient: the pipe has cooled down
+    loop = SupervisedLoop(ctl, Supervisor(SupervisionConfig()), setpoint_c=R,
+                          applied_power_timeout_s=0.0)
+    k0, p_before = 498, 17834.0
+    for k in range(k0 - 32, k0 - 10):            # the history up to 110 s before
+        loop.note_applied(k * H, p_before, 'converter')
+    loop.initialise(k0 * H, sim.measurement(), p_before)   # what the node hands it
+    ev = [e for e in loop.take_events() if e.kind == 'restart']
+    com.reset(0.0)
+    peak = -math.inf
+    for k in range(k0, k0 + 60):
+        (ans,) = loop.on_sample(k * H, sim.measurement())
+        c = com.command(ans.power_w)
+        loop.on_applied(k * H, c.expected_power_w, source='converter')
+        sim.step(c.frequency_hz)
+        peak = max(peak, sim.true_temperature_c())
+    assert peak <= R + 0.1, peak
+    assert abs(sim.true_temperature_c() - R) <= 0.02 * R
+    assert ev and 'no report yet for the interval at t = 4970 s' in ev[0].message, ev
