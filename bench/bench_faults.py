@@ -91,6 +91,11 @@ class Hog:
             p.wait(10)
 
 
+#: Set when the campaign is told to stop (SIGINT/SIGTERM) while circuits run side by
+#: side in threads: every circuit's waits end, and each stops its nodes (run_mode).
+STOP = threading.Event()
+
+
 class SharedHog:
     """One :class:`Hog` for circuits run side by side (``--circuits``): it starts once
     every circuit still running has settled (each calls ``__enter__`` then, and waits
@@ -249,6 +254,8 @@ class Observer:
         while time.monotonic() < deadline:
             if pred():
                 return True
+            if STOP.is_set():
+                raise RuntimeError(f'stopped (SIGINT) while waiting for {what}')
             self.spin()
         if pred():
             return True
@@ -523,8 +530,14 @@ def run_mode_parallel(name, counts, domain, respawn_delay_s, keep, hog, circuits
                for i, share in enumerate(split_counts(counts, circuits))]
     for t in threads:
         t.start()
-    for t in threads:
-        t.join()
+    try:
+        for t in threads:
+            t.join()
+    except KeyboardInterrupt:
+        STOP.set()          # the circuits stop their nodes and the hog, then we go
+        for t in threads:
+            t.join()
+        raise
     rows, stops, lost, errors = [], {}, {}, []
     for i, res in enumerate(results):
         if res is None:

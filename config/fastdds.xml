@@ -11,8 +11,34 @@
   writer every 50 ms while it has unacknowledged samples.
   The ROS QoS of every endpoint (reliability, durability, depth) still comes from
   the node (RMW_FASTRTPS_USE_QOS_FROM_XML is not set).
+
+  Transports: UDPv4 on the loopback interface only, the built-in transports
+  (shared memory among them) off. A process killed with SIGKILL (the fault
+  campaign's restarts, a crash) leaves its shared-memory segments and port locks
+  in /dev/shm; a participant started later then logged "RTPS_TRANSPORT_SHM Error:
+  Failed init_port fastrtps_port7031: open_and_lock_file failed" and, once in
+  about a hundred restarts of the 20x campaign, was never discovered (the
+  restarted controller waited 180 s for its link). FASTDDS_BUILTIN_TRANSPORTS=UDPv4
+  (scripts/env.sh) did not turn shared memory off with the wheels' Fast DDS: two
+  nodes still opened /dev/shm/fastrtps_* segments; with this profile they open
+  none (measured 2026-12-16). The cost: lockstep `./skintrace up --duration-s
+  20000` ran 244-280 steps/s against 289-298 with shared memory (same run, two
+  each, a loaded machine).
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>skintrace_udp_loopback</transport_id>
+      <type>UDPv4</type>
+      <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
+    </transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="skintrace_participant" is_default_profile="true">
+    <rtps>
+      <userTransports><transport_id>skintrace_udp_loopback</transport_id></userTransports>
+      <useBuiltinTransports>false</useBuiltinTransports>
+    </rtps>
+  </participant>
   <data_writer profile_name="skintrace_default_writer" is_default_profile="true">
     <times>
       <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
