@@ -600,7 +600,7 @@ def main(argv=None):
                          'counts in under an hour')
     ap.add_argument('--faults', default=None, help='comma list of ' + ', '.join(FAULTS))
     ap.add_argument('--no-hog', action='store_true', help='without the CPU hog (for comparison)')
-    ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0') or 0) or 199)
+    ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0') or 0) or 90)
     ap.add_argument('--keep', action='store_true', help='keep the bags and logs')
     ap.add_argument('--circuits', type=int, default=1,
                     help='run each mode but rt1 on this many circuits side by side (domains '

@@ -51,7 +51,7 @@ def in_process_steps_per_s(steps):
     return steps / (time.perf_counter() - t0)
 
 
-def realtime_latency(samples=300, rtf=100.0, domain=181, extra_env=None, rt_priority=0):
+def realtime_latency(samples=300, rtf=100.0, domain=81, extra_env=None, rt_priority=0):
     import numpy as np
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
@@ -152,7 +152,7 @@ def main():
     base = in_process_steps_per_s(steps)
     runs = {k: [] for k in CONFIGS}
     gate_to_exit = {k: [] for k in CONFIGS}
-    domain = 160
+    domain = 80
     for _ in range(REPEATS):
         for name, extra in CONFIGS.items():
             domain += 1
@@ -169,8 +169,8 @@ def main():
             circuit_runs[n].append(s['loop_wall_s'] / (500 * n))   # the loops only
     circuits = {n: statistics.median(v) for n, v in circuit_runs.items()}
     lat = realtime_latency(extra_env=CONFIGS[default])
-    lat_rclpy = realtime_latency(domain=182, extra_env=CONFIGS["rclpy SingleThreadedExecutor, UDPv4"])
-    lat_rt = realtime_latency(domain=183, extra_env=CONFIGS[default], rt_priority=RT_PRIORITY)
+    lat_rclpy = realtime_latency(domain=82, extra_env=CONFIGS["rclpy SingleThreadedExecutor, UDPv4"])
+    lat_rt = realtime_latency(domain=83, extra_env=CONFIGS[default], rt_priority=RT_PRIORITY)
     jitter = sleep_jitter_ms()
     step_ms = compute_per_step_ms()
     rows = '\n'.join(f'| {n} | {circuits[n] * 1e3:.3f} | {circuits[n] / circuits[1]:.2f} |'

@@ -119,7 +119,7 @@ def main(argv=None):
     ap.add_argument('--hog', action='store_true', help='a busy-looping process per core')
     ap.add_argument('--hog-procs', type=int, default=None,
                     help='busy-looping processes of the hog (default: one per core)')
-    ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0') or 0) or 198)
+    ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0') or 0) or 89)
     ap.add_argument('--out', default=None, help='folder for the logs of slow or failed stops')
     args = ap.parse_args(argv)
     from bench_faults import Hog

@@ -39,12 +39,18 @@ def run_cli(args, env, timeout_s=180):
 
 
 def domain_range():
-    """(first, count) of the ROS_DOMAIN_IDs the tests may use: 100..199 unless
+    """(first, count) of the ROS_DOMAIN_IDs the tests may use: 1..100 unless
     ``SKINTRACE_TEST_DOMAINS=FIRST-LAST`` (inclusive) narrows it, so that two
-    checkouts testing on one machine never share a graph."""
+    checkouts testing on one machine never share a graph.
+
+    1..100: the range ROS 2's own test tooling draws from (domain_coordinator);
+    the ROS 2 docs call 0..101 the safe domain IDs on Linux: above 101 a domain's
+    DDS ports (7400 + 250 x domain + ...) fall into the kernel's ephemeral port
+    range (32768-60999 here), where a port a participant needs may already be
+    taken by an outgoing socket. (The default was 100..199 before.)"""
     spec = os.environ.get('SKINTRACE_TEST_DOMAINS', '').strip()
     if not spec:
-        return 100, 100
+        return 1, 100
     lo, _, hi = spec.partition('-')
     lo, hi = int(lo), int(hi or lo)
     if not 0 <= lo <= hi <= 232:

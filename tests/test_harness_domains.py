@@ -35,3 +35,9 @@ def test_too_many_workers_for_the_range_is_a_clear_error(monkeypatch):
     monkeypatch.setenv('PYTEST_XDIST_WORKER_COUNT', '3')
     with pytest.raises(ValueError, match='SKINTRACE_TEST_DOMAINS'):
         rosgraph.fresh_domain_id()
+
+
+def test_the_default_range_is_within_the_safe_domains(monkeypatch):
+    """Without SKINTRACE_TEST_DOMAINS: 1..100 (ROS 2's safe 0..101 on Linux)."""
+    monkeypatch.delenv('SKINTRACE_TEST_DOMAINS', raising=False)
+    assert rosgraph.domain_range() == (1, 100)
