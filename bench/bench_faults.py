@@ -284,6 +284,26 @@ def set_param(obs, node_name, values):
     ParamClient(obs.node, obs.ex, node_name, timeout_s=60).set(values)
 
 
+def _say_graph(obs, exe, circ):
+    """On stderr: the nodes the observer sees, who subscribes the loop's inputs and
+    publishes its outputs; SIGUSR1 to ``exe`` (its stacks into its log)."""
+    n = obs.node
+    lines = [f'  {exe} not back: nodes seen {sorted(x for x, _ in n.get_node_names_and_namespaces())}']
+    for t in ('/pipe/temperature', '/heating/applied', '/heating/frequency'):
+        lines.append(f'    subscribers of {t}: '
+                     f'{sorted(i.node_name for i in n.get_subscriptions_info_by_topic(t))}')
+    for t in ('/heating/power', '/ladrc_controller/state', '/pipe/temperature'):
+        lines.append(f'    publishers of {t}: '
+                     f'{sorted(i.node_name for i in n.get_publishers_info_by_topic(t))}')
+    print('\n'.join(lines), file=sys.stderr, flush=True)
+    p = circ.procs.get(exe)
+    if p is not None and p.poll() is None:
+        p.send_signal(signal.SIGUSR1)
+        t_end = time.monotonic() + 1.0
+        while time.monotonic() < t_end:
+            obs.spin()
+
+
 def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
     """One fault from a settled loop; returns its row."""
     realtime = mode == 'realtime'
@@ -291,6 +311,7 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
     obs.wait(lambda: obs.in_band(3), settle_timeout_s, f'{kind}: a settled loop first')
     k0 = obs.newest()
     last_cmd_ns = None
+    not_back = False
     t_fault = time.monotonic()
     if kind.startswith('kill_'):
         exe = {'kill_controller': 'ladrc_controller', 'kill_commander': 'frequency_commander',
@@ -338,7 +359,18 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
                     not f.watchdog and _ns(f.header.stamp) > k_kill * H_NS
                     for f in obs.freqs[n_cmd:]),
                 'pipe_plant': lambda: obs.newest() > k_kill}[exe]
-        obs.wait(back, 180.0, f'{kind}: the restarted {exe} back in the loop')
+        try:
+            obs.wait(back, 180.0, f'{kind}: the restarted {exe} back in the loop')
+        except TimeoutError:
+            # not back (seen twice in ~150 controller restarts: alive, spinning, no sample
+            # received): what the graph knows of it, its stacks into its log, then one
+            # more start, as a respawning launch would after it had exited; the row
+            # counts as failed (not_back) and the campaign goes on
+            not_back = True
+            _say_graph(obs, exe, circ)
+            circ.kill(exe)
+            circ.start(exe, extra)
+            obs.wait(back, 180.0, f'{kind}: the {exe} started again back in the loop')
         t_back = time.monotonic()
         k_end = obs.newest()
     elif kind == 'link_cut':
@@ -382,6 +414,7 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
             zero_in = max(zero_in, k - cmd_k)
     recover_s = None if k_back is None else max(0.0, (k_back - k_end) * H_S)
     row = {'fault': kind, 'k0': k0, 'peak_c': peak, 'excursion_k': peak - SETPOINT_C,
+           'not_back': not_back,
            'trip': bool(trip), 'zero_hz_after_periods': zero_in, 'recover_s': recover_s,
            'wall_s': time.monotonic() - t_fault}
     if kind.startswith('kill_'):
@@ -571,6 +604,7 @@ def verdicts(res):
         lost.get('/heating/power', 1) == 0
     v['stop_within_2s'] = bool(res['stops']) and all(t <= 2.0 and rc == 0
                                                      for t, rc in res['stops'].values())
+    v['every_restart_back'] = not any(r.get('not_back') for r in rows)
     v['ran'] = not res['error'] and bool(rows)
     return v
 
@@ -653,7 +687,8 @@ def main(argv=None):
              'interval the converter heated in (target <= 2: at 0 Hz within 2 periods of losing '
              'its controller).', '',
              '| mode | fault | n | max excursion [K] | trips | max command age [periods] | '
-             'max recovery [s sim] | failed runs |',
+             'max recovery [s sim] | failed runs (not recovered, or a restarted process not '
+             'back within 180 s) |',
              '| --- | --- | --- | --- | --- | --- | --- | --- |']
     summary = {}
     for res in results:
@@ -670,7 +705,7 @@ def main(argv=None):
             exc = max(r['excursion_k'] for r in rs)
             zs = [r['zero_hz_after_periods'] for r in rs if r['zero_hz_after_periods'] is not None]
             rec = [r['recover_s'] for r in rs]
-            bad = sum(1 for r in rec if r is None)
+            bad = sum(1 for r in rs if r['recover_s'] is None or r.get('not_back'))
             rec_max = max((r for r in rec if r is not None), default=None)
             lines.append(f'| {res["mode"]} | {f} | {len(rs)} | {exc:+.3f} | '
                          f'{sum(r["trip"] for r in rs)} | {max(zs) if zs else "n/a"} | '
@@ -678,7 +713,9 @@ def main(argv=None):
             summary[res['mode']]['faults'][f] = {'n': len(rs), 'max_excursion_k': exc,
                                                  'trips': sum(r['trip'] for r in rs),
                                                  'max_zero_hz_periods': max(zs) if zs else None,
-                                                 'max_recover_s': rec_max, 'not_recovered': bad}
+                                                 'max_recover_s': rec_max, 'not_recovered': bad,
+                                                 'not_back': sum(bool(r.get('not_back'))
+                                                                 for r in rs)}
     lines += ['', 'Samples lost from the bag: per topic, of processes that stayed alive; '
               "'at_kills' = samples of a killed publisher within 3 samples before (1 after) "
               'its SIGKILL, which may die with it (not counted against the target).',
