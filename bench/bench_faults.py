@@ -342,9 +342,23 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
             # samples came (SupervisedLoop: the converter's time went back); before that,
             # the lockstep campaign stalled there
             k_next = max(k + 1, max(obs.powers, default=0) // H_NS)
+            # the powers in flight, as the converter reported them (a 0 Hz gap of its
+            # own watchdog still in flight must still dip; one power for all of them
+            # made the resumed pipe cool at once while the loop had been told the
+            # heat was on its way: +16.8 K once at 50x)
+            flight = []
+            for j in range(k_next - 8, k_next):
+                rep = obs.applied.get(j)
+                if rep is None and j in obs.states:
+                    flight.append(float(obs.states[j].applied_power_w))
+                elif rep is not None:
+                    flight.append(float(rep.power_w))
             extra = {'resume_step': int(k_next),
                      'resume_temperature_c': float(st.true_temperature_c),
-                     'resume_power_w': float(st.applied_power_w), 'paused': False}
+                     'resume_power_w': float(st.applied_power_w),
+                     'paused': False}
+            if flight:
+                extra['resume_powers_w'] = flight
         n_ctl, n_cmd = len(obs.ctl_states), len(obs.freqs)
         if exe == 'ladrc_controller':
             cmds = [f for f in obs.freqs if not f.watchdog]

@@ -77,7 +77,8 @@ class PipePlant(Node):
         self.config = PlantConfig.from_node_parameters(dict(v, preset=self.preset_name))
         self.sim = PlantSimulator(self.config, preset=preset)
         if v['resume_step'] >= 0:   # a plant restarted beside a live loop goes on
-            self.sim.resume(v['resume_step'], v['resume_temperature_c'], v['resume_power_w'])
+            self.sim.resume(v['resume_step'], v['resume_temperature_c'], v['resume_power_w'],
+                            v['resume_powers_w'])
         self.h_ns = seconds_to_ns(self.h)
         self.max_steps = int(round(self.duration_s / self.h)) if self.duration_s > 0 else None
         self.stepper = PlantStepper(self.sim, self.h_ns, self.mode, self.timeout_s,

@@ -90,6 +90,11 @@ PIPE_PLANT = NodeSchema('pipe_plant', 'pipe_plant', (
     ParamSpec('resume_power_w', 'float', 0.0,
               'Power of the intervals in flight to resume with (with resume_step >= 0)', 'W',
               0.0, 1e9, read_only=True),
+    ParamSpec('resume_powers_w', 'float[]', [],
+              'Powers applied over the intervals before resume_step, oldest first (the '
+              "converter's reports; with resume_step >= 0): the intervals in flight are "
+              'resumed from them instead of resume_power_w; empty: resume_power_w', 'W',
+              read_only=True),
     ParamSpec('paused', 'bool', False,
               'Hold the plant: no samples are published and sim time stands still. Start '
               'with paused:=true and set it false once the graph is discovered, so that no '

@@ -240,10 +240,16 @@ class PlantSimulator:
             self._s.noise_now = e
         self._s.last_noise = e
 
-    def resume(self, step, temperature_c, power_w=0.0):
+    def resume(self, step, temperature_c, power_w=0.0, powers_w=()):
         """Continue a pipe that was running: sample index ``step``, temperature
         ``temperature_c`` [degC] (true and measured), and ``power_w`` [W] as the
         power of the dead-time history (the intervals still in flight).
+
+        ``powers_w`` [W]: the powers applied over the intervals before ``step``,
+        oldest first (a converter's reports), when known: the newest of them fill
+        the dead-time history instead (older intervals than it holds are dropped,
+        missing older ones take the oldest given), so that heat applied before the
+        restart still shows, and a 0 Hz gap still in flight still dips.
 
         For a converter/plant process that restarts beside a live loop: sim time
         and the pipe's temperature go on from where they were instead of from
@@ -254,15 +260,24 @@ class PlantSimulator:
             raise ValueError(f'step must be >= 0, got {step!r}')
         t = require_finite('temperature_c', temperature_c)
         p = require_finite('power_w', power_w)
+        hist = [require_finite('powers_w', x) for x in powers_w]
         s = self._s
         s.y = t - self.ambient_c
         s.step = k
-        s.last_power_w = p
-        pe = (DISTURBANCE_COEFFS[0] + DISTURBANCE_COEFFS[1]) * p \
-            if self.config.disturbance == 'input' else p
-        if self.model.d > 0:
+        d = self.model.d
+        # the history the pipe's input went through: p for every interval, or the given
+        # powers (the newest d + 1: d in flight and the one before, for D(z))
+        raw = [p] * (d + 1)
+        if hist:
+            hist = hist[-(d + 1):]
+            raw = [hist[0]] * (d + 1 - len(hist)) + hist
+        s.last_power_w = raw[-1]
+        c0, c1 = DISTURBANCE_COEFFS[0], DISTURBANCE_COEFFS[1]
+        if d > 0:
             for i in range(len(s.inputs)):
-                s.inputs[i] = pe
+                cur, prev = raw[i + 1], raw[i]
+                s.inputs[i] = (c0 * cur + c1 * prev) if self.config.disturbance == 'input' \
+                    else cur
         for i in range(len(s.true_history)):
             s.true_history[i] = t
         self._apply_scheduled_velocity()

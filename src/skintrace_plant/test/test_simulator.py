@@ -185,3 +185,29 @@ def test_invalid_config_names_the_input(kwargs, name):
 def test_unknown_preset():
     with pytest.raises(ValueError, match='unknown plant preset'):
         PlantSimulator(PlantConfig(preset='nope'))
+
+
+def test_resume_with_the_powers_in_flight_continues_the_pipe_exactly():
+    """A plant restarted beside a live loop (the fault campaign's plant kills): resumed
+    from the temperature and the reported powers of the intervals before, it goes on
+    as the pipe that was not restarted, bit for bit (D(z) at the input included); from
+    one power for every interval in flight (resume_power_w alone) it does not when that
+    history was not constant (a 0 Hz gap still in flight, seen: the resumed pipe cooled
+    at once and the loop, told otherwise, overshot by 16.8 K)."""
+    import random
+    from skintrace_plant.simulator import PlantConfig, PlantSimulator
+    pc = PlantConfig(disturbance='input')
+    ref = PlantSimulator(pc)
+    rng = random.Random(3)
+    freqs = [rng.choice([0.0, 150.0, 163.0, 200.0]) for _ in range(60)]
+    powers = [ref.step(f).power_w for f in freqs[:40]]
+    t40 = ref.true_temperature_c()
+    resumed = PlantSimulator(pc)
+    resumed.resume(40, t40, powers[-1], powers)
+    constant = PlantSimulator(pc)
+    constant.resume(40, t40, powers[-1])
+    a = [ref.step(f).true_temperature_c for f in freqs[40:]]
+    b = [resumed.step(f).true_temperature_c for f in freqs[40:]]
+    c = [constant.step(f).true_temperature_c for f in freqs[40:]]
+    assert b == a
+    assert max(abs(x - y) for x, y in zip(a, c)) > 1.0
