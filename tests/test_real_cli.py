@@ -1,17 +1,22 @@
 """The real `ros2 launch` on both launch files, verbatim as README.md shows them: each
 ends by itself (on_exit: shutdown) with every process exiting 0 and a complete bag
-(record:=true), and the what-if replay of the recorded bag answers every sample once.
+(record:=true), and the what-if replay of the recorded bag answers every sample once;
+a run until Ctrl-C (duration_s:=0) stopped as a terminal stops it (SIGINT to the whole
+process group: every node gets it from the terminal and again from launch) ends with
+every process exiting 0, without a traceback, and a closed bag.
 Runs wherever the upstream tools are installed (apt Jazzy, `make test UPSTREAM_ROS=DIR`);
 elsewhere one skip line says why."""
 
+import os
 import pathlib
 import re
+import signal
 import subprocess
 
 import pytest
 
 from realtools import missing, tool_env
-from rosgraph import fresh_domain_id, ros_env
+from rosgraph import fresh_domain_id, ros_env, wait_for
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph, pytest.mark.slow]
 
@@ -68,3 +73,32 @@ def test_ros2_launch_paper_then_whatif_end_by_themselves_with_complete_bags(tmp_
     # sample, and nothing else
     assert replay['/pipe/temperature'] == stamps['/pipe/temperature']
     assert sorted(set(replay['/heating/power'])) == want
+
+
+@pytest.mark.parametrize('extra', [[], ['container:=true']], ids=['nodes', 'container'])
+def test_ctrl_c_in_the_terminal_every_process_exits_0(tmp_path, extra):
+    env = tool_env(ros_env(fresh_domain_id()), tmp_path)
+    bag = tmp_path / 'bag'
+    log = tmp_path / 'launch.log'
+    cmd = ['ros2', 'launch', 'skintrace_bringup', 'paper.launch.yaml', 'duration_s:=0',
+           'record:=true', f'record_dir:={bag}', *extra]
+    with open(log, 'wb') as fh:
+        # its own process group, as a shell runs a foreground job: Ctrl-C is a SIGINT
+        # to the group (launch and every node it started), and launch passes it on
+        proc = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+    try:
+        # the loop runs: the controller has left init on its first sample
+        wait_for(lambda: 'mode init -> run' in log.read_text(errors='replace'), 120,
+                 what=lambda: f'the loop to run:\n{log.read_text(errors="replace")[-3000:]}')
+        os.killpg(proc.pid, signal.SIGINT)
+        rc = proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    out = log.read_text(errors='replace')
+    died = re.findall(r'process has died \[pid \d+, exit code (-?\d+)', out)
+    assert rc == 0 and not died and 'Traceback' not in out, out[-6000:]
+    assert out.count('process has finished cleanly') == (1 if extra else 4), out[-4000:]
+    assert list(bag.glob('*.mcap')) and (bag / 'metadata.yaml').exists(), out[-3000:]

@@ -446,7 +446,7 @@ def main(argv=None):
             print(f'node_container: error: {exc}', file=sys.stderr, flush=True)
             end_process(EXIT_CONFIG)
             return EXIT_CONFIG
-    from skintrace_infra.entry import hold, release, stop_requested
+    from skintrace_infra.entry import hold, release, stop_requested, stopping
     from skintrace_infra.node_main import settle_stop_signal
     hold()      # a stop signal from here on is kept for the clean path (as run_node)
     # only the --ros-args part: rcl would read an --arg NAME:=VALUE as a (deprecated) remap
@@ -470,6 +470,7 @@ def main(argv=None):
                 m.code = EXIT_CONFIG
                 break
     finally:
+        stopping()   # a later stop signal (ros2 launch passes a Ctrl-C on) is only kept
         if stop_requested():
             settle_stop_signal()   # rclpy's signal thread first, then the teardown
         try:

@@ -25,6 +25,18 @@ as any later SIGINT (exit code 0). A signal in the few
 milliseconds before :func:`main` runs (the console script's own imports) is
 still Python's default behaviour.
 
+A node stops once: the first stop signal in the 'raise' mode raises KeyboardInterrupt
+and puts the handler back in the 'hold' mode, and :func:`stopping` (called by the
+teardown) does the same, so that a later signal is only remembered. Under
+``ros2 launch``, a Ctrl-C in its terminal reaches every node twice: the terminal
+sends SIGINT to the whole foreground process group (launch and the nodes it
+started, which stay in launch's group), and launch passes the SIGINT on to each
+process. The second came while the node tore down and raised KeyboardInterrupt in
+``destroy_node``: a traceback and exit code -2 for every node, every time (the
+project's runner starts each node in its own session: one SIGINT). The teardown
+stays bounded (``node_main.STOP_DEADLINE_S``), so a stop signal that is only
+remembered never keeps a node alive.
+
 This module imports nothing heavy (``signal`` and ``importlib`` only).
 """
 
@@ -34,7 +46,8 @@ import signal
 _pending = []
 _installed = False
 #: What a stop signal does now: 'exit' (importing), 'hold' (ROS initialising),
-#: 'raise' (running: KeyboardInterrupt, Python's default for SIGINT).
+#: 'raise' (running: KeyboardInterrupt, Python's default for SIGINT; once only, then
+#: 'hold' again: the node is stopping).
 _mode = 'exit'
 
 
@@ -47,6 +60,7 @@ def stop_requested():
 
 
 def _on_signal(signum, frame):
+    global _mode
     _signalled.append(signum)
     if _mode == 'exit':
         import os
@@ -54,6 +68,7 @@ def _on_signal(signum, frame):
     if _mode == 'hold':
         _pending.append(signum)
         return
+    _mode = 'hold'      # stopping: a second signal must not interrupt the teardown
     raise KeyboardInterrupt(f'signal {signum}')
 
 
@@ -95,6 +110,16 @@ def release():
     _mode = 'raise'
     if _pending:
         raise KeyboardInterrupt(f'signal {_pending[0]} during start-up')
+
+
+def stopping():
+    """The node is stopping (its teardown runs): from now on a stop signal is only
+    remembered, never raised (a no-op unless :func:`defer` ran). The teardown is
+    bounded by itself (``node_main.run_node``); a second SIGINT, as ``ros2 launch``
+    sends one after the terminal's, must not break it."""
+    global _mode
+    if _installed:
+        _mode = 'hold'
 
 
 def main(module, func='main'):

@@ -157,7 +157,7 @@ def run_node(node_class, args=None, name=None):
     from rclpy.executors import ExternalShutdownException
 
     from .executor import make_executor
-    from .entry import hold, release, stop_requested
+    from .entry import hold, release, stop_requested, stopping
     enable_stack_dump()
     hold()      # a stop signal from here on is kept for the clean path (entry.py)
     rclpy.init(args=args)
@@ -194,6 +194,7 @@ def run_node(node_class, args=None, name=None):
         print(f'{name or node_class.__name__}: error: {exc}', file=sys.stderr, flush=True)
         code = 2
     finally:
+        stopping()   # a later stop signal (ros2 launch passes a Ctrl-C on) is only kept
         if signalled or stop_requested():
             settle_stop_signal()   # rclpy's signal thread first, then the teardown
         # bounded stop: should the teardown hang (seen once in destroy_node under

@@ -115,3 +115,53 @@ def test_stop_requested_says_a_signal_came(tmp_path):
         sys.exit(0)
     ''')
     assert code == 0 and 'before False' in out and 'after True' in out, out
+
+
+def test_a_node_stops_once_later_signals_are_kept(tmp_path):
+    # under `ros2 launch` a Ctrl-C reaches a node twice (the terminal's SIGINT to the
+    # whole process group, then launch's own): the second must not raise KeyboardInterrupt
+    # in the teardown (it did, in destroy_node: exit -2 and a traceback for every node)
+    code, out = _run(tmp_path, '''
+        import os, signal, sys
+        from skintrace_infra import entry
+        entry.defer()
+        entry.hold()
+        entry.release()
+        try:
+            import slowmod             # the SIGINT comes while running: raised
+        except KeyboardInterrupt as exc:
+            print('first raised:', exc, flush=True)
+            try:
+                os.kill(os.getpid(), signal.SIGINT)    # launch's, during the teardown
+                os.kill(os.getpid(), signal.SIGTERM)
+                for _ in range(100000):
+                    pass
+            except KeyboardInterrupt as exc:
+                print('second raised:', exc, flush=True)
+                sys.exit(6)
+            print('later signals kept', flush=True)
+            sys.exit(0)
+        sys.exit(5)
+    ''')
+    assert code == 0, out
+    assert 'first raised: signal 2' in out and 'later signals kept' in out, out
+
+
+def test_stopping_keeps_a_signal_after_the_node_ended_by_itself(tmp_path):
+    # a node that ended by itself (the plant at duration_s) tears down after stopping():
+    # the SIGINT launch sends the other processes then, or a Ctrl-C, is only kept
+    code, out = _run(tmp_path, '''
+        import sys
+        from skintrace_infra import entry
+        entry.defer()
+        entry.hold()
+        entry.release()
+        entry.stopping()
+        try:
+            import slowmod             # the SIGINT comes in the teardown
+        except KeyboardInterrupt:
+            sys.exit(6)
+        print('kept', entry.stop_requested(), flush=True)
+        sys.exit(0)
+    ''')
+    assert code == 0 and 'kept True' in out, out
