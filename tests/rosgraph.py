@@ -175,3 +175,59 @@ def wait_for(predicate, timeout_s, spin=None, what='condition'):
         return True
     what = what() if callable(what) else what
     raise AssertionError(f'timed out after {timeout_s:g} s waiting for {what}')
+
+
+class Listener:
+    """An in-process rclpy context (its own, on this process's ROS_DOMAIN_ID), one node
+    and a single-threaded executor, for a test that watches a graph started elsewhere
+    (``ros2 launch``, launch_testing): :meth:`subscribe` appends to a list or calls a
+    callback, :meth:`spin_until` is :func:`wait_for` spinning it; :meth:`close` ends it."""
+
+    def __init__(self, name, domain_id=None):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self._rclpy = rclpy
+        self.ctx = rclpy.Context()
+        kwargs = {} if domain_id is None else {'domain_id': int(domain_id)}
+        rclpy.init(context=self.ctx, **kwargs)
+        self.node = rclpy.create_node(name, context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+
+    def subscribe(self, msg_type, topic, callback=None, qos=None):
+        """Subscribe with the recorder's reader QoS (``graph.STATE_READER_QOS``) unless
+        ``qos`` is given; returns the list the messages go to (None with ``callback``)."""
+        if qos is None:
+            from skintrace_bringup.graph import STATE_READER_QOS as qos
+        got = None
+        if callback is None:
+            got = []
+            callback = got.append
+        self.node.create_subscription(msg_type, topic, callback, qos)
+        return got
+
+    def spin_until(self, predicate, timeout_s, what='condition'):
+        return wait_for(predicate, timeout_s, what=what,
+                        spin=lambda: self.executor.spin_once(timeout_sec=0.05))
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.try_shutdown(context=self.ctx)
+
+
+def mcap_stamps(bag):
+    """{topic: [header stamp (/clock: clock) in ns of each message, in bag order]} of the
+    one ``*.mcap`` file in ``bag``, decoded by mcap-ros2-support (an outside reader: not
+    the project's bag layer)."""
+    import pathlib
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    out = {}
+    (path,) = pathlib.Path(bag).glob('*.mcap')
+    with open(path, 'rb') as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _schema, channel, _msg, decoded in reader.iter_decoded_messages():
+            st = decoded.clock if channel.topic == '/clock' else decoded.header.stamp
+            out.setdefault(channel.topic, []).append(st.sec * 10**9 + st.nanosec)
+    return out

@@ -96,9 +96,8 @@ def test_ros2_launch_container_true_runs_one_process_equal_to_simulate(tmp_path)
     """The real `ros2 launch` with the launch argument container:=true: one process
     (node_container) runs the plant, controller, commander and recorder, ends by itself
     (on_exit: shutdown), and its bag holds every sample, equal to the in-process loop."""
-    from realtools import missing, tool_env
+    from realtools import missing, run_tool, tool_env
     from rosgraph import ros_env
-    import subprocess
     why = missing()
     if why:
         pytest.skip(f'ros2 launch container:=true not run: {why}')
@@ -107,12 +106,10 @@ def test_ros2_launch_container_true_runs_one_process_equal_to_simulate(tmp_path)
     steps = 30
     bag = tmp_path / 'bag'
     env = tool_env(ros_env(fresh_domain_id()), tmp_path)
-    res = subprocess.run(['ros2', 'launch', 'skintrace_bringup', 'paper.launch.yaml',
-                          'container:=true', f'duration_s:={steps * 10}', 'record:=true',
-                          f'record_dir:={bag}'], env=env, capture_output=True, text=True,
-                         timeout=300)
-    out = res.stdout + res.stderr
-    assert res.returncode == 0, out[-4000:]
+    rc, out = run_tool(['ros2', 'launch', 'skintrace_bringup', 'paper.launch.yaml',
+                        'container:=true', f'duration_s:={steps * 10}', 'record:=true',
+                        f'record_dir:={bag}'], env, tmp_path / 'launch.log', 300)
+    assert rc == 0, out[-4000:]
     started = sorted(set(__import__('re').findall(r'\[INFO\] \[(\w+)-\d+\]: process started', out)))
     assert started == ['node_container'], out[-4000:]
     assert 'process[node_container-1] was required: shutting down launched system' in out

@@ -4,12 +4,11 @@ recording, tuning with the real `ros2` CLI. Runs wherever launch_testing is inst
 (an apt Jazzy; `make test UPSTREAM_ROS=DIR`); elsewhere one skip line says why."""
 
 import pathlib
-import subprocess
 import time
 
 import pytest
 
-from realtools import missing, tool_env
+from realtools import missing, run_tool, tool_env
 from rosgraph import fresh_domain_id, ros_env
 
 HERE = pathlib.Path(__file__).resolve().parent
@@ -27,11 +26,10 @@ def test_launch_file(path, tmp_path, request):
     env = tool_env(ros_env(fresh_domain_id()), tmp_path)
     env['SKINTRACE_LT_DIR'] = str(tmp_path)
     t0 = time.monotonic()
-    res = subprocess.run(['launch_test', str(path)], env=env, capture_output=True, text=True,
-                         timeout=600, cwd=str(tmp_path))
+    rc, out = run_tool(['launch_test', str(path)], env, tmp_path / 'launch_test.log', 600,
+                       cwd=str(tmp_path))
     wall = time.monotonic() - t0
-    out = res.stdout + res.stderr
-    print(f'{path.name}: launch_test exit {res.returncode} in {wall:.1f} s')
-    assert res.returncode == 0, out[-6000:]
+    print(f'{path.name}: launch_test exit {rc} in {wall:.1f} s')
+    assert rc == 0, out[-6000:]
     # the runner ran active and post-shutdown tests, all passed
     assert out.count('\nOK') >= 2 or out.count('OK\n') >= 2, out[-3000:]

@@ -11,16 +11,16 @@ ROS_DOMAIN_ID and SKINTRACE_LT_DIR (a scratch folder) from it.
 
 import os
 import pathlib
+import sys
 import unittest
 
-from ament_index_python.packages import get_package_share_directory
-import launch
-from launch.actions import IncludeLaunchDescription
-from launch.launch_description_sources import AnyLaunchDescriptionSource
 import launch_testing
-import launch_testing.actions
 import launch_testing.asserts
 import pytest
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from realtools import paper_test_description  # noqa: E402  (the tests' helpers)
+from rosgraph import mcap_stamps  # noqa: E402  (the one test harness)
 
 STEPS = 30
 H_S = 10.0
@@ -31,14 +31,9 @@ TOPICS = ('/pipe/temperature', '/pipe/state', '/heating/power', '/heating/freque
 
 @pytest.mark.launch_test
 def generate_test_description():
-    paper = os.path.join(get_package_share_directory('skintrace_bringup'), 'launch',
-                         'paper.launch.yaml')
     bag = OUT / 'bag'
-    return launch.LaunchDescription([
-        IncludeLaunchDescription(AnyLaunchDescriptionSource(paper), launch_arguments={
-            'duration_s': repr(STEPS * H_S), 'record': 'true', 'record_dir': str(bag)}.items()),
-        launch_testing.actions.ReadyToTest(),
-    ]), {'bag': bag}
+    return paper_test_description(duration_s=repr(STEPS * H_S), record='true',
+                                  record_dir=str(bag)), {'bag': bag}
 
 
 class TestRun(unittest.TestCase):
@@ -61,15 +56,7 @@ class TestAfterShutdown(unittest.TestCase):
         # bag layer): every topic holds every sample 0..STEPS-1 by its stamp (a lockstep
         # sample still waiting for its command after republish_period_s is published, and
         # answered, again: a second copy with the same stamp is the loop's, not a loss)
-        from mcap.reader import make_reader
-        from mcap_ros2.decoder import DecoderFactory
-        stamps = {}
-        (path,) = pathlib.Path(bag).glob('*.mcap')
-        with open(path, 'rb') as fh:
-            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
-            for _schema, channel, _msg, decoded in reader.iter_decoded_messages():
-                st = decoded.clock if channel.topic == '/clock' else decoded.header.stamp
-                stamps.setdefault(channel.topic, set()).add(st.sec * 10**9 + st.nanosec)
+        stamps = {t: set(v) for t, v in mcap_stamps(bag).items()}
         want = {int(k * H_S * 1e9) for k in range(STEPS)}
         self.assertEqual({t: sorted(stamps.get(t, ())) for t in TOPICS},
                          {t: sorted(want) for t in TOPICS})

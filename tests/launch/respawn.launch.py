@@ -11,29 +11,19 @@ import signal
 import sys
 import unittest
 
-from ament_index_python.packages import get_package_share_directory
-import launch
-from launch.actions import IncludeLaunchDescription
-from launch.launch_description_sources import AnyLaunchDescriptionSource
 import launch_testing
-import launch_testing.actions
 import launch_testing.asserts
 import psutil
 import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from rosgraph import wait_for  # noqa: E402  (the one test harness)
+from realtools import paper_test_description  # noqa: E402  (the tests' helpers)
+from rosgraph import Listener  # noqa: E402  (the one test harness)
 
 
 @pytest.mark.launch_test
 def generate_test_description():
-    paper = os.path.join(get_package_share_directory('skintrace_bringup'), 'launch',
-                         'paper.launch.yaml')
-    return launch.LaunchDescription([
-        IncludeLaunchDescription(AnyLaunchDescriptionSource(paper), launch_arguments={
-            'duration_s': '0', 'mode': 'realtime', 'real_time_factor': '20.0'}.items()),
-        launch_testing.actions.ReadyToTest(),
-    ])
+    return paper_test_description(duration_s='0', mode='realtime', real_time_factor='20.0')
 
 
 def controller_pids():
@@ -47,31 +37,18 @@ class TestRespawn(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from skintrace_bringup.graph import STATE_READER_QOS
         from skintrace_msgs.msg import ControllerState, FrequencyCommand, PlantState
-        cls.rclpy = rclpy
-        cls.ctx = rclpy.Context()
-        rclpy.init(context=cls.ctx)
-        cls.node = rclpy.create_node('respawn_tester', context=cls.ctx)
-        cls.ex = SingleThreadedExecutor(context=cls.ctx)
-        cls.ex.add_node(cls.node)
-        cls.states, cls.ctrl, cls.freqs = [], [], []
-        cls.node.create_subscription(PlantState, '/pipe/state', cls.states.append, STATE_READER_QOS)
-        cls.node.create_subscription(ControllerState, '/ladrc_controller/state', cls.ctrl.append,
-                                     STATE_READER_QOS)
-        cls.node.create_subscription(FrequencyCommand, '/heating/frequency', cls.freqs.append,
-                                     STATE_READER_QOS)
+        cls.graph = Listener('respawn_tester')
+        cls.states = cls.graph.subscribe(PlantState, '/pipe/state')
+        cls.ctrl = cls.graph.subscribe(ControllerState, '/ladrc_controller/state')
+        cls.freqs = cls.graph.subscribe(FrequencyCommand, '/heating/frequency')
 
     @classmethod
     def tearDownClass(cls):
-        cls.ex.shutdown()
-        cls.node.destroy_node()
-        cls.rclpy.try_shutdown(context=cls.ctx)
+        cls.graph.close()
 
     def wait(self, pred, timeout_s, what):
-        wait_for(pred, timeout_s, spin=lambda: self.ex.spin_once(timeout_sec=0.05), what=what)
+        self.graph.spin_until(pred, timeout_s, what)
 
     def test_sigkill_controller_is_respawned_and_the_loop_goes_on(self):
         self.wait(lambda: len(self.ctrl) >= 5 and controller_pids(), 120,
