@@ -8,7 +8,8 @@
 #   ros2 launch skintrace_bringup whatif.launch.yaml bag:=runs/demo-.../bag record:=true
 launch:
 - arg: {name: bag, description: "bag directory to replay (required)"}
-- arg: {name: config, default: "$(find-pkg-share skintrace_bringup)/config/paper.yaml"}
+- arg: {name: config, default: "$(find-pkg-share skintrace_bringup)/config/paper.yaml",
+        description: "parameter file of the what-if controller and commander (node_name: ros__parameters: layout)"}
 - arg: {name: controller_type, default: "ladrc", description: "ladrc, ladrc-paper or pid"}
 - arg: {name: tuning, default: "fast", description: "LADRC tuning of the what-if controller"}
 - arg: {name: rate, default: "20.0", description: "replay speed factor"}
@@ -16,8 +17,8 @@ launch:
 - arg: {name: mode, default: "lockstep", description: "unused here (kept for the runner)"}
 - arg: {name: real_time_factor, default: "1.0", description: "unused here (kept for the runner)"}
 - arg: {name: start_paused, default: "false", description: "unused here (kept for the runner)"}
-- arg: {name: record, default: "false"}
-- arg: {name: record_dir, default: "runs/whatif"}
+- arg: {name: record, default: "false", description: "record the what-if commands"}
+- arg: {name: record_dir, default: "runs/whatif", description: "bag directory (record:=true)"}
 
 # The player starts when the controller's temperature subscription has matched, and the
 # recorder's when one runs.
