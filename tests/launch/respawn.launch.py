@@ -47,25 +47,22 @@ class TestRespawn(unittest.TestCase):
     def tearDownClass(cls):
         cls.graph.close()
 
-    def wait(self, pred, timeout_s, what):
-        self.graph.spin_until(pred, timeout_s, what)
-
     def test_sigkill_controller_is_respawned_and_the_loop_goes_on(self):
-        self.wait(lambda: len(self.ctrl) >= 5 and controller_pids(), 120,
-                  'five controller states')
+        wait = self.graph.spin_until
+        wait(lambda: len(self.ctrl) >= 5 and controller_pids(), 120, 'five controller states')
         old = controller_pids()
         self.assertEqual(len(old), 1, old)
         # the killed controller's last states may still be on their way: the respawned
         # one's are those stamped after every state seen before the kill
         last_ns = max(s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in self.ctrl)
         os.kill(old[0], signal.SIGKILL)
-        self.wait(lambda: any(f.watchdog and f.frequency_hz == 0.0 for f in self.freqs), 60,
-                  'the commander watchdog to command 0 Hz')
-        self.wait(lambda: controller_pids() and controller_pids() != old, 60,
-                  'launch to respawn the controller')
-        self.wait(lambda: sum(s.header.stamp.sec * 10**9 + s.header.stamp.nanosec > last_ns
-                              for s in self.ctrl) > 5, 120,
-                  'the respawned controller to publish its state')
+        wait(lambda: any(f.watchdog and f.frequency_hz == 0.0 for f in self.freqs), 60,
+             'the commander watchdog to command 0 Hz')
+        wait(lambda: controller_pids() and controller_pids() != old, 60,
+             'launch to respawn the controller')
+        wait(lambda: sum(s.header.stamp.sec * 10**9 + s.header.stamp.nanosec > last_ns
+                         for s in self.ctrl) > 5, 120,
+             'the respawned controller to publish its state')
         steps = [s.step for s in self.states]
         self.assertEqual(steps, list(range(steps[0], steps[0] + len(steps))))
 

@@ -69,9 +69,6 @@ class TestTuning(unittest.TestCase):
     def tearDownClass(cls):
         cls.graph.close()
 
-    def spin_until(self, pred, timeout_s, what):
-        self.graph.spin_until(pred, timeout_s, what)
-
     def test_1_node_list(self):
         want = {'/pipe_plant', '/ladrc_controller', '/frequency_commander'}
         # (--spin-time is how long the CLI's own node discovers before it answers: a
@@ -81,7 +78,7 @@ class TestTuning(unittest.TestCase):
                    'the three nodes in ros2 node list')
 
     def test_2_param_set_integer_refused_double_accepted(self):
-        self.spin_until(lambda: len(self.states) > 20, 120, '20 samples')
+        self.graph.spin_until(lambda: len(self.states) > 20, 120, '20 samples')
         get = ['param', 'get', '--no-daemon', '/ladrc_controller', 'setpoint_c']
         answered = lambda r: 'value is' in r.stdout  # noqa: E731 (a run that found the node)
         res = ros2_until(['param', 'set', '--no-daemon', '/ladrc_controller', 'setpoint_c', '60'],
@@ -97,8 +94,9 @@ class TestTuning(unittest.TestCase):
         self.assertIn('Set parameter successful', res.stdout + res.stderr)
         res = ros2_until(get, answered, 60, 'get')
         self.assertIn('Double value is: 60.0', res.stdout)
-        self.spin_until(lambda: abs(self.states[max(self.states)].true_temperature_c - 60.0)
-                        <= 0.02 * 60.0, 240, 'the loop to settle within 2 % of 60 C')
+        self.graph.spin_until(
+            lambda: abs(self.states[max(self.states)].true_temperature_c - 60.0) <= 0.02 * 60.0,
+            240, 'the loop to settle within 2 % of 60 C')
 
     def test_3_topic_echo_once_prints_the_current_value(self):
         # /clock keeps only its current value; the state topics keep a transient-local
@@ -106,7 +104,7 @@ class TestTuning(unittest.TestCase):
         # those is the next sample: --qos-durability volatile
         for topic, field, qos in (('/ladrc_controller/state', 'header.stamp',
                                    ['--qos-durability', 'volatile']), ('/clock', 'clock', [])):
-            self.spin_until(lambda: len(self.states) > 30, 120, '30 samples')
+            self.graph.spin_until(lambda: len(self.states) > 30, 120, '30 samples')
             before = max(self.states)
             res = ros2_until(['topic', 'echo', '--once', '--no-daemon', '--spin-time', '1.5']
                              + qos + ['--field', field, topic],
@@ -121,8 +119,8 @@ class TestTuning(unittest.TestCase):
             step = round(t_s / 10.0)
             self.assertGreaterEqual(step, before - 2, (topic, t_s, before))
             # and no sample from the future: this node sees it too once it has caught up
-            self.spin_until(lambda: max(self.states) + 2 >= step, 30,
-                            f'the sample echo printed ({step}) on /pipe/state')
+            self.graph.spin_until(lambda: max(self.states) + 2 >= step, 30,
+                                  f'the sample echo printed ({step}) on /pipe/state')
 
 
 @launch_testing.post_shutdown_test()
