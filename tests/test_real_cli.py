@@ -3,9 +3,14 @@ ends by itself (on_exit: shutdown) with every process exiting 0 and a complete b
 (record:=true), and the what-if replay of the recorded bag answers every sample once;
 a run until Ctrl-C (duration_s:=0) stopped as a terminal stops it (SIGINT to the whole
 process group: every node gets it from the terminal and again from launch) ends with
-every process exiting 0, without a traceback, and a closed bag.
+every process exiting 0, without a traceback, and a closed bag; the commissioning
+experiment ends by itself with every command recorded; and for every launch file the
+project's reader (what `./skintrace up` starts) gives the processes, node names,
+arguments, parameter files and typed parameters `ros2 launch` gives.
 Runs wherever the upstream tools are installed (apt Jazzy, `make test UPSTREAM_ROS=DIR`);
 elsewhere one skip line says why."""
+
+import os
 
 import pytest
 
@@ -101,3 +106,91 @@ def test_ros2_launch_commission_experiment_ends_by_itself_with_every_command(tmp
     assert sorted(set(stamps['/pipe/temperature']))[:samples] == want
     # every sample's command is in the bag (the identification refuses a bag without)
     assert sorted(set(stamps['/heating/frequency'])) == want
+
+
+# (launch file, arguments) as the README and the launch files' headers run them
+PARITY_CASES = [
+    ('paper.launch.yaml', {}),
+    ('paper.launch.yaml', {'duration_s': '0', 'mode': 'realtime', 'real_time_factor': '20.0',
+                           'record': 'true', 'record_dir': 'runs/bag', 'rt_priority': '10',
+                           'foxglove': 'true', 'start_paused': 'true'}),
+    ('paper.launch.yaml', {'container': 'true', 'duration_s': '300', 'record': 'true',
+                           'record_dir': 'runs/bag'}),
+    ('whatif.launch.yaml', {'bag': 'runs/bag1', 'tuning': 'fast', 'record': 'true',
+                            'record_dir': 'runs/whatif1'}),
+    # ({tmp}: the test's folder, where the two parameter files are written)
+    ('commission.launch.yaml', {'plant_config': '{tmp}/p.yaml',
+                                'exciter_config': '{tmp}/e.yaml'}),
+    ('commission.launch.yaml', {'plant_config': '{tmp}/p.yaml', 'exciter_config': '{tmp}/e.yaml',
+                                'record': 'false', 'duration_s': '1500'}),
+]
+
+
+def _launched_commands(tmp_path, launch, args, processes):
+    """What `ros2 launch` starts for ``launch`` with ``args``: {(executable, node name):
+    (arguments before --ros-args, parameter files, {parameter: value})}. Every process
+    is replaced by a prefix (launch's --launch-prefix) that writes its command line and
+    waits; once launch has started as many as it reported and at least ``processes``,
+    Ctrl-C ends them (their exit codes say nothing here). The parameters launch_ros
+    passes are read from the launch_params_* files it writes into TMPDIR."""
+    import yaml
+    env = tool_env(ros_env(fresh_domain_id()), tmp_path)
+    argv_dir = tmp_path / 'argv'
+    argv_dir.mkdir()
+    prefix = tmp_path / 'record_argv.sh'
+    prefix.write_text('#!/bin/sh\nprintf "%s\\n" "$@" > "$ARGV_DIR/$$.tmp"\n'
+                      'mv "$ARGV_DIR/$$.tmp" "$ARGV_DIR/$$.argv"\nexec sleep 120\n')
+    prefix.chmod(0o755)
+    env['ARGV_DIR'] = str(argv_dir)
+
+    def all_written(out):
+        n = len(list(argv_dir.glob('*.argv')))
+        return n >= processes and n == out.count('process started with pid')
+    rc, out, _dead = ros2_launch([launch, *(f'{k}:={v}' for k, v in args.items()),
+                                  '--launch-prefix', str(prefix)], env,
+                                 tmp_path / 'launch.log', timeout_s=120,
+                                 interrupt_when=all_written)
+    assert all_written(out), out[-3000:]
+    got = {}
+    for path in argv_dir.glob('*.argv'):
+        argv = path.read_text().splitlines()
+        cut = argv.index('--ros-args')
+        name, files, params = None, [], {}
+        ros = argv[cut + 1:]
+        for flag, value in zip(ros[::2], ros[1::2]):
+            if flag == '-r' and value.startswith('__node:='):
+                name = value.split(':=', 1)[1]
+            elif flag == '--params-file' and os.path.basename(value).startswith('launch_params_'):
+                with open(value, encoding='utf-8') as fh:
+                    params.update(yaml.safe_load(fh)['/**']['ros__parameters'])
+            elif flag == '--params-file':
+                files.append(value)
+            else:
+                raise AssertionError(f'unexpected {flag} {value} in {argv}')
+        got[(os.path.basename(argv[0]), name)] = (argv[1:cut], files, params)
+    return got
+
+
+def _typed(params):
+    return {k: (type(v).__name__, v) for k, v in params.items()}
+
+
+@pytest.mark.parametrize('launch, args', PARITY_CASES,
+                         ids=[f'{f}-{i}' for i, (f, _a) in enumerate(PARITY_CASES)])
+def test_the_project_reader_starts_what_ros2_launch_starts(tmp_path, launch, args):
+    # the same processes, node names, arguments, parameter files and typed parameters
+    # under `./skintrace up` (the project's launch reader) as under `ros2 launch`
+    from skintrace_bringup.launch_file import load, resolve_launch_path
+    args = {k: v.format(tmp=tmp_path) for k, v in args.items()}
+    for name in ('p.yaml', 'e.yaml'):
+        (tmp_path / name).write_text('/**:\n  ros__parameters: {use_sim_time: true}\n')
+    specs, _ = load(resolve_launch_path(launch), args)
+    real = _launched_commands(tmp_path, launch, args, len(specs))
+    ours = {(s.executable, s.name): (list(s.args), list(s.param_files), s.params)
+            for s in specs}
+    assert sorted(ours) == sorted(real)
+    for key, (argv, files, params) in real.items():
+        o_argv, o_files, o_params = ours[key]
+        assert o_argv == argv, key
+        assert o_files == files, key
+        assert _typed(o_params) == _typed(params), key
