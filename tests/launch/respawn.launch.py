@@ -49,7 +49,11 @@ class TestRespawn(unittest.TestCase):
 
     def test_sigkill_controller_is_respawned_and_the_loop_goes_on(self):
         wait = self.graph.spin_until
-        wait(lambda: len(self.ctrl) >= 5 and controller_pids(), 120, 'five controller states')
+        # five samples acted on (mode 'run'): states of a controller still waiting for its
+        # link (mode 'wait_link') do not count: killed then, it never sent the commander
+        # a request, and a watchdog that never had one has nothing to time out
+        wait(lambda: sum(s.mode == 'run' for s in self.ctrl) >= 5 and controller_pids(), 120,
+             'five controller states in mode run')
         old = controller_pids()
         self.assertEqual(len(old), 1, old)
         # the killed controller's last states may still be on their way: the respawned
