@@ -74,6 +74,8 @@ def test_ctrl_c_in_the_terminal_every_process_exits_0(tmp_path, extra):
                                 interrupt_when=lambda o: 'mode init -> run' in o)
     assert rc == 0 and not dead and 'Traceback' not in out, out[-6000:]
     assert out.count('process has finished cleanly') == (1 if extra else 4), out[-4000:]
+    # and each on the SIGINTs: launch never had to escalate to SIGTERM or SIGKILL
+    assert "sending signal 'SIGTERM'" not in out and "sending signal 'SIGKILL'" not in out
     assert list(bag.glob('*.mcap')) and (bag / 'metadata.yaml').exists(), out[-3000:]
 
 
