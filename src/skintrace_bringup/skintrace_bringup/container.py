@@ -447,7 +447,7 @@ def main(argv=None):
             end_process(EXIT_CONFIG)
             return EXIT_CONFIG
     from skintrace_infra.entry import hold, release, stop_requested, stopping
-    from skintrace_infra.node_main import settle_stop_signal
+    from skintrace_infra.node_main import settle_stop_signal, uninstall_rclpy_signal_handlers
     hold()      # a stop signal from here on is kept for the clean path (as run_node)
     # only the --ros-args part: rcl would read an --arg NAME:=VALUE as a (deprecated) remap
     rclpy.init(args=['node_container'] + ros_args_of(argv))
@@ -473,6 +473,7 @@ def main(argv=None):
         stopping()   # a later stop signal (ros2 launch passes a Ctrl-C on) is only kept
         if stop_requested():
             settle_stop_signal()   # rclpy's signal thread first, then the teardown
+        uninstall_rclpy_signal_handlers()   # a later signal never wakes that thread again
         try:
             container.close()
         finally:

@@ -130,6 +130,20 @@ def settle_stop_signal(context=None, timeout_s=SIGNAL_SETTLE_S):
     return True
 
 
+def uninstall_rclpy_signal_handlers():
+    """Take rclpy's SIGINT and SIGTERM handlers out before the teardown: rclpy joins its
+    signal thread and puts back the handler it found (``skintrace_infra.entry``'s, which
+    only remembers a signal once the node is stopping).
+
+    Why: under ``ros2 launch`` a Ctrl-C reaches a node twice (the terminal's SIGINT to
+    the process group, then launch's own). :func:`settle_stop_signal` waits for rclpy's
+    signal thread to be done with the first; the second would run that thread again
+    beside ``executor.shutdown()``, the race :func:`settle_stop_signal` describes.
+    """
+    from rclpy.signals import uninstall_signal_handlers
+    uninstall_signal_handlers()
+
+
 #: Longest teardown (executor shutdown, destroy_node, rclpy shutdown) after the spin
 #: ended before the process dumps its stacks and exits (code 1): every node stops
 #: within 2 s of SIGINT [s].
@@ -197,6 +211,7 @@ def run_node(node_class, args=None, name=None):
         stopping()   # a later stop signal (ros2 launch passes a Ctrl-C on) is only kept
         if signalled or stop_requested():
             settle_stop_signal()   # rclpy's signal thread first, then the teardown
+        uninstall_rclpy_signal_handlers()   # a later signal never wakes that thread again
         # bounded stop: should the teardown hang (seen once in destroy_node under
         # load), faulthandler's own C thread (it needs no GIL) dumps every thread's
         # stack into the log and ends the process with exit code 1 after this long

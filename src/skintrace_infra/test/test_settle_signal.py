@@ -89,3 +89,46 @@ def test_after_sigint_it_returns_once_rclpys_signal_thread_shut_the_context_down
     words = line[0].split()
     assert words[1] == 'True' and words[3] == 'False', out   # handled: the context is down
     assert float(words[5]) < SIGNAL_SETTLE_S, out
+
+
+@pytest.mark.skipif(os.name != 'posix', reason='POSIX signals')
+def test_run_node_tears_down_without_rclpys_handlers_and_keeps_a_second_sigint(tmp_path):
+    # ros2 launch after a terminal's Ctrl-C: a second SIGINT during the teardown reaches
+    # only entry's handler (kept), never rclpy's signal thread again; the node exits 0
+    child = tmp_path / 'child.py'
+    child.write_text(textwrap.dedent('''
+        import os, signal, sys
+        from skintrace_infra import entry
+        entry.defer()
+        import rclpy
+        from rclpy.node import Node
+        from skintrace_infra.node_main import run_node
+
+        class Probe(Node):
+            def __init__(self):
+                super().__init__('teardown_probe')
+                print('ready', flush=True)
+
+            def stop(self):   # called by run_node in its teardown
+                options = rclpy.signals.get_current_signal_handlers_options()
+                print('handlers', options.name, flush=True)
+                os.kill(os.getpid(), signal.SIGINT)
+                for _ in range(100000):
+                    pass
+                print('second kept', flush=True)
+
+        sys.exit(run_node(Probe, name='teardown_probe'))
+    '''))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(_domain()),
+               PYTHONPATH=os.pathsep.join([PKG, os.environ.get('PYTHONPATH', '')]))
+    p = subprocess.Popen([sys.executable, str(child)], env=env, stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, text=True)
+    try:
+        assert p.stdout.readline().strip() == 'ready'
+        p.send_signal(signal.SIGINT)
+        out, _ = p.communicate(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 0, out
+    assert 'handlers NO' in out and 'second kept' in out, out
