@@ -211,12 +211,12 @@ def run_node(node_class, args=None, name=None):
         stopping()   # a later stop signal (ros2 launch passes a Ctrl-C on) is only kept
         if signalled or stop_requested():
             settle_stop_signal()   # rclpy's signal thread first, then the teardown
-        uninstall_rclpy_signal_handlers()   # a later signal never wakes that thread again
         # bounded stop: should the teardown hang (seen once in destroy_node under
         # load), faulthandler's own C thread (it needs no GIL) dumps every thread's
         # stack into the log and ends the process with exit code 1 after this long
         import faulthandler
         faulthandler.dump_traceback_later(STOP_DEADLINE_S, exit=True)
+        uninstall_rclpy_signal_handlers()   # a later signal never wakes that thread again
         if executor is not None:
             executor.shutdown()
         if node is not None:
