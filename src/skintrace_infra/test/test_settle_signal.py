@@ -107,7 +107,13 @@ def test_run_node_tears_down_without_rclpys_handlers_and_keeps_a_second_sigint(t
         class Probe(Node):
             def __init__(self):
                 super().__init__('teardown_probe')
-                print('ready', flush=True)
+                self._said = False
+                self.create_timer(0.02, self._ready)   # spinning: the node exists
+
+            def _ready(self):
+                if not self._said:
+                    self._said = True
+                    print('ready', flush=True)
 
             def stop(self):   # called by run_node in its teardown
                 options = rclpy.signals.get_current_signal_handlers_options()
