@@ -1,17 +1,21 @@
 """The real `ros2 launch` on both launch files, verbatim as README.md shows them: each
 ends by itself (on_exit: shutdown) with every process exiting 0 and a complete bag
-(record:=true), and the what-if replay of the recorded bag answers every sample once.
+(record:=true), and the what-if replay of the recorded bag answers every sample once;
+a run until Ctrl-C (duration_s:=0) stopped as a terminal stops it (SIGINT to the whole
+process group: every node gets it from the terminal and again from launch) ends with
+every process exiting 0, without a traceback, and a closed bag; the commissioning
+experiment ends by itself with every command recorded; and for every launch file the
+project's reader (what `./skintrace up` starts) gives the processes, node names,
+arguments, parameter files and typed parameters `ros2 launch` gives.
 Runs wherever the upstream tools are installed (apt Jazzy, `make test UPSTREAM_ROS=DIR`);
 elsewhere one skip line says why."""
 
-import pathlib
-import re
-import subprocess
+import os
 
 import pytest
 
-from realtools import missing, tool_env
-from rosgraph import fresh_domain_id, ros_env
+from realtools import died, missing, run_tool, tool_env
+from rosgraph import fresh_domain_id, mcap_stamps, ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph, pytest.mark.slow]
 
@@ -21,50 +25,174 @@ if missing():
 STEPS = 30
 
 
-def decoded_stamps(bag):
-    """{topic: [stamp ns of each message]} decoded by mcap-ros2-support."""
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
-    out = {}
-    (path,) = pathlib.Path(bag).glob('*.mcap')
-    with open(path, 'rb') as fh:
-        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
-        for _s, channel, _m, msg in reader.iter_decoded_messages():
-            st = msg.clock if channel.topic == '/clock' else msg.header.stamp
-            out.setdefault(channel.topic, []).append(st.sec * 10**9 + st.nanosec)
-    return out
-
-
-def ros2_launch(args, env, timeout_s=300):
-    res = subprocess.run(['ros2', 'launch', 'skintrace_bringup', *args], env=env,
-                         capture_output=True, text=True, timeout=timeout_s)
-    out = res.stdout + res.stderr
-    died = re.findall(r'process has died \[pid \d+, exit code (-?\d+)', out)
-    return res, out, died
+def ros2_launch(args, env, log_path, timeout_s=300, interrupt_when=None):
+    """`ros2 launch skintrace_bringup ARGS` (realtools.run_tool); returns (exit code,
+    output, exit codes of the processes launch reported as died)."""
+    rc, out = run_tool(['ros2', 'launch', 'skintrace_bringup', *args], env, log_path,
+                       timeout_s, interrupt_when=interrupt_when)
+    return rc, out, died(out)
 
 
 def test_ros2_launch_paper_then_whatif_end_by_themselves_with_complete_bags(tmp_path):
     env = tool_env(ros_env(fresh_domain_id()), tmp_path)
     bag = tmp_path / 'bag'
-    res, out, died = ros2_launch(['paper.launch.yaml', f'duration_s:={STEPS * 10}',
-                                  'record:=true', f'record_dir:={bag}'], env)
-    assert res.returncode == 0 and not died, out[-4000:]
+    rc, out, dead = ros2_launch(['paper.launch.yaml', f'duration_s:={STEPS * 10}',
+                                 'record:=true', f'record_dir:={bag}'], env,
+                                tmp_path / 'paper.log')
+    assert rc == 0 and not dead, out[-4000:]
     assert 'process[pipe_plant-1] was required: shutting down launched system' in out
     assert out.count('process has finished cleanly') == 4, out[-4000:]
-    stamps = decoded_stamps(bag)
+    stamps = mcap_stamps(bag)
     want = [k * 10 * 10**9 for k in range(STEPS)]
     for topic in ('/pipe/temperature', '/pipe/state', '/heating/power', '/heating/frequency',
                   '/ladrc_controller/state', '/clock'):
         assert sorted(set(stamps[topic])) == want, topic
 
     out_dir = tmp_path / 'whatif'
-    res, out, died = ros2_launch(['whatif.launch.yaml', f'bag:={bag}', 'tuning:=fast',
-                                  'record:=true', f'record_dir:={out_dir}'], env)
-    assert res.returncode == 0 and not died, out[-4000:]
+    rc, out, dead = ros2_launch(['whatif.launch.yaml', f'bag:={bag}', 'tuning:=fast',
+                                 'record:=true', f'record_dir:={out_dir}'], env,
+                                tmp_path / 'whatif.log')
+    assert rc == 0 and not dead, out[-4000:]
     assert 'process[bag_player-1] was required: shutting down launched system' in out
-    replay = decoded_stamps(out_dir)
+    replay = mcap_stamps(out_dir)
     # the player replays the recorded temperatures as recorded (a lockstep sample the
     # plant published twice is there twice) and the what-if controller answers every
     # sample, and nothing else
     assert replay['/pipe/temperature'] == stamps['/pipe/temperature']
     assert sorted(set(replay['/heating/power'])) == want
+
+
+@pytest.mark.parametrize('extra', [[], ['container:=true']], ids=['nodes', 'container'])
+def test_ctrl_c_in_the_terminal_every_process_exits_0(tmp_path, extra):
+    # README's `paper.launch.yaml duration_s:=0  # until Ctrl-C`, recording; Ctrl-C once
+    # the loop runs (the controller has left init on its first sample)
+    env = tool_env(ros_env(fresh_domain_id()), tmp_path)
+    bag = tmp_path / 'bag'
+    rc, out, dead = ros2_launch(['paper.launch.yaml', 'duration_s:=0', 'record:=true',
+                                 f'record_dir:={bag}', *extra], env, tmp_path / 'launch.log',
+                                timeout_s=180,
+                                interrupt_when=lambda o: 'mode init -> run' in o)
+    assert rc == 0 and not dead and 'Traceback' not in out, out[-6000:]
+    assert out.count('process has finished cleanly') == (1 if extra else 4), out[-4000:]
+    # and each on the SIGINTs: launch never had to escalate to SIGTERM or SIGKILL
+    assert "sending signal 'SIGTERM'" not in out and "sending signal 'SIGKILL'" not in out
+    assert list(bag.glob('*.mcap')) and (bag / 'metadata.yaml').exists(), out[-3000:]
+
+
+def test_ros2_launch_commission_experiment_ends_by_itself_with_every_command(tmp_path):
+    # the experiment graph of `./skintrace commission` under ros2 launch, with the two
+    # parameter files the command writes: it ends when the exciter has ended (it ran until
+    # Ctrl-C: nothing was marked on_exit, the recorder lived on), and the plant waited
+    # for the exciter and the recorder (start_paused was true by default: the plant
+    # waited forever for a paused:=false only the project's runner sends)
+    import yaml
+    samples = 40
+    env = tool_env(ros_env(fresh_domain_id()), tmp_path)
+    plant, exciter, bag = tmp_path / 'plant.yaml', tmp_path / 'exciter.yaml', tmp_path / 'bag'
+    plant.write_text(yaml.safe_dump({'/**/pipe_plant': {'ros__parameters': {
+        'preset': 'physical', 'sample_period_s': 10.0, 'f_max_hz': 300.0,
+        'mode': 'lockstep'}}}))
+    exciter.write_text(yaml.safe_dump({'/**/exciter': {'ros__parameters': {
+        'use_sim_time': True, 'experiment': 'open_loop', 'sample_period_s': 10.0,
+        'f_max_hz': 300.0, 'setpoint_c': 80.0, 'max_temperature_c': 90.0,
+        'max_samples': samples, 'status_file': str(tmp_path / 'status.json')}}}))
+    rc, out, dead = ros2_launch(['commission.launch.yaml', f'plant_config:={plant}',
+                                 f'exciter_config:={exciter}', f'record_dir:={bag}'], env,
+                                tmp_path / 'launch.log', timeout_s=180)
+    assert rc == 0 and not dead, out[-4000:]
+    assert 'process[exciter-2] was required: shutting down launched system' in out, out[-4000:]
+    assert out.count('process has finished cleanly') == 3, out[-4000:]
+    stamps = mcap_stamps(bag)
+    want = [k * 10 * 10**9 for k in range(samples)]
+    # (the plant may have published the sample after the exciter's last command)
+    assert sorted(set(stamps['/pipe/temperature']))[:samples] == want
+    # every sample's command is in the bag (the identification refuses a bag without)
+    assert sorted(set(stamps['/heating/frequency'])) == want
+
+
+# (launch file, arguments) as the README and the launch files' headers run them
+PARITY_CASES = [
+    ('paper.launch.yaml', {}),
+    ('paper.launch.yaml', {'duration_s': '0', 'mode': 'realtime', 'real_time_factor': '20.0',
+                           'record': 'true', 'record_dir': 'runs/bag', 'rt_priority': '10',
+                           'foxglove': 'true', 'start_paused': 'true'}),
+    ('paper.launch.yaml', {'container': 'true', 'duration_s': '300', 'record': 'true',
+                           'record_dir': 'runs/bag'}),
+    ('whatif.launch.yaml', {'bag': 'runs/bag1', 'tuning': 'fast', 'record': 'true',
+                            'record_dir': 'runs/whatif1'}),
+    # ({tmp}: the test's folder, where the two parameter files are written)
+    ('commission.launch.yaml', {'plant_config': '{tmp}/p.yaml',
+                                'exciter_config': '{tmp}/e.yaml'}),
+    ('commission.launch.yaml', {'plant_config': '{tmp}/p.yaml', 'exciter_config': '{tmp}/e.yaml',
+                                'record': 'false', 'duration_s': '1500'}),
+]
+
+
+def _launched_commands(tmp_path, launch, args, processes):
+    """What `ros2 launch` starts for ``launch`` with ``args``: {(executable, node name):
+    (arguments before --ros-args, parameter files, {parameter: value})}. Every process
+    is replaced by a prefix (launch's --launch-prefix) that writes its command line and
+    waits; once launch has started as many as it reported and at least ``processes``,
+    Ctrl-C ends them (their exit codes say nothing here). The parameters launch_ros
+    passes are read from the launch_params_* files it writes into TMPDIR."""
+    import yaml
+    env = tool_env(ros_env(fresh_domain_id()), tmp_path)
+    argv_dir = tmp_path / 'argv'
+    argv_dir.mkdir()
+    prefix = tmp_path / 'record_argv.sh'
+    prefix.write_text('#!/bin/sh\nprintf "%s\\n" "$@" > "$ARGV_DIR/$$.tmp"\n'
+                      'mv "$ARGV_DIR/$$.tmp" "$ARGV_DIR/$$.argv"\nexec sleep 120\n')
+    prefix.chmod(0o755)
+    env['ARGV_DIR'] = str(argv_dir)
+
+    def all_written(out):
+        n = len(list(argv_dir.glob('*.argv')))
+        return n >= processes and n == out.count('process started with pid')
+    rc, out, _dead = ros2_launch([launch, *(f'{k}:={v}' for k, v in args.items()),
+                                  '--launch-prefix', str(prefix)], env,
+                                 tmp_path / 'launch.log', timeout_s=120,
+                                 interrupt_when=all_written)
+    assert all_written(out), out[-3000:]
+    got = {}
+    for path in argv_dir.glob('*.argv'):
+        argv = path.read_text().splitlines()
+        cut = argv.index('--ros-args')
+        name, files, params = None, [], {}
+        ros = argv[cut + 1:]
+        for flag, value in zip(ros[::2], ros[1::2]):
+            if flag == '-r' and value.startswith('__node:='):
+                name = value.split(':=', 1)[1]
+            elif flag == '--params-file' and os.path.basename(value).startswith('launch_params_'):
+                with open(value, encoding='utf-8') as fh:
+                    params.update(yaml.safe_load(fh)['/**']['ros__parameters'])
+            elif flag == '--params-file':
+                files.append(value)
+            else:
+                raise AssertionError(f'unexpected {flag} {value} in {argv}')
+        got[(os.path.basename(argv[0]), name)] = (argv[1:cut], files, params)
+    return got
+
+
+def _typed(params):
+    return {k: (type(v).__name__, v) for k, v in params.items()}
+
+
+@pytest.mark.parametrize('launch, args', PARITY_CASES,
+                         ids=[f'{f}-{i}' for i, (f, _a) in enumerate(PARITY_CASES)])
+def test_the_project_reader_starts_what_ros2_launch_starts(tmp_path, launch, args):
+    # the same processes, node names, arguments, parameter files and typed parameters
+    # under `./skintrace up` (the project's launch reader) as under `ros2 launch`
+    from skintrace_bringup.launch_file import load, resolve_launch_path
+    args = {k: v.format(tmp=tmp_path) for k, v in args.items()}
+    for name in ('p.yaml', 'e.yaml'):
+        (tmp_path / name).write_text('/**:\n  ros__parameters: {use_sim_time: true}\n')
+    specs, _ = load(resolve_launch_path(launch), args)
+    real = _launched_commands(tmp_path, launch, args, len(specs))
+    ours = {(s.executable, s.name): (list(s.args), list(s.param_files), s.params)
+            for s in specs}
+    assert sorted(ours) == sorted(real)
+    for key, (argv, files, params) in real.items():
+        o_argv, o_files, o_params = ours[key]
+        assert o_argv == argv, key
+        assert o_files == files, key
+        assert _typed(o_params) == _typed(params), key

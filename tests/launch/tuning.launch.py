@@ -24,29 +24,18 @@ import time
 import sys
 import unittest
 
-from ament_index_python.packages import get_package_share_directory
-import launch
-from launch.actions import IncludeLaunchDescription
-from launch.launch_description_sources import AnyLaunchDescriptionSource
 import launch_testing
-import launch_testing.actions
 import launch_testing.asserts
 import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from rosgraph import wait_for  # noqa: E402  (the one test harness)
+from realtools import paper_test_description  # noqa: E402  (the tests' helpers)
+from rosgraph import Listener  # noqa: E402  (the one test harness)
 
 
 @pytest.mark.launch_test
 def generate_test_description():
-    paper = os.path.join(get_package_share_directory('skintrace_bringup'), 'launch',
-                         'paper.launch.yaml')
-    return launch.LaunchDescription([
-        IncludeLaunchDescription(AnyLaunchDescriptionSource(paper),
-                                 launch_arguments={'duration_s': '0', 'mode': 'realtime',
-                                                   'real_time_factor': '20.0'}.items()),
-        launch_testing.actions.ReadyToTest(),
-    ])
+    return paper_test_description(duration_s='0', mode='realtime', real_time_factor='20.0')
 
 
 def ros2(*args, timeout_s=60):
@@ -70,28 +59,15 @@ class TestTuning(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from skintrace_bringup.graph import STATE_READER_QOS
         from skintrace_msgs.msg import PlantState
-        cls.rclpy = rclpy
-        cls.ctx = rclpy.Context()
-        rclpy.init(context=cls.ctx)
-        cls.node = rclpy.create_node('tuning_tester', context=cls.ctx)
-        cls.ex = SingleThreadedExecutor(context=cls.ctx)
-        cls.ex.add_node(cls.node)
+        cls.graph = Listener('tuning_tester')
         cls.states = {}
-        cls.node.create_subscription(PlantState, '/pipe/state',
-                                     lambda m: cls.states.__setitem__(m.step, m), STATE_READER_QOS)
+        cls.graph.subscribe(PlantState, '/pipe/state',
+                            lambda m: cls.states.__setitem__(m.step, m))
 
     @classmethod
     def tearDownClass(cls):
-        cls.ex.shutdown()
-        cls.node.destroy_node()
-        cls.rclpy.try_shutdown(context=cls.ctx)
-
-    def spin_until(self, pred, timeout_s, what):
-        wait_for(pred, timeout_s, spin=lambda: self.ex.spin_once(timeout_sec=0.05), what=what)
+        cls.graph.close()
 
     def test_1_node_list(self):
         want = {'/pipe_plant', '/ladrc_controller', '/frequency_commander'}
@@ -102,7 +78,7 @@ class TestTuning(unittest.TestCase):
                    'the three nodes in ros2 node list')
 
     def test_2_param_set_integer_refused_double_accepted(self):
-        self.spin_until(lambda: len(self.states) > 20, 120, '20 samples')
+        self.graph.spin_until(lambda: len(self.states) > 20, 120, '20 samples')
         get = ['param', 'get', '--no-daemon', '/ladrc_controller', 'setpoint_c']
         answered = lambda r: 'value is' in r.stdout  # noqa: E731 (a run that found the node)
         res = ros2_until(['param', 'set', '--no-daemon', '/ladrc_controller', 'setpoint_c', '60'],
@@ -118,8 +94,9 @@ class TestTuning(unittest.TestCase):
         self.assertIn('Set parameter successful', res.stdout + res.stderr)
         res = ros2_until(get, answered, 60, 'get')
         self.assertIn('Double value is: 60.0', res.stdout)
-        self.spin_until(lambda: abs(self.states[max(self.states)].true_temperature_c - 60.0)
-                        <= 0.02 * 60.0, 240, 'the loop to settle within 2 % of 60 C')
+        self.graph.spin_until(
+            lambda: abs(self.states[max(self.states)].true_temperature_c - 60.0) <= 0.02 * 60.0,
+            240, 'the loop to settle within 2 % of 60 C')
 
     def test_3_topic_echo_once_prints_the_current_value(self):
         # /clock keeps only its current value; the state topics keep a transient-local
@@ -127,7 +104,7 @@ class TestTuning(unittest.TestCase):
         # those is the next sample: --qos-durability volatile
         for topic, field, qos in (('/ladrc_controller/state', 'header.stamp',
                                    ['--qos-durability', 'volatile']), ('/clock', 'clock', [])):
-            self.spin_until(lambda: len(self.states) > 30, 120, '30 samples')
+            self.graph.spin_until(lambda: len(self.states) > 30, 120, '30 samples')
             before = max(self.states)
             res = ros2_until(['topic', 'echo', '--once', '--no-daemon', '--spin-time', '1.5']
                              + qos + ['--field', field, topic],
@@ -142,8 +119,8 @@ class TestTuning(unittest.TestCase):
             step = round(t_s / 10.0)
             self.assertGreaterEqual(step, before - 2, (topic, t_s, before))
             # and no sample from the future: this node sees it too once it has caught up
-            self.spin_until(lambda: max(self.states) + 2 >= step, 30,
-                            f'the sample echo printed ({step}) on /pipe/state')
+            self.graph.spin_until(lambda: max(self.states) + 2 >= step, 30,
+                                  f'the sample echo printed ({step}) on /pipe/state')
 
 
 @launch_testing.post_shutdown_test()
