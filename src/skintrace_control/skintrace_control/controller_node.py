@@ -22,7 +22,16 @@ the node hands it each sample (``on_sample``), each FrequencyCommand's
 ``expected_power_w`` (``on_applied``, the power applied over that sample),
 its wall timer (``poll``: the applied-power timeout, and the wall-clock stale
 check ``on_data_stale``) and its sim-time stale timer (``on_tick``), and
-publishes what comes back. Every event the loop files (alarm edges, sensor
+publishes what comes back.
+
+Nothing polls. The link's state comes from the matched events of the power
+publisher and of the ``heating/applied`` and ``heating/frequency`` subscriptions
+(each re-reads the matched counts), and from the converter's reports and the
+samples while the link waits. The wall timer is armed for the nearest wall
+deadline only (:meth:`SupervisedLoop.next_deadline_ns`, the applied-power timeout
+of a buffered sample; :meth:`WallStaleWatch.due_ns`, ``stale_wall_s`` after the
+last sample while the link is ready) and cancelled while none is due: an idle
+controller wakes its executor for nothing. Every event the loop files (alarm edges, sensor
 failure and recovery, trip with value and cause, mode changes, restarts,
 applied-power timeouts) is logged once, unthrottled; per-sample rejections
 are logged throttled. This node keeps only I/O, QoS and timing.
@@ -31,6 +40,7 @@ are logged throttled. This node keeps only I/O, QoS and timing.
 from dataclasses import replace
 
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Temperature
@@ -49,7 +59,7 @@ from .converter_link import ConverterLink
 from .controller_params import LADRC_CONTROLLER, LADRC_TUNABLE, LIMITS, PID_TUNABLE
 from .ladrc import Ladrc
 from .pid import Pid
-from .supervised_loop import SupervisedLoop
+from .supervised_loop import SupervisedLoop, WallStaleWatch, earliest_ns
 from .supervision import SupervisionConfig, Supervisor
 
 
@@ -107,25 +117,37 @@ class HeatingController(Node):
         sup['hysteresis_c'] = sup.pop('alarm_hysteresis_c')
         self.supervisor = Supervisor(SupervisionConfig(sample_period_s=h, **sup))
         self.stale_wall_s = declare(self, P, 'stale_wall_s')
+        self.wall_stale = WallStaleWatch(self.stale_wall_s)
         self.loop = SupervisedLoop(self.controller, self.supervisor, setpoint_c=self.setpoint_c,
                                    applied_power_timeout_s=self.applied_timeout_s)
         self.last_sample_wall_ns = None
-        self.wall_stale_reported_ns = None
         self.frame_id = ''
         self.last_power = None         # the last HeatingPower (re-sent for a repeated sample)
         ParameterValidator(self, P, cross_check=self._cross_check, apply=self._apply,
                            variant=self.variant)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.power_pub = self.create_publisher(HeatingPower, 'heating/power', COMMAND_PUB_QOS)
+        # the link's three paths: a matched event on any of them re-reads the counts
+        # (measured with the wheels' rmw_fastrtps_cpp: delivered at a peer's clean exit
+        # within the same ~160 ms as a 20 Hz poll of the counts saw it, and at a SIGKILL
+        # when the participant's lease expired, ~20 s, as the poll did; BENCHMARKS.md)
+        self.power_pub = self.create_publisher(
+            HeatingPower, 'heating/power', COMMAND_PUB_QOS,
+            event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
         self.state_pub = self.create_publisher(ControllerState, '~/state', STATE_QOS)
         self.create_subscription(Temperature, 'pipe/temperature', self._on_temperature,
                                  qos_profile_sensor_data)
-        self.freq_sub = self.create_subscription(FrequencyCommand, 'heating/frequency',
-                                                 self._on_frequency, LATEST_QOS)
-        self.applied_sub = self.create_subscription(AppliedHeating, 'heating/applied',
-                                                    self._on_applied, HISTORY_QOS)
+        self.freq_sub = self.create_subscription(
+            FrequencyCommand, 'heating/frequency', self._on_frequency, LATEST_QOS,
+            event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched))
+        self.applied_sub = self.create_subscription(
+            AppliedHeating, 'heating/applied', self._on_applied, HISTORY_QOS,
+            event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched))
         self.diagnostics = DiagnosticsPublisher(self, self._diagnostic_status)
-        self.timer = self.create_timer(0.05, self._check_timeout, clock=self.wall)
+        # the wall deadlines (applied-power timeout, wall-clock stale check): one timer,
+        # armed for the nearest one (_arm_wall_timer), cancelled while none is due
+        self.timer = self.create_timer(1.0, self._on_wall_deadline, clock=self.wall,
+                                       autostart=False)
+        self._armed_ns = None          # the wall deadline the timer is armed for
         # stale-data detection on the node clock (sim time under use_sim_time): a
         # retriggerable timer, restarted by every valid sample, so it costs no callback
         # per sample while data flows; it fires h/2 after a sample would have been stale
@@ -136,6 +158,7 @@ class HeatingController(Node):
         self.create_service(ResetTrip, '~/reset_trip', self._on_reset_trip)
         self.get_logger().info(f'ladrc_controller: {self.kind} ({cfg.name or tuning}), '
                                f'setpoint {self.setpoint_c:g} C, {cfg.describe()}')
+        self._update_link()   # whatever matched before the callbacks were in place
 
     # --- parameters ----------------------------------------------------------------
     @staticmethod
@@ -164,6 +187,9 @@ class HeatingController(Node):
             self.loop.applied_power_timeout_s = self.applied_timeout_s
         if 'stale_wall_s' in changes:
             self.stale_wall_s = float(changes['stale_wall_s'])
+            self.wall_stale.stale_wall_s = self.stale_wall_s
+        if 'applied_power_timeout_s' in changes or 'stale_wall_s' in changes:
+            self._arm_wall_timer()   # the deadlines moved
 
     # --- data path: everything goes through self.loop --------------------------------------
     def _wall_ns(self):
@@ -175,7 +201,7 @@ class HeatingController(Node):
         except (TypeError, ValueError, OverflowError):
             return
         self.last_sample_wall_ns = self._wall_ns()
-        self.wall_stale_reported_ns = None
+        self.wall_stale.on_sample(self.last_sample_wall_ns)
         self.frame_id = msg.header.frame_id
         if not self.link.ready:
             self._update_link()
@@ -237,8 +263,13 @@ class HeatingController(Node):
             self._send(self.loop.on_applied(stamp, self.link.observer_power_w(rep),
                                             source='converter'))
 
+    def _on_matched(self, info):
+        """A matched event of one of the link's paths (a peer matched or gone)."""
+        self._update_link()
+
     def _update_link(self):
-        """Matched counts -> the link's state; log its edges."""
+        """Matched counts -> the link's state; log its edges (and re-arm the wall timer
+        at an edge: the stale check runs only while the link is ready)."""
         matched = self.applied_sub.get_publisher_count()
         # the graph query (its cost grows with the whole graph: 50 circuits in a container
         # made it a quarter of the 20 Hz check) only when no converter is matched; with one
@@ -256,6 +287,8 @@ class HeatingController(Node):
             self.restart_pending = self.started
             self.get_logger().warn(f'link to the converter lost ({self.link.why_waiting()}); '
                                    'samples wait (mode wait_link)')
+        if edge is not None:
+            self._arm_wall_timer()
         return edge
 
     def _wait_link(self, msg, stamp):
@@ -315,21 +348,41 @@ class HeatingController(Node):
             converter_feedback=self.link.using_converter, link_ready=self.link.ready,
             stale_data='stale' in (st.mode_reason if st is not None else ''), stamp_s=stamp)
 
-    def _check_timeout(self):
-        self._update_link()
+    # --- wall deadlines: one timer, armed for the nearest one -----------------------------
+    def _wall_deadline_ns(self):
+        """The nearest wall deadline [ns]: the applied-power timeout of a buffered sample,
+        the wall-clock stale check (only while the link is ready: while it waits no
+        sample is acted on, nothing goes stale); None when none is due."""
+        return earliest_ns(self.loop.next_deadline_ns(),
+                           self.wall_stale.due_ns() if self.link.ready else None)
+
+    def _arm_wall_timer(self):
+        """(Re)arm the wall timer for the nearest deadline, or cancel it: called after
+        everything that can move a deadline (a sample, a report, a link edge, a
+        parameter, the timer itself)."""
+        due = self._wall_deadline_ns()
+        if due is None:
+            if self._armed_ns is not None:
+                self.timer.cancel()
+                self._armed_ns = None
+            return
+        if due == self._armed_ns:
+            return
+        # a deadline already past fires at the next wait (1 us: a period of 0 is refused)
+        self.timer.timer_period_ns = max(due - self._wall_ns(), 1000)
+        self.timer.reset()
+        self._armed_ns = due
+
+    def _on_wall_deadline(self):
+        self._armed_ns = None   # fired: re-armed below for whatever is due next
         self._check_wall_stale()
         self._send(self.loop.poll(self._wall_ns()))
 
     def _check_wall_stale(self):
         """No sample for stale_wall_s of wall time: the data is stale, whatever sim time
         says (a cut link also stops /clock); a notice once per stale_wall_s."""
-        if not self.stale_wall_s or self.last_sample_wall_ns is None or not self.link.ready:
+        if not self.link.ready or not self.wall_stale.check(self._wall_ns()):
             return   # (while the link waits no sample is acted on: nothing goes stale)
-        now = self._wall_ns()
-        since = self.wall_stale_reported_ns or self.last_sample_wall_ns
-        if (now - since) * 1e-9 < self.stale_wall_s:
-            return
-        self.wall_stale_reported_ns = now
         self._send([self.loop.on_data_stale(
             f'no temperature sample for {self.stale_wall_s:g} s of wall time',
             now_ns=self.get_clock().now().nanoseconds)])
@@ -369,6 +422,7 @@ class HeatingController(Node):
                 self.get_logger().warn(rest, throttle_duration_sec=5.0)
             self._publish(a)
         self._log_events()
+        self._arm_wall_timer()
 
     def _log_events(self):
         """The loop's events, each once, never throttled (one call site per severity:

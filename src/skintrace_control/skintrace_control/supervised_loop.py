@@ -30,6 +30,8 @@ Protocol per sample k (stamp t_k)::
 3. :meth:`SupervisedLoop.poll` (the node's wall timer): when the oldest
    buffered sample has waited ``applied_power_timeout_s``, the request is taken
    as applied (an ``'applied_timeout'`` event) and the buffer is processed.
+   :meth:`SupervisedLoop.next_deadline_ns` says when that is (None while no
+   sample waits), so the node arms one timer for it instead of polling.
 4. :meth:`SupervisedLoop.on_tick` (sim time passes without a sample: the
    node's stale timer, or a sample that never reached the controller in
    :func:`simulate`) and :meth:`SupervisedLoop.on_data_stale` (a wall-clock
@@ -261,6 +263,71 @@ class Unsupervised:
 
     def reset_trip(self, reason=''):
         return True, 'no supervision: no trip'
+
+
+def earliest_ns(*deadlines_ns):
+    """The earliest of some deadlines [ns], None ones ignored; None when all are None
+    (nothing is due)."""
+    due = [int(d) for d in deadlines_ns if d is not None]
+    return min(due) if due else None
+
+
+class WallStaleWatch:
+    """The wall-clock stale check of a node (pure: wall times enter as arguments).
+
+    No temperature sample for ``stale_wall_s`` of wall time makes the data stale
+    whatever sim time says (a cut link also stops ``/clock``); the notice is
+    repeated every ``stale_wall_s`` while no sample comes. The node tells it of
+    every sample (:meth:`on_sample`), arms one wall timer for :meth:`due_ns` (a
+    retriggerable deadline: every sample moves it) and asks :meth:`check` when
+    the timer fires.
+
+    Parameters
+    ----------
+    stale_wall_s : float >= 0
+        Wall time without a sample after which the data is stale [s]; 0: off.
+    """
+
+    def __init__(self, stale_wall_s=0.0):
+        self.stale_wall_s = stale_wall_s
+        #: wall time of the last sample [ns] (None before any)
+        self.last_sample_wall_ns = None
+        #: wall time of the last stale notice since that sample [ns] (None: none)
+        self.reported_ns = None
+
+    @property
+    def stale_wall_s(self):
+        return self._period_ns * 1e-9
+
+    @stale_wall_s.setter
+    def stale_wall_s(self, value):
+        t = float(value)
+        if not (math.isfinite(t) and t >= 0.0):
+            raise ValueError(f'stale_wall_s must be >= 0, got {value!r}')
+        self._period_ns = int(round(t * 1e9))
+
+    def on_sample(self, wall_ns):
+        """A sample arrived at wall time ``wall_ns`` [ns] (any sample with a stamp:
+        the sensor talks, whatever it says)."""
+        self.last_sample_wall_ns = int(wall_ns)
+        self.reported_ns = None
+
+    def due_ns(self):
+        """Wall time [ns] of the next stale notice: ``stale_wall_s`` after the last
+        sample, or after the last notice; None when off or before any sample."""
+        if not self._period_ns or self.last_sample_wall_ns is None:
+            return None
+        since = self.reported_ns if self.reported_ns is not None else self.last_sample_wall_ns
+        return since + self._period_ns
+
+    def check(self, wall_ns):
+        """True when a stale notice is due at ``wall_ns`` [ns] (it is then counted as
+        given: the next one is due ``stale_wall_s`` later); else False."""
+        due = self.due_ns()
+        if due is None or wall_ns < due:
+            return False
+        self.reported_ns = int(wall_ns)
+        return True
 
 
 class SupervisedLoop:
@@ -730,12 +797,24 @@ class SupervisedLoop:
             out.append(self._process(w.stamp_ns, w.temperature_c))
         return out
 
-    def poll(self, wall_ns):
-        """Wall timer: the applied-power timeout; returns released answers (list)."""
+    def next_deadline_ns(self):
+        """The wall time [ns] at which :meth:`poll` must next be called: when the
+        oldest buffered sample has waited ``applied_power_timeout_s`` for the
+        previous sample's applied power. None when no sample waits (nothing is
+        due: the node arms no timer). It moves when a report releases the
+        buffer, a sample is buffered or the timeout is changed; ask again after
+        each call."""
         if not self._buffer or self._awaiting is None:
-            return []
-        waited_s = (wall_ns - self._buffer[0].wall_ns) * 1e-9
-        if waited_s < self._timeout_s:
+            return None
+        return self._buffer[0].wall_ns + int(round(self._timeout_s * 1e9))
+
+    def poll(self, wall_ns):
+        """The applied-power timeout, at wall time ``wall_ns`` [ns]: when it is at or
+        past :meth:`next_deadline_ns`, the awaited request is taken as applied and
+        the buffer is processed; returns the released answers (list, empty before
+        the deadline or when nothing waits)."""
+        due = self.next_deadline_ns()
+        if due is None or wall_ns < due:
             return []
         stamp = self._awaiting
         self._event('applied_timeout', 'warn',
@@ -795,4 +874,5 @@ class SupervisedLoop:
         return ok, message
 
 
-__all__ = ['SupervisedLoop', 'Unsupervised', 'Answer', 'LoopEvent', 'APPLIED_SOURCES']
+__all__ = ['SupervisedLoop', 'Unsupervised', 'Answer', 'LoopEvent', 'APPLIED_SOURCES',
+           'WallStaleWatch', 'earliest_ns']

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from skintrace_control.closed_loop import build, simulate
-from skintrace_control.supervised_loop import SupervisedLoop
+from skintrace_control.supervised_loop import SupervisedLoop, WallStaleWatch, earliest_ns
 from skintrace_control.supervision import SupervisionConfig
 from skintrace_plant.faults import Fault, FaultInjector, parse_fault
 from skintrace_plant.simulator import PlantConfig
@@ -160,6 +160,61 @@ def test_a_sample_waits_for_the_applied_power_of_the_previous_one():
     (rep,) = loop.on_sample(2 * H, 32.0)
     assert rep.repeated and rep.power_w == a2.power_w
     assert loop.on_sample(H, 31.0) == []
+
+
+MS = 10 ** 6   # 1 ms of wall time [ns]
+
+
+def test_next_deadline_is_the_applied_timeout_of_the_oldest_buffered_sample():
+    """The node arms its wall timer for next_deadline_ns instead of polling: None while
+    nothing waits; the oldest buffered sample's arrival + applied_power_timeout_s (1 s
+    here); poll before it releases nothing, at it the timeout acts; a report that
+    releases the buffer, or a changed timeout, moves it."""
+    loop, cmd, twin = pair()
+    assert loop.next_deadline_ns() is None
+    (a0,) = loop.on_sample(0, 30.0, wall_ns=5 * MS)
+    assert loop.next_deadline_ns() is None           # awaiting the echo, no sample waits
+    assert loop.on_sample(H, 31.0, wall_ns=7 * MS) == []
+    assert loop.on_sample(2 * H, 32.0, wall_ns=9 * MS) == [] and loop.buffered == 2
+    assert loop.next_deadline_ns() == 7 * MS + 1000 * MS   # the oldest one's wait
+    loop.applied_power_timeout_s = 0.25
+    assert loop.next_deadline_ns() == 7 * MS + 250 * MS
+    assert loop.poll(7 * MS + 250 * MS - 1) == [] and loop.buffered == 2
+    # the echo of sample 0 releases sample 1; sample 2 now waits for sample 1's echo,
+    # from its own arrival
+    (a1,) = loop.on_applied(0, cmd.command(a0.power_w).expected_power_w)
+    assert a1.stamp_ns == H and loop.next_deadline_ns() == 9 * MS + 250 * MS
+    (a2,) = loop.poll(9 * MS + 250 * MS)
+    assert a2.stamp_ns == 2 * H and loop.next_deadline_ns() is None
+    assert [e.kind for e in loop.take_events()].count('applied_timeout') == 1
+    assert loop.poll(10_000 * MS) == []                     # nothing due: nothing happens
+
+
+def test_no_deadline_without_an_applied_timeout():
+    loop, cmd, twin = pair()
+    loop.applied_power_timeout_s = 0.0
+    loop.on_sample(0, 30.0, wall_ns=MS)
+    assert loop.on_sample(H, 31.0, wall_ns=2 * MS) != []    # not buffered: never waits
+    assert loop.next_deadline_ns() is None and loop.buffered == 0
+
+
+def test_wall_stale_watch_deadlines():
+    """Hand-computed: stale_wall_s 10 ms; due 10 ms after the last sample, then every
+    10 ms after the last notice; a sample moves it; 0 turns it off."""
+    w = WallStaleWatch(0.010)
+    assert w.due_ns() is None and not w.check(10 ** 12)   # before any sample: nothing
+    w.on_sample(5 * MS)
+    assert w.due_ns() == 15 * MS
+    assert not w.check(15 * MS - 1) and w.check(15 * MS)
+    assert w.due_ns() == 25 * MS and not w.check(20 * MS)
+    assert w.check(40 * MS) and w.due_ns() == 50 * MS     # a late timer: from the notice
+    w.on_sample(41 * MS)
+    assert w.due_ns() == 51 * MS
+    w.stale_wall_s = 0.0
+    assert w.due_ns() is None and not w.check(10 ** 12)
+    with pytest.raises(ValueError):
+        w.stale_wall_s = -1.0
+    assert earliest_ns(None, 7, 3) == 3 and earliest_ns(None, None) is None
 
 
 def test_wall_clock_stale_without_a_faked_tick():
