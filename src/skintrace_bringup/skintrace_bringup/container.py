@@ -64,6 +64,10 @@ NODE_CLASSES = {
 #: wait one of those at 0.05 s.
 EVENT_PERIOD_S = 1.0
 
+#: Longest wait of a circuit's executor with nothing to do [s]: a safety net only, what
+#: ends a circuit wakes its executor (Circuit.run).
+IDLE_WAIT_S = 1.0
+
 #: exit codes in the status file, as a node process would end
 EXIT_OK, EXIT_FAULT, EXIT_CONFIG = 0, 1, 2
 
@@ -233,7 +237,11 @@ class Circuit:
         from rclpy.executors import ExternalShutdownException
         try:
             while rclpy.ok() and not self.finish.is_set() and self.alive():
-                self.spin_once(0.1)
+                # what ends this loop wakes the executor: a plant's end is a callback of
+                # this executor, remove_node, the context's shutdown and finish (_join)
+                # call its wake(); the timeout is a safety net only (a 0.1 s one was 500
+                # of the 1100 idle wake-ups per second of 50 circuits)
+                self.spin_once(IDLE_WAIT_S)
                 if any(m.is_plant and m.node is not None for m in self.members):
                     self.plants_done()
                     if not any(m.is_plant and m.node is not None for m in self.members):
@@ -372,6 +380,8 @@ class Container:
     def _join(self, timeout_s=10.0):
         for c in self.circuits.values():
             c.finish.set()
+            if c.executor is not None:
+                c.executor.wake()   # out of its wait now, not at its timeout
         deadline = time.monotonic() + timeout_s
         for c in self.circuits.values():
             if c.thread is not None:

@@ -5,7 +5,11 @@
 state changes (cheap: nothing is published unless the level or the message
 changed), and a wall-clock timer republishes the newest status every
 ``period_s`` (1 s, diagnostic_updater's default rate), so a monitor that
-connects late, or a status that stays the same, is still seen. A change is the
+connects late, or a status that stays the same, is still seen. The timer runs
+only while ``/diagnostics`` has a subscriber (the publisher's matched events
+start and stop it; a subscriber that matches gets the present status at once,
+if there is one): with nobody listening a republish reaches no one, and 50
+circuits in one process spent 150 executor wake-ups per second on it. A change is the
 level or the message's words (:attr:`~.diagnostics.Status.key`): new numbers in
 the same condition wait for the republish. The topic is
 absolute (``/diagnostics``) like diagnostic_updater's, whatever the node's
@@ -14,6 +18,7 @@ namespace: the status name carries the node and the circuit.
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .diagnostics import circuit_of
@@ -56,12 +61,27 @@ class DiagnosticsPublisher:
         self._node = node
         self._build = build
         self.circuit = circuit_of(node.get_namespace())
-        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
         self._last_key = None
         self.last = None
         self.published = 0
         self._timer = node.create_timer(period_s, self._republish,
-                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME),
+                                        autostart=False)
+        self._pub = node.create_publisher(
+            DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS,
+            event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
+        self._on_matched(None)   # a subscriber matched before the callback was in place
+
+    def _on_matched(self, info):
+        """A subscriber of /diagnostics matched or left: republish while there is one."""
+        listening = self._pub.get_subscription_count() > 0
+        if listening and self._timer.is_canceled():
+            self._timer.reset()
+        elif not listening and not self._timer.is_canceled():
+            self._timer.cancel()
+        if listening and info is not None and info.current_count_change > 0 \
+                and self.last is not None:
+            self._republish()   # the new subscriber sees the present status now
 
     def update(self):
         """Build the status; publish it at once if its level or condition changed."""

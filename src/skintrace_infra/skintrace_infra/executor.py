@@ -26,7 +26,9 @@ callback:
   lockstep sample waits on most often for nothing) are in the wait set at
   least every :data:`EVENT_PERIOD_S`, not in every wait: a wait without them
   lasts at most until they are due, so an event is served at most that much
-  later (it stays pending in the middleware until taken).
+  later (it stays pending in the middleware until taken). Matched events (a
+  peer matched or gone: what a node asks for with ``event_callbacks=...(matched=)``,
+  the controller's link state) are in every wait, like any other waitable.
 
 Callback groups are not consulted: one thread runs one callback at a time,
 which is what a mutually exclusive group guarantees anyway.
@@ -38,7 +40,7 @@ executor instead (the benchmark compares both in one run).
 import os
 import time
 
-from rclpy.event_handler import EventHandler
+from rclpy.event_handler import EventHandler, QoSPublisherEventType, QoSSubscriptionEventType
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -51,6 +53,15 @@ EXECUTORS = ('sample', 'single_threaded')
 #: Longest time between two waits that include the QoS event handlers [s].
 EVENT_PERIOD_S = 0.05
 _KINDS = ('timer', 'subscription', 'service', 'client', 'guard_condition')
+#: QoS event types served in every wait (not every EVENT_PERIOD_S): a node asked for them
+_PROMPT_EVENTS = (QoSSubscriptionEventType.RCL_SUBSCRIPTION_MATCHED,
+                  QoSPublisherEventType.RCL_PUBLISHER_MATCHED)
+
+
+def _periodic_event(w):
+    """A QoS event handler of the kinds rclpy adds to every endpoint (incompatible QoS
+    or type: a log line), waited on only every EVENT_PERIOD_S."""
+    return type(w) is EventHandler and not any(w.event_type == e for e in _PROMPT_EVENTS)
 
 
 def make_executor(kind=None, context=None):
@@ -113,8 +124,8 @@ class _Cache:
             len(self.services) + extra['services'], n_events, executor._context.handle)
         # QoS event handlers apart: in the wait set every EVENT_PERIOD_S (see the module
         # docstring); every other waitable is in every wait
-        self.events = [w for w in self.waitables if type(w) is EventHandler]
-        self.others = [w for w in self.waitables if type(w) is not EventHandler]
+        self.events = [w for w in self.waitables if _periodic_event(w)]
+        self.others = [w for w in self.waitables if not _periodic_event(w)]
         self.by_pointer = {}
         for kind, items in (('subscription', self.subs), ('timer', self.timers),
                             ('service', self.services), ('client', self.clients),
