@@ -282,14 +282,28 @@ class WallStaleWatch:
     retriggerable deadline: every sample moves it) and asks :meth:`check` when
     the timer fires.
 
+    The check is due ``grace_s`` after the data became stale: a node that polled
+    it every 50 ms (before) saw it 0-50 ms late, so a sample due at the very
+    moment the data turns stale (real time at 1x with h = ``stale_wall_s``, the
+    paper's 10 s) arrived first; a timer at the exact moment lost that race to
+    the sample about every third period (measured: 12 spurious safe_hold notices
+    in 5 circuits x 6 samples). The grace keeps the poll's latest answer.
+
     Parameters
     ----------
     stale_wall_s : float >= 0
         Wall time without a sample after which the data is stale [s]; 0: off.
+    grace_s : float >= 0
+        How much later than that the check is due [s] (default 0.05, the old poll's
+        period).
     """
 
-    def __init__(self, stale_wall_s=0.0):
+    def __init__(self, stale_wall_s=0.0, grace_s=0.05):
         self.stale_wall_s = stale_wall_s
+        g = float(grace_s)
+        if not (math.isfinite(g) and g >= 0.0):
+            raise ValueError(f'grace_s must be >= 0, got {grace_s!r}')
+        self._grace_ns = int(round(g * 1e9))
         #: wall time of the last sample [ns] (None before any)
         self.last_sample_wall_ns = None
         #: wall time of the last stale notice since that sample [ns] (None: none)
@@ -313,12 +327,13 @@ class WallStaleWatch:
         self.reported_ns = None
 
     def due_ns(self):
-        """Wall time [ns] of the next stale notice: ``stale_wall_s`` after the last
-        sample, or after the last notice; None when off or before any sample."""
+        """Wall time [ns] of the next stale notice: ``stale_wall_s`` + ``grace_s``
+        after the last sample, or after the last notice; None when off or before
+        any sample."""
         if not self._period_ns or self.last_sample_wall_ns is None:
             return None
         since = self.reported_ns if self.reported_ns is not None else self.last_sample_wall_ns
-        return since + self._period_ns
+        return since + self._period_ns + self._grace_ns
 
     def check(self, wall_ns):
         """True when a stale notice is due at ``wall_ns`` [ns] (it is then counted as

@@ -199,9 +199,9 @@ def test_no_deadline_without_an_applied_timeout():
 
 
 def test_wall_stale_watch_deadlines():
-    """Hand-computed: stale_wall_s 10 ms; due 10 ms after the last sample, then every
-    10 ms after the last notice; a sample moves it; 0 turns it off."""
-    w = WallStaleWatch(0.010)
+    """Hand-computed: stale_wall_s 10 ms, no grace; due 10 ms after the last sample,
+    then every 10 ms after the last notice; a sample moves it; 0 turns it off."""
+    w = WallStaleWatch(0.010, grace_s=0.0)
     assert w.due_ns() is None and not w.check(10 ** 12)   # before any sample: nothing
     w.on_sample(5 * MS)
     assert w.due_ns() == 15 * MS
@@ -215,6 +215,21 @@ def test_wall_stale_watch_deadlines():
     with pytest.raises(ValueError):
         w.stale_wall_s = -1.0
     assert earliest_ns(None, 7, 3) == 3 and earliest_ns(None, None) is None
+
+
+def test_wall_stale_grace_lets_a_sample_due_at_the_same_moment_win():
+    """stale_wall_s equal to the sample period (1x, h 10 s): the next sample, 3 ms late,
+    comes before the check (default grace 50 ms, the old poll's period) and moves it;
+    a sample 60 ms late is stale."""
+    w = WallStaleWatch(10.0)
+    w.on_sample(0)
+    assert w.due_ns() == 10_000 * MS + 50 * MS
+    assert not w.check(10_000 * MS + 3 * MS)       # the sample is not there yet: not due
+    w.on_sample(10_000 * MS + 3 * MS)              # ... and here it is
+    assert w.due_ns() == 20_053 * MS
+    assert w.check(20_053 * MS) and w.due_ns() == 30_103 * MS   # none came: stale
+    with pytest.raises(ValueError):
+        WallStaleWatch(1.0, grace_s=-0.1)
 
 
 def test_wall_clock_stale_without_a_faked_tick():
