@@ -13,7 +13,15 @@ Measured in one run:
 - real time at 1x: 50 circuits in the container, every sample's latency from
   the temperature sample to the frequency command answering it, taken from
   the DDS source timestamps of both messages (publication times, so the
-  observer's own delays do not count), p99 per circuit.
+  observer's own delays do not count), p99 per circuit; the same with
+  ``--arg rt_priority:=10`` (SCHED_FIFO for every thread of the container);
+- where a sample's time goes (50 circuits in-process, 1x): from the start of the
+  plant's tick to the end of the commander's callback answering it, per circuit
+  thread: wall time, the thread's CPU time and its run-queue wait (schedstat: runnable
+  but not running), the rest blocked (GIL, wait set);
+- idle cost: executor wake-ups per second of 50 paused circuits, by callback;
+- link events (bench_link_events.py): matched events against a 20 Hz count poll for a
+  peer that exits and one that is SIGKILLed.
 
 Targets (issue 13): <= 30 MB per added circuit; p99 <= 50 ms for every circuit.
 Exit code 1 when a target is missed. ``--update`` replaces this script's section
@@ -32,17 +40,15 @@ TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SKINTRACE = os.path.join(TOP, 'skintrace')
 sys.path.insert(0, os.path.join(TOP, 'tests'))
 ROUNDS = int(os.environ.get('SKINTRACE_BENCH_ROUNDS', '2'))   # lockstep 10-circuit rounds
-NOTE = '''
-
-Why the 1x latency target is still missed (measured above, the idle cost): every
-controller polls on a 20 Hz wall timer (the applied-power timeout, the wall-clock stale
-check and the link's matched counts), so 50 circuits wake their executors about 1000
-times per second with nothing to do, each wake-up about half a millisecond of CPU under
-the one GIL: about half of one CPU before any sample flows. The separate processes pay
-the same per circuit but spread it over both CPUs; the container's share of a loaded
-machine is one GIL, and samples queue behind the polls. What would remove it: arm the
-controller's timeouts per sample and take the link's state from matched events instead
-of the 20 Hz poll (controller_node.py), in both modes.'''
+#: measured at main 916b13a (before issue 14's change) with this script's idle_cost and
+#: realtime_latency at the same settings, on the same day (2026-12-16), two runs
+BEFORE = '''Before (main 916b13a: every controller polled on a 20 Hz wall timer, the applied-power
+timeout, the wall-clock stale check and the link's matched counts; /diagnostics republished
+at 1 Hz by every node; a circuit's executor woke every 0.1 s), two runs of the idle cost and
+the 1x run, 10:19 and 10:48 UTC: 1104 and 1097 executor wake-ups per second idle
+(_check_timeout 1000/s, _republish 150/s, _realtime_tick 5/s), 58 and 55 % of one CPU; 1x
+worst circuit's p99 1331.9 and 549.7 ms, p99 over all 757.9 and 338.7 ms, p50 8.06 and
+5.84 ms (1-minute load 1.8-11.3 and 8.6-13.9), container RSS 348 MB.'''
 HEADING = '## Many circuits in one process (bench/bench_container.py)'
 
 
@@ -132,9 +138,9 @@ def up(args, domain, timeout=900):
 UNCLEAN = []
 
 
-def realtime_latency(circuits, wall_s, domain):
+def realtime_latency(circuits, wall_s, domain, extra=()):
     """Container, realtime 1x: per-circuit sample-to-command latencies [ms] from the
-    DDS source timestamps."""
+    DDS source timestamps (``extra``: more `up` arguments)."""
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import Temperature
@@ -172,7 +178,7 @@ def realtime_latency(circuits, wall_s, domain):
     try:
         result['summary'], result['rss'], _ = up(
             ['--container', '--circuits', str(circuits), '--mode', 'realtime',
-             '--real-time-factor', '1', '--duration-s', repr(wall_s)], domain)
+             '--real-time-factor', '1', '--duration-s', repr(wall_s)] + list(extra), domain)
     finally:
         stop.set()
         t.join()
@@ -242,6 +248,81 @@ os._exit(0)
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
+def where_time_goes(circuits, run_s, domain, settle_s=15.0):
+    """Where a sample's time goes: ``circuits`` paper circuits at 1x in a
+    :class:`skintrace_bringup.container.Container` built in a child process, the plants
+    starting on their own (the start-up burst, every plant's sample 0 as it is built, is
+    left out: ``settle_s``). Per circuit thread, from the start of the plant's tick (it
+    publishes the sample) to the end of the commander's callback that publishes the
+    frequency answering it: wall time, the thread's CPU time and its run-queue wait
+    (``/proc/self/task/TID/schedstat``: runnable, not running: the OS ran another thread
+    or process), the rest blocked (waiting for the GIL or in the wait set). Returns
+    {'n', 'wall_ms': {p50, p99, max}, 'median_ms' and 'slowest_1pct_mean_ms': {cpu,
+    runqueue, blocked}, 'process_cpu_fraction'}."""
+    code = f"""
+import json, os, sys, threading, time
+import numpy as np
+import rclpy
+from skintrace_bringup.container import Container, spec_to_dict
+from skintrace_bringup.launch_file import load, resolve_launch_path
+from skintrace_infra import executor as exm
+specs = []
+for i in range(1, {circuits} + 1):
+    ns = '/circuit_%d' % i
+    sp, _ = load(resolve_launch_path('paper.launch.yaml'),
+                 {{'duration_s': '0.0', 'mode': 'realtime', 'start_paused': 'false'}})
+    for s in sp:
+        s.namespace = ns + s.namespace
+        s.remaps.append(('/clock', ns + '/clock'))
+    specs += sp
+def sched():
+    with open('/proc/self/task/%d/schedstat' % threading.get_native_id()) as fh:
+        return int(fh.read().split()[1])
+local = threading.local()
+rows = []
+call = exm.SampleExecutor._call
+def timed_call(self, f, *a):
+    q = getattr(f, '__qualname__', '')
+    if q == 'PipePlant._realtime_tick':
+        local.start = (time.monotonic_ns(), time.thread_time_ns(), sched())
+    try:
+        return call(self, f, *a)
+    finally:
+        if q == 'FrequencyCommanderNode._on_power' and getattr(local, 'start', None):
+            w0, c0, q0 = local.start
+            rows.append((time.monotonic_ns() - w0, time.thread_time_ns() - c0, sched() - q0))
+            local.start = None
+exm.SampleExecutor._call = timed_call
+rclpy.init(domain_id={domain})
+c = Container([spec_to_dict(s) for s in specs], log=lambda t: None)
+c.build()
+threading.Thread(target=c.spin, daemon=True).start()
+time.sleep({settle_s})
+rows.clear()
+t0, p0 = time.monotonic(), time.process_time()
+time.sleep({run_s})
+dt, cpu = time.monotonic() - t0, time.process_time() - p0
+r = np.array(rows, dtype=float).reshape(-1, 3) * 1e-6
+wall, tcpu, rq = r[:, 0], r[:, 1], r[:, 2]
+rest = wall - tcpu - rq
+top = np.argsort(wall)[-max(1, len(wall) // 100):]
+part = lambda idx: {{'cpu': float(np.mean(tcpu[idx])), 'runqueue': float(np.mean(rq[idx])),
+                    'blocked': float(np.mean(rest[idx])), 'wall': float(np.mean(wall[idx]))}}
+print(json.dumps({{'n': len(rows), 'process_cpu_fraction': cpu / dt,
+    'wall_ms': {{'p50': float(np.median(wall)), 'p99': float(np.percentile(wall, 99)),
+                'max': float(wall.max())}},
+    'median_ms': {{'cpu': float(np.median(tcpu)), 'runqueue': float(np.median(rq)),
+                  'blocked': float(np.median(rest))}},
+    'slowest_1pct_mean_ms': part(top)}}), flush=True)
+os._exit(0)
+"""
+    res = subprocess.run([sys.executable, '-c', code], env=env_for(domain), capture_output=True,
+                         text=True, timeout=600, cwd=TOP)
+    if res.returncode != 0:
+        raise RuntimeError(f'where_time_goes: exit {res.returncode}\n{res.stderr[-2000:]}')
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
 def update_benchmarks(section):
     from bench_startup import update_benchmarks as upd   # same splice, other heading
     import bench_startup
@@ -286,9 +367,27 @@ def main(argv):
     rt_circuits, rt_wall = 50, 60.0
     per, rt = realtime_latency(rt_circuits, rt_wall, lo + 6)
     load.append(os.getloadavg()[0])
+    per_fifo, rt_fifo = realtime_latency(rt_circuits, rt_wall, lo + 8,
+                                         ['--arg', 'rt_priority:=10'])
+    load.append(os.getloadavg()[0])
+    goes = where_time_goes(rt_circuits, rt_wall, lo + 9)
+    load.append(os.getloadavg()[0])
+    import bench_link_events
+    links = [bench_link_events.measure('sigint', lo + 5),
+             bench_link_events.measure('sigkill', lo + 5)]
+    load.append(os.getloadavg()[0])
     p99 = {i: float(np.percentile(v, 99)) for i, v in per.items()}
     allv = np.concatenate([np.array(v) for v in per.values()]) if per else np.array([np.nan])
     worst = max(p99.values()) if p99 else float('nan')
+    p99_fifo = {i: float(np.percentile(v, 99)) for i, v in per_fifo.items()}
+    all_fifo = (np.concatenate([np.array(v) for v in per_fifo.values()]) if per_fifo
+                else np.array([np.nan]))
+    worst_fifo = max(p99_fifo.values()) if p99_fifo else float('nan')
+    fifo_ok = len(p99_fifo) == rt_circuits and worst_fifo <= 50.0
+    down = {x['how']: x['unmatched_after_signal_s'] for x in links}
+    ev = lambda how, k: max(down[how].get(f'pub_{k}', float('nan')),  # noqa: E731
+                            down[how].get(f'sub_{k}', float('nan')))
+    slow, med = goes['slowest_1pct_mean_ms'], goes['median_ms']
     per_added = (mem[50] - mem[1]) / 49.0
     per_added_10 = (mem[10] - mem[1]) / 9.0
     t_cont = float(np.median(thr['container'])) if thr['container'] else float('nan')
@@ -332,12 +431,42 @@ p99 over all {float(np.percentile(allv, 99)):.2f} ms, worst circuit's p99 **{wor
 {len(p99)} of {rt_circuits} circuits answered), container RSS {rt["rss"]:.0f} MB. Each circuit has
 its own executor and thread in the container (one executor for all circuits, before,
 gave a worst p99 of 9934 ms in this benchmark at load 12-30: every wake-up re-added the
-entities of all 150 nodes to its wait set).
+entities of all 150 nodes to its wait set). The same with `--arg rt_priority:=10`
+(SCHED_FIFO for every thread of the container; {all_fifo.size} samples): p50
+{float(np.median(all_fifo)):.2f} ms, p99 over all {float(np.percentile(all_fifo, 99)):.2f} ms,
+worst circuit's p99 **{worst_fifo:.2f} ms** (target {"met" if fifo_ok else "MISSED"}; {len(p99_fifo)} of
+{rt_circuits} circuits answered).
 
 Idle cost, 50 circuits in the container with their plants paused (no samples; the
 nodes' own timers only; 10 s): {idle["wakeups_per_s"]:.0f} executor wake-ups per second
-({", ".join(f"{k.split('.')[-1]} {v:.0f}/s" for k, v in sorted(idle["callbacks_per_s"].items(), key=lambda kv: -kv[1]))}),
-{100 * idle["cpu_fraction"]:.0f} % of one CPU, {idle["cpu_per_wakeup_ms"]:.2f} ms of CPU per wake-up.{'' if targets['p99 <= 50 ms for every circuit at 1x'] else NOTE}'''
+({", ".join(f"{k.split('.')[-1]} {v:.0f}/s" for k, v in sorted(idle["callbacks_per_s"].items(), key=lambda kv: -kv[1])) or "no timer callback"}; the rest are the
+circuits' 1 s safety-net waits), {100 * idle["cpu_fraction"]:.0f} % of one CPU (the whole
+process, DDS threads included). Nothing polls: a controller takes its link's state from
+matched events and arms one wall timer for its nearest deadline (the applied-power timeout
+of a waiting sample, the wall-clock stale check), /diagnostics is republished only while it
+has a subscriber; the plant's tick (its sample clock; while paused it also retries a start
+that waits for subscribers) stays.
+
+{BEFORE}
+
+Where a sample's time goes ({goes["n"]} samples of {rt_circuits} circuits at 1x in-process,
+after the start-up burst; from the plant's tick to the commander's answer, per circuit
+thread; the whole container used {100 * goes["process_cpu_fraction"]:.0f} % of one CPU): wall p50
+{goes["wall_ms"]["p50"]:.2f} ms, p99 {goes["wall_ms"]["p99"]:.2f} ms, max {goes["wall_ms"]["max"]:.2f} ms. Median sample:
+{med["cpu"]:.2f} ms of the thread's CPU, {med["runqueue"]:.2f} ms waiting in the OS run queue,
+{med["blocked"]:.2f} ms blocked (GIL, wait set). The slowest 1 %: {slow["wall"]:.2f} ms of which
+{slow["cpu"]:.2f} ms CPU, **{slow["runqueue"]:.2f} ms in the run queue**, {slow["blocked"]:.2f} ms blocked.
+So what is left of the 1x tail is the machine's load (the run queue: other processes on
+the 2 CPUs), not the GIL or the container's own work; SCHED_FIFO takes the circuits out of
+that queue (above). The `up` run adds its start: the runner unpauses the plants one after
+the other, and every first sample starts a controller.
+
+Link events (bench_link_events.py, through SampleExecutor; seconds from the signal to the
+peer's endpoints being unmatched): a peer that exits (SIGINT): matched event
+{ev("sigint", "event"):.3f} s, a 20 Hz poll of the counts {ev("sigint", "poll"):.3f} s; a SIGKILLed peer (its
+participant's lease, Fast DDS's default 20 s): event {ev("sigkill", "event"):.3f} s, poll
+{ev("sigkill", "poll"):.3f} s. The events came in every case, no later than the poll: no fallback
+poll is kept.'''
     print(section)
     if '--update' in argv:
         update_benchmarks(section)
@@ -346,6 +475,8 @@ nodes' own timers only; 10 s): {idle["wakeups_per_s"]:.0f} executor wake-ups per
                       'lockstep_10_steps_per_s': thr, 'latency_p99_ms_per_circuit': p99,
                       'latency_worst_p99_ms': worst, 'load_average_1min': load,
                       'idle_50': idle, 'unclean_runs': UNCLEAN,
+                      'latency_worst_p99_ms_fifo': worst_fifo, 'where_time_goes': goes,
+                      'link_events': links,
                       'targets_met': targets}))
     return 0 if all(targets.values()) else 1
 

@@ -60,8 +60,9 @@ NODE_CLASSES = {
 #: Longest time between two waits of a circuit's executor that include its QoS event
 #: handlers (incompatible QoS or type: a log line) [s]; 0.05 s in a node process. Every
 #: wait that includes them adds about 60 handlers per circuit to the wait set (and
-#: checks each after it) in Python; the controllers' 20 Hz wall timers make nearly every
-#: wait one of those at 0.05 s.
+#: checks each after it) in Python; the controllers' 20 Hz wall timers (before issue 14)
+#: made nearly every wait one of those at 0.05 s. Matched events are not among them:
+#: SampleExecutor serves those in every wait.
 EVENT_PERIOD_S = 1.0
 
 #: Longest wait of a circuit's executor with nothing to do [s]: a safety net only, what
@@ -199,8 +200,8 @@ class Circuit:
     Every circuit has what its nodes have as processes: one executor, whose wait set
     holds that circuit's entities only. (One executor for all circuits re-adds every
     entity of every circuit to its wait set at each wake-up, and the controllers' 20 Hz
-    wall timers wake it about 20 times per second per circuit: at 50 circuits that one
-    thread saturated and fell seconds behind.) A callback that raises, or a flush that
+    wall timers, before issue 14 removed them, woke it about 20 times per second per
+    circuit: at 50 circuits that one thread saturated and fell seconds behind.) A callback that raises, or a flush that
     waits for acknowledgements, holds up its own circuit only.
     """
 
