@@ -31,10 +31,12 @@ samples while the link waits. The wall timer is armed for the nearest wall
 deadline only (:meth:`SupervisedLoop.next_deadline_ns`, the applied-power timeout
 of a buffered sample; :meth:`WallStaleWatch.due_ns`, ``stale_wall_s`` after the
 last sample while the link is ready) and cancelled while none is due: an idle
-controller wakes its executor for nothing. Every event the loop files (alarm edges, sensor
-failure and recovery, trip with value and cause, mode changes, restarts,
-applied-power timeouts) is logged once, unthrottled; per-sample rejections
-are logged throttled. This node keeps only I/O, QoS and timing.
+controller does not wake its executor at all.
+
+Every event the loop files (alarm edges, sensor failure and recovery, trip with
+value and cause, mode changes, restarts, applied-power timeouts) is logged
+once, unthrottled; per-sample rejections are logged throttled. This node keeps
+only I/O, QoS and timing.
 """
 
 from dataclasses import replace
