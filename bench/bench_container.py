@@ -48,7 +48,16 @@ at 1 Hz by every node; a circuit's executor woke every 0.1 s), two runs of the i
 the 1x run, 10:19 and 10:48 UTC: 1104 and 1097 executor wake-ups per second idle
 (_check_timeout 1000/s, _republish 150/s, _realtime_tick 5/s), 58 and 55 % of one CPU; 1x
 worst circuit's p99 1331.9 and 549.7 ms, p99 over all 757.9 and 338.7 ms, p50 8.06 and
-5.84 ms (1-minute load 1.8-11.3 and 8.6-13.9), container RSS 348 MB.'''
+5.84 ms (1-minute load 1.8-11.3 and 8.6-13.9), container RSS 348 MB. Interleaved with the
+change (quick runs of idle_cost and realtime_latency, 11:10-11:21 UTC, load 3-12), worst
+circuit's p99 after / before: 250.7 / 317.9 ms, 135.8 / 859.7 ms (earlier single runs
+after: 203.6 ms at load 2.4-2.8, 77.4 ms at 4.7-8.3); idle 52 / 1101 wake-ups per second,
+6 / 57 % of one CPU. Where a sample's time goes (where_time_goes, below), paired at load
+3.2-7.3, 11:24-11:27 UTC, after / before: wall p50 2.59 / 3.87 ms, p99 13.81 / 54.92 ms,
+max 28.58 / 155.19 ms; the slowest 1 % 20.67 / 111.27 ms, of which blocked (waiting for the
+GIL) 0.11 / **76.69 ms**, run queue 16.87 / 21.00 ms, CPU 3.69 / 13.58 ms; the container
+used 6 / 48 % of one CPU. Before, a slow sample waited for the GIL behind the other
+circuits' 20 Hz polls; now it waits only for the CPU.'''
 HEADING = '## Many circuits in one process (bench/bench_container.py)'
 
 
@@ -454,19 +463,25 @@ after the start-up burst; from the plant's tick to the commander's answer, per c
 thread; the whole container used {100 * goes["process_cpu_fraction"]:.0f} % of one CPU): wall p50
 {goes["wall_ms"]["p50"]:.2f} ms, p99 {goes["wall_ms"]["p99"]:.2f} ms, max {goes["wall_ms"]["max"]:.2f} ms. Median sample:
 {med["cpu"]:.2f} ms of the thread's CPU, {med["runqueue"]:.2f} ms waiting in the OS run queue,
-{med["blocked"]:.2f} ms blocked (GIL, wait set). The slowest 1 %: {slow["wall"]:.2f} ms of which
-{slow["cpu"]:.2f} ms CPU, **{slow["runqueue"]:.2f} ms in the run queue**, {slow["blocked"]:.2f} ms blocked.
-So what is left of the 1x tail is the machine's load (the run queue: other processes on
-the 2 CPUs), not the GIL or the container's own work; SCHED_FIFO takes the circuits out of
-that queue (above). The `up` run adds its start: the runner unpauses the plants one after
-the other, and every first sample starts a controller.
+{max(0.0, med["blocked"]):.2f} ms blocked (GIL, wait set). The slowest 1 %: {slow["wall"]:.2f} ms of which
+{slow["cpu"]:.2f} ms CPU, **{slow["runqueue"]:.2f} ms in the run queue**, {max(0.0, slow["blocked"]):.2f} ms blocked.
+So what is left of the 1x tail is the machine's load (the run queue: the other processes on
+the 2 CPUs), not the GIL or the container's own work; SCHED_FIFO, which takes the
+circuits' threads out of that queue, cut the p99 over all samples from
+{float(np.percentile(allv, 99)):.2f} to {float(np.percentile(all_fifo, 99)):.2f} ms in this run (above). With 6 samples per
+circuit a circuit's p99 is nearly its slowest sample: one preemption of a few circuits
+sets the worst circuit's p99. The `up` run adds its start-up: the runner unpauses the
+plants one after the other, and every first sample starts a controller.
 
 Link events (bench_link_events.py, through SampleExecutor; seconds from the signal to the
 peer's endpoints being unmatched): a peer that exits (SIGINT): matched event
 {ev("sigint", "event"):.3f} s, a 20 Hz poll of the counts {ev("sigint", "poll"):.3f} s; a SIGKILLed peer (its
 participant's lease, Fast DDS's default 20 s): event {ev("sigkill", "event"):.3f} s, poll
 {ev("sigkill", "poll"):.3f} s. The events came in every case, no later than the poll: no fallback
-poll is kept.'''
+poll is kept.
+
+Reproduce: `python bench/bench_container.py --update` (this section; `SKINTRACE_TEST_DOMAINS`
+sets its ROS domains), `python bench/bench_link_events.py` (the link events alone).'''
     print(section)
     if '--update' in argv:
         update_benchmarks(section)
