@@ -30,6 +30,7 @@ of BENCHMARKS.md.
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -105,37 +106,48 @@ def up(args, domain, timeout=900):
     """Run `skintrace up --json ARGS`; returns (summary, peak RSS [MB] of the
     container process, peak summed RSS [MB] of the node processes)."""
     peak = {'container': 0.0, 'nodes': 0.0}
-    with tempfile.TemporaryDirectory() as tmp:
-        proc = subprocess.Popen([SKINTRACE, 'up', '--json', '--log-dir', tmp] + args,
-                                env=env_for(domain), stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True, cwd=TOP)
-        done = threading.Event()
+    tmp = tempfile.mkdtemp(prefix='bench_container_')   # kept when the exit is not clean
+    proc = subprocess.Popen([SKINTRACE, 'up', '--json', '--log-dir', tmp] + args,
+                            env=env_for(domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=TOP)
+    done = threading.Event()
 
-        def sample():
-            while not done.is_set():
-                kids = _children(proc.pid)
-                nodes = [k for k in kids if 'node_container' not in _cmdline(k)]
-                cont = [k for k in kids if 'node_container' in _cmdline(k)]
-                peak['container'] = max(peak['container'], sum(_rss_mb(k) for k in cont))
-                peak['nodes'] = max(peak['nodes'], sum(_rss_mb(k) for k in nodes))
-                time.sleep(0.05)
+    def sample():
+        while not done.is_set():
+            kids = _children(proc.pid)
+            nodes = [k for k in kids if 'node_container' not in _cmdline(k)]
+            cont = [k for k in kids if 'node_container' in _cmdline(k)]
+            peak['container'] = max(peak['container'], sum(_rss_mb(k) for k in cont))
+            peak['nodes'] = max(peak['nodes'], sum(_rss_mb(k) for k in nodes))
+            time.sleep(0.05)
 
-        t = threading.Thread(target=sample, daemon=True)
-        t.start()
-        out, err = proc.communicate(timeout=timeout)
-        done.set()
-        t.join()
+    t = threading.Thread(target=sample, daemon=True)
+    t.start()
+    out, err = proc.communicate(timeout=timeout)
+    done.set()
+    t.join()
     try:
         summary = json.loads(out.strip().splitlines()[-1])
     except (ValueError, IndexError):
         summary = None
-    if proc.returncode != 0:
+    if proc.returncode == 0:
+        shutil.rmtree(tmp, ignore_errors=True)
+    else:
         # a run whose loop completed but whose exit was not clean (a node's nonzero
-        # exit at the stop) still measured its loop; it is counted and said, not hidden
+        # exit at the stop) still measured its loop; it is counted and said, not hidden;
+        # its logs are kept (the node's own log says why it exited so)
         bad = {k: v for k, v in (summary or {}).get('exit_codes', {}).items() if v}
+        tails = ''
+        for label in bad:
+            path = os.path.join(tmp, label.replace('/', '__') + '.log')
+            try:
+                with open(path, errors='replace') as fh:
+                    tails += f'\n--- {path} (tail) ---\n' + fh.read()[-1500:]
+            except OSError:
+                pass
         print(f'bench_container: up {" ".join(args)}: exit {proc.returncode}, nonzero exit '
-              f'codes {bad}, error {(summary or {}).get("error")!r}\n{err[-800:]}',
-              file=sys.stderr, flush=True)
+              f'codes {bad}, error {(summary or {}).get("error")!r}, logs kept in {tmp}'
+              f'\n{err[-800:]}{tails}', file=sys.stderr, flush=True)
         if summary is None or summary.get('steps') is None:
             raise RuntimeError(f'up {args}: exit {proc.returncode}\n{out[-1500:]}{err[-1500:]}')
         if summary.get('loop_wall_s'):
