@@ -29,7 +29,8 @@ from skintrace_control.controller_node import HeatingController  # noqa: E402
 from skintrace_infra.executor import SampleExecutor  # noqa: E402
 from skintrace_infra.qos import COMMAND_PUB_QOS, LATEST_QOS, STATE_QOS  # noqa: E402
 from skintrace_infra.stamps import ns_to_time, time_to_ns  # noqa: E402
-from skintrace_msgs.msg import ControllerState, FrequencyCommand, HeatingPower  # noqa: E402
+from skintrace_msgs.msg import (AppliedHeating, ControllerState, FrequencyCommand,  # noqa: E402
+                                HeatingPower)
 
 from rosgraph import fresh_domain_id, wait_for  # noqa: E402
 
@@ -40,10 +41,19 @@ TIMEOUT_S, STALE_S = 0.5, 1.5
 
 @pytest.fixture
 def graph():
+    yield from make_graph('commander')
+
+
+@pytest.fixture
+def auto_graph():
+    yield from make_graph('auto')
+
+
+def make_graph(source):
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=fresh_domain_id())
     ctl = HeatingController(context=ctx, parameter_overrides=[
-        Parameter('converter_feedback', value='commander'),
+        Parameter('converter_feedback', value=source),
         Parameter('applied_power_timeout_s', value=TIMEOUT_S),
         Parameter('stale_wall_s', value=STALE_S)])
     peer = rclpy.create_node('peer', context=ctx)
@@ -104,6 +114,28 @@ def test_link_follows_matched_events_without_a_timer(graph):
              what='the link to be lost from the unmatched event')
     assert 'heating/power matched' in g.ctl.link.why_waiting()
     assert g.ctl.timer.is_canceled() and g.calls == []
+
+
+def test_a_first_report_between_matched_events_is_a_ready_edge(auto_graph):
+    """converter_feedback auto with a converter: the link's last condition, the
+    converter's first report, comes between matched events; its edge is taken at the
+    report (logged; a later loss is a 'lost' edge and a restart), not left pending."""
+    g = auto_graph
+    sub, echo = commander(g)
+    conv = g.peer.create_publisher(AppliedHeating, 'heating/applied', COMMAND_PUB_QOS)
+    wait_for(lambda: g.ctl.link.converter_publishers == 1 and g.ctl.link.power_subscribers == 1
+             and g.ctl.link.echo_publishers == 1, 30.0, spin=g.spin,
+             what='the converter and the commander matched')
+    assert not g.ctl.link.ready and 'first' in g.ctl.link.why_waiting()
+    rep = AppliedHeating()
+    rep.header.stamp = ns_to_time(0)   # the converter's idle state (sample_period_s 0)
+    conv.publish(rep)
+    wait_for(lambda: g.ctl.link.ready, 30.0, spin=g.spin, what='the link ready at the report')
+    idle(g, 0.2)
+    assert not g.ctl.link.edge_pending and g.ctl.link.using_converter
+    g.peer.destroy_subscription(sub)
+    wait_for(lambda: not g.ctl.link.ready, 30.0, spin=g.spin, what='the link lost')
+    assert g.ctl.link.lost_count == 1 and g.ctl.timer.is_canceled() and g.calls == []
 
 
 def test_wall_deadlines_armed_per_need(graph):

@@ -205,7 +205,7 @@ class HeatingController(Node):
         self.last_sample_wall_ns = self._wall_ns()
         self.wall_stale.on_sample(self.last_sample_wall_ns)
         self.frame_id = msg.header.frame_id
-        if not self.link.ready:
+        if not self.link.ready or self.link.edge_pending:
             self._update_link()
             if not self.link.ready:
                 self._wait_link(msg, stamp)
@@ -259,7 +259,9 @@ class HeatingController(Node):
             # every report goes into the history a (re)start fills the dead time from,
             # the ones from before this controller and from a cut link included
             self.loop.note_applied(stamp, self.link.observer_power_w(rep), 'converter')
-        if not self.link.ready:
+        if not self.link.ready or self.link.edge_pending:
+            # (the first report can make the link ready between two matched events: its
+            # edge is taken here, so that it is logged and a later loss is a loss)
             self._update_link()
         if self.link.using_converter and rep.sample_period_s > 0:
             self._send(self.loop.on_applied(stamp, self.link.observer_power_w(rep),

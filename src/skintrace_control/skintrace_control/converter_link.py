@@ -115,6 +115,13 @@ class ConverterLink:
         self.converter_on_graph = int(converter_on_graph)
         return self._edge()
 
+    @property
+    def edge_pending(self):
+        """True when :attr:`ready` is not what the last edge said: a report made the link
+        ready (or not) since the last :meth:`set_matched`; the node then asks again
+        (with fresh counts) so that the edge is logged and a later loss is one."""
+        return self.ready != self._was_ready
+
     def _edge(self):
         now = self.ready
         if now and not self._was_ready:

@@ -24,6 +24,18 @@ def test_waits_until_matched_both_ways_and_first_report():
     assert link.set_matched(1, 1, 1, 1) == 'ready'
 
 
+def test_a_report_that_makes_the_link_ready_leaves_its_edge_pending():
+    """The node takes edges from matched events; the converter's first report can make
+    the link ready between two of them: edge_pending says so until the edge is taken
+    (before, a 20 Hz poll took it; without it a later loss was no 'lost' edge)."""
+    link = ConverterLink('auto')
+    assert link.set_matched(1, 1, 1, 1) is None and not link.edge_pending   # no report yet
+    link.on_report(0, 0.0, 0.0, 0.0)
+    assert link.ready and link.edge_pending
+    assert link.set_matched(1, 1, 1, 1) == 'ready' and not link.edge_pending
+    assert link.set_matched(0, 1, 1, 1) == 'lost' and link.lost_count == 1
+
+
 def test_auto_without_converter_falls_back_to_echo():
     link = ConverterLink('auto')
     link.set_matched(1, 0, 0)
