@@ -15,6 +15,15 @@ TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SKINTRACE = os.path.join(TOP, 'skintrace')
 
 
+def record_stop(label, seconds, code, escalated):
+    """One node stop into make test's stop ledger (skintrace_bringup.stop_ledger)."""
+    try:
+        from skintrace_bringup.stop_ledger import record
+    except ImportError:   # not built: the tests that start nodes skip or fail on their own
+        return
+    record(label, seconds, code, escalated)
+
+
 def run_cli(args, env, timeout_s=180):
     """``./skintrace ARGS``; returns (CompletedProcess, the JSON summary of the last
     stdout line or None when there is none)."""
@@ -30,12 +39,18 @@ def run_cli(args, env, timeout_s=180):
 
 
 def domain_range():
-    """(first, count) of the ROS_DOMAIN_IDs the tests may use: 100..199 unless
+    """(first, count) of the ROS_DOMAIN_IDs the tests may use: 1..100 unless
     ``SKINTRACE_TEST_DOMAINS=FIRST-LAST`` (inclusive) narrows it, so that two
-    checkouts testing on one machine never share a graph."""
+    checkouts testing on one machine never share a graph.
+
+    1..100: the range ROS 2's own test tooling draws from (domain_coordinator);
+    the ROS 2 docs call 0..101 the safe domain IDs on Linux: above 101 a domain's
+    DDS ports (7400 + 250 x domain + ...) fall into the kernel's ephemeral port
+    range (32768-60999 here), where a port a participant needs may already be
+    taken by an outgoing socket. (The default was 100..199 before.)"""
     spec = os.environ.get('SKINTRACE_TEST_DOMAINS', '').strip()
     if not spec:
-        return 100, 100
+        return 1, 100
     lo, _, hi = spec.partition('-')
     lo, hi = int(lo), int(hi or lo)
     if not 0 <= lo <= hi <= 232:
@@ -130,9 +145,13 @@ class NodeProcess:
     def stop(self, sig=signal.SIGINT, timeout_s=10.0):
         if self.proc.poll() is None:
             self.proc.send_signal(sig)
+            t0 = time.monotonic()
             try:
                 self.proc.wait(timeout_s)
+                if sig == signal.SIGINT:   # the 2 s target (stop_ledger, make test's summary)
+                    record_stop(self.name, time.monotonic() - t0, self.proc.returncode, False)
             except subprocess.TimeoutExpired:
+                record_stop(self.name, None, None, True)
                 # a hang: the node dumps its threads' stacks into its log (SIGUSR1,
                 # registered by every skintrace node), then it is killed
                 self.proc.send_signal(signal.SIGUSR1)
