@@ -60,9 +60,14 @@ NODE_CLASSES = {
 #: Longest time between two waits of a circuit's executor that include its QoS event
 #: handlers (incompatible QoS or type: a log line) [s]; 0.05 s in a node process. Every
 #: wait that includes them adds about 60 handlers per circuit to the wait set (and
-#: checks each after it) in Python; the controllers' 20 Hz wall timers make nearly every
-#: wait one of those at 0.05 s.
+#: checks each after it) in Python; the controllers' 20 Hz wall timers (before issue 14)
+#: made nearly every wait one of those at 0.05 s. Matched events are not among them:
+#: SampleExecutor serves those in every wait.
 EVENT_PERIOD_S = 1.0
+
+#: Longest wait of a circuit's executor with nothing to do [s]: a safety net only, what
+#: ends a circuit wakes its executor (Circuit.run).
+IDLE_WAIT_S = 1.0
 
 #: exit codes in the status file, as a node process would end
 EXIT_OK, EXIT_FAULT, EXIT_CONFIG = 0, 1, 2
@@ -195,8 +200,8 @@ class Circuit:
     Every circuit has what its nodes have as processes: one executor, whose wait set
     holds that circuit's entities only. (One executor for all circuits re-adds every
     entity of every circuit to its wait set at each wake-up, and the controllers' 20 Hz
-    wall timers wake it about 20 times per second per circuit: at 50 circuits that one
-    thread saturated and fell seconds behind.) A callback that raises, or a flush that
+    wall timers, before issue 14 removed them, woke it about 20 times per second per
+    circuit: at 50 circuits that one thread saturated and fell seconds behind.) A callback that raises, or a flush that
     waits for acknowledgements, holds up its own circuit only.
     """
 
@@ -233,7 +238,11 @@ class Circuit:
         from rclpy.executors import ExternalShutdownException
         try:
             while rclpy.ok() and not self.finish.is_set() and self.alive():
-                self.spin_once(0.1)
+                # what ends this loop wakes the executor: a plant's end is a callback of
+                # this executor, remove_node, the context's shutdown and finish (_join)
+                # call its wake(); the timeout is a safety net only (a 0.1 s one was 500
+                # of the 1100 idle wake-ups per second of 50 circuits)
+                self.spin_once(IDLE_WAIT_S)
                 if any(m.is_plant and m.node is not None for m in self.members):
                     self.plants_done()
                     if not any(m.is_plant and m.node is not None for m in self.members):
@@ -372,6 +381,8 @@ class Container:
     def _join(self, timeout_s=10.0):
         for c in self.circuits.values():
             c.finish.set()
+            if c.executor is not None:
+                c.executor.wake()   # out of its wait now, not at its timeout
         deadline = time.monotonic() + timeout_s
         for c in self.circuits.values():
             if c.thread is not None:
