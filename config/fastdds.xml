@@ -12,8 +12,10 @@
   The ROS QoS of every endpoint (reliability, durability, depth) still comes from
   the node (RMW_FASTRTPS_USE_QOS_FROM_XML is not set).
 
-  Transports: UDPv4 on the loopback interface only, the built-in transports
-  (shared memory among them) off. A process killed with SIGKILL (the fault
+  Transports: UDPv4 only, the built-in transports (shared memory among them)
+  off. (No interface allowlist: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST keeps
+  discovery on loopback, and tests/test_distributed.py runs nodes in separate
+  network namespaces, which an allowlist of 127.0.0.1 cut off.) A process killed with SIGKILL (the fault
   campaign's restarts, a crash) leaves its shared-memory segments and port locks
   in /dev/shm; a participant started later then logged "RTPS_TRANSPORT_SHM Error:
   Failed init_port fastrtps_port7031: open_and_lock_file failed" and, once in
@@ -28,14 +30,13 @@
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>
-      <transport_id>skintrace_udp_loopback</transport_id>
+      <transport_id>skintrace_udpv4</transport_id>
       <type>UDPv4</type>
-      <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
     </transport_descriptor>
   </transport_descriptors>
   <participant profile_name="skintrace_participant" is_default_profile="true">
     <rtps>
-      <userTransports><transport_id>skintrace_udp_loopback</transport_id></userTransports>
+      <userTransports><transport_id>skintrace_udpv4</transport_id></userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
     </rtps>
   </participant>

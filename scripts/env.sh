@@ -7,7 +7,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 # "Failed init_port ... open_and_lock_file failed"). Measured 2026-12-16: under
 # ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST the wheels' participants still open
 # /dev/shm/fastrtps_* segments, so SHM is not really off (README, Transports);
-# config/fastdds.xml (below) turns it off: UDPv4 on loopback only.
+# config/fastdds.xml (below) turns it off: UDPv4 only.
 export FASTDDS_BUILTIN_TRANSPORTS="${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4}"
 # Fast DDS profile (config/fastdds.xml): a 50 ms heartbeat, so that a node's wait for
 # its last samples to be acknowledged before exit ends in a round trip, not in 0-3 s.
