@@ -454,11 +454,16 @@ def declare(node, schema, name, default=_UNSET, variant=None):
         value = int(value)
     elif spec.kind.endswith('[]'):
         value = list(value)
+        if not value:
+            # rclpy takes an empty list for a byte array: declare the type instead (an
+            # override from the command line or a file then gives the value)
+            value = (Parameter.Type.DOUBLE_ARRAY if spec.kind == 'float[]'
+                     else Parameter.Type.STRING_ARRAY)
     got = node.declare_parameter(name, value, descriptor(spec)).value
     if spec.kind == 'str[]':
         return [str(v) for v in (got or [])]
     if spec.kind == 'float[]':
-        got = [float(v) for v in got]
+        got = [float(v) for v in (got or [])]
     reason = spec.check(got)
     if reason:
         raise ValueError(f'parameter {name}: {reason}')
