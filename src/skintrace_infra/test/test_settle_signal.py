@@ -31,6 +31,24 @@ def _domain():
     return fresh_domain_id()
 
 
+def _sigint_once_ready(child):
+    """Run the script ``child``; SIGINT it once it printed 'ready'; assert exit code 0
+    and return its output."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(_domain()),
+               PYTHONPATH=os.pathsep.join([PKG, os.environ.get('PYTHONPATH', '')]))
+    p = subprocess.Popen([sys.executable, str(child)], env=env, stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, text=True)
+    try:
+        assert p.stdout.readline().strip() == 'ready'
+        p.send_signal(signal.SIGINT)
+        out, _ = p.communicate(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 0, out
+    return out
+
+
 def test_times_out_when_no_signal_thread_shuts_the_context_down():
     ctx = rclpy.context.Context()
     rclpy.init(context=ctx, domain_id=_domain(),
@@ -72,18 +90,7 @@ def test_after_sigint_it_returns_once_rclpys_signal_thread_shut_the_context_down
         node.destroy_node()
         rclpy.try_shutdown()
     '''))
-    env = dict(os.environ, ROS_DOMAIN_ID=str(_domain()),
-               PYTHONPATH=os.pathsep.join([PKG, os.environ.get('PYTHONPATH', '')]))
-    p = subprocess.Popen([sys.executable, str(child)], env=env, stdout=subprocess.PIPE,
-                         stderr=subprocess.STDOUT, text=True)
-    try:
-        assert p.stdout.readline().strip() == 'ready'
-        p.send_signal(signal.SIGINT)
-        out, _ = p.communicate(timeout=30)
-    finally:
-        if p.poll() is None:
-            p.kill()
-    assert p.returncode == 0, out
+    out = _sigint_once_ready(child)
     line = [ln for ln in out.splitlines() if ln.startswith('settled')]
     assert line, out
     words = line[0].split()
@@ -125,16 +132,5 @@ def test_run_node_tears_down_without_rclpys_handlers_and_keeps_a_second_sigint(t
 
         sys.exit(run_node(Probe, name='teardown_probe'))
     '''))
-    env = dict(os.environ, ROS_DOMAIN_ID=str(_domain()),
-               PYTHONPATH=os.pathsep.join([PKG, os.environ.get('PYTHONPATH', '')]))
-    p = subprocess.Popen([sys.executable, str(child)], env=env, stdout=subprocess.PIPE,
-                         stderr=subprocess.STDOUT, text=True)
-    try:
-        assert p.stdout.readline().strip() == 'ready'
-        p.send_signal(signal.SIGINT)
-        out, _ = p.communicate(timeout=30)
-    finally:
-        if p.poll() is None:
-            p.kill()
-    assert p.returncode == 0, out
+    out = _sigint_once_ready(child)
     assert 'handlers NO' in out and 'second kept' in out, out
