@@ -454,11 +454,13 @@ def declare(node, schema, name, default=_UNSET, variant=None):
         value = int(value)
     elif spec.kind.endswith('[]'):
         value = list(value)
-        if not value:
-            # rclpy takes an empty list for a byte array: declare the type instead (an
-            # override from the command line or a file then gives the value)
-            value = (Parameter.Type.DOUBLE_ARRAY if spec.kind == 'float[]'
-                     else Parameter.Type.STRING_ARRAY)
+        if not value and spec.kind == 'float[]' and name in getattr(
+                node, '_parameter_overrides', {}):
+            # rclpy takes an empty default for a byte array and then refuses an override
+            # of doubles: with an override, declare by type (the override is the value);
+            # without one, keep the empty default (a parameter declared by type only has
+            # no value, and listing the node's parameters failed on it)
+            value = Parameter.Type.DOUBLE_ARRAY
     got = node.declare_parameter(name, value, descriptor(spec)).value
     if spec.kind == 'str[]':
         return [str(v) for v in (got or [])]
