@@ -77,7 +77,12 @@ The same bridge answers a gap in mid-run: a converter report for the sample
 just answered that is below half the power asked for
 (:data:`HEATER_GAP_DEFICIT`: the commander's watchdog sent 0 Hz before a late
 answer, in real time under load) begins one at the next sample, or extends the
-running one until that gap too has shown. Answered by the LADRC instead (told
+running one until that gap too has shown. So does a restart asked for while a
+bridge runs (:meth:`SupervisedLoop.request_restart`: the converter's reports of a
+gap, each with its watchdog flag, coming a sample late): restarting there, with
+the gap's dip in the measurement, left the LADRC to answer the dip (the rt20
+fault campaign: 73.5 C after it, then a converter restart out of the band and
+82.3 C). Answered by the LADRC instead (told
 the metered power), one such interval on the paper plant was followed by
 82.2 C, and 3 % of the intervals at random at 0.3 m/s by 90.4 C; bridged,
 80.0 C (``test_supervised_loop``).
@@ -603,6 +608,13 @@ class SupervisedLoop:
         out = None
         restart = None
         if verdict.use_measurement and self.supervisor.mode == 'run':
+            if self._restart_requested and self._bridge is not None and not verdict.reinit:
+                # asked again while bridging (the converter's watchdog report for a gap
+                # interval came a sample late): the bridge goes on, over any new gap; its
+                # end is the bumpless restart. Restarting here, in the gap's dip (out of
+                # the band), would leave the LADRC to answer the dip (rt20 campaign: 82.3 C)
+                self._extend_bridge(stamp, self._restart_requested)
+                self._restart_requested = ''
             if verdict.reinit or self._restart_requested:
                 self._bridge = None
                 self._gap_seen = None
@@ -707,6 +719,23 @@ class SupervisedLoop:
                             b['power_w'])
             return
         self._start_bridge(stamp, float(y), self.earlier_power_w(stamp), float(got_w), why)
+
+    def _extend_bridge(self, stamp, why):
+        """A restart asked for while a bridge runs: the bridge is extended until a gap
+        in the newest intervals (the history and the restart power) has shown too."""
+        b = self._bridge
+        power, how = self._restart_power()
+        gap = self._gap(self.earlier_power_w(stamp) + [power])
+        if gap is None:
+            return
+        n, _ = gap
+        shows = stamp + n * self._h_ns
+        if shows > b['end_ns']:
+            b['end_ns'] = shows
+            b['cap_ns'] = max(b['cap_ns'], shows + (self._delay() + 1) * self._h_ns)
+            self._event('bridge', 'info', f'restart asked at t = {stamp * 1e-9:g} s while '
+                        f'bridging ({why}; {how}): {b["power_w"]:g} W held until the newest '
+                        'gap has shown', stamp, b['power_w'])
 
     def _bridge_ends(self, stamp, y):
         """The bridge ends once the gap has shown in the measurement and the pipe is

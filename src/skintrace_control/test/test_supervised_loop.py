@@ -453,11 +453,12 @@ def test_a_first_start_beside_a_converter_that_held_0_hz_bridges_the_gap():
     assert 'restart' in [e.kind for e in new.take_events()]
 
 
-def run_with_gaps(gaps, n=900, velocity_m_s=0.5):
+def run_with_gaps(gaps, n=900, velocity_m_s=0.5, restarts=(), temps=None):
     """The paper plant in-process under the loop, the converter reporting what it applied:
     0 Hz over the intervals in ``gaps`` (the commander's watchdog before a late answer)
-    whatever the loop asked. Returns (peak true temperature from sample 300 on [degC],
-    events)."""
+    whatever the loop asked; before the samples in ``restarts`` the node asks for a restart
+    (the converter's report said its watchdog acted). Returns (peak true temperature from
+    sample 300 on [degC], events); ``temps``, a list, gets every true temperature."""
     from skintrace_plant.simulator import PlantSimulator
     from skintrace_control.supervision import Supervisor
     pc = PlantConfig(flow_velocity_m_s=velocity_m_s)
@@ -469,12 +470,16 @@ def run_with_gaps(gaps, n=900, velocity_m_s=0.5):
     com.reset(0.0)
     peak, events = -math.inf, []
     for k in range(n):
+        if k in restarts:
+            loop.request_restart("the converter's own watchdog acted")
         (ans,) = loop.on_sample(k * H, sim.measurement())
         c = com.command(ans.power_w)
         f, p = (0.0, 0.0) if k in gaps else (c.frequency_hz, c.expected_power_w)
         loop.on_applied(k * H, p, source='converter')
         sim.step(f)
         events += loop.take_events()
+        if temps is not None:
+            temps.append(sim.true_temperature_c())
         if k >= 300:
             peak = max(peak, sim.true_temperature_c())
     return peak, events
@@ -506,6 +511,29 @@ def test_random_heater_gaps_never_take_the_pipe_above_the_setpoint(share, veloci
     assert len(gaps) >= 10
     assert peak <= R + 0.1, (peak, len(gaps))
     assert sum(e.kind == 'bridge' for e in events) >= len(gaps) // 2
+
+
+def test_a_restart_asked_while_bridging_extends_the_bridge():
+    """The rt20 fault campaign's one miss (82.3 C): six intervals at 0 Hz, each reported
+    by the converter with its watchdog flag, every report a sample late, so the last
+    restart request came when the gap's dip was showing (39 C). The loop restarted the
+    LADRC there, out of the band; it answered the dip, the pipe fell back to 73.5 C, and a
+    converter restart 13 samples later found the pipe out of the band too (no bridge: the
+    overshoot). Now a restart asked for while bridging extends the bridge: the pipe is
+    back in the band when the controller restarts, and the second gap is bridged too."""
+    gap1, gap2 = set(range(400, 406)), set(range(418, 422))
+    temps = []
+    peak, events = run_with_gaps(gap1 | gap2, n=520, restarts={k + 2 for k in gap1 | gap2},
+                                 temps=temps)
+    restarts = [e for e in events if e.kind == 'restart']
+    assert len(restarts) == 2 and all('after bridging a heater gap' in e.message
+                                      for e in restarts), [e.message for e in restarts]
+    band = 0.02 * R
+    # temps[k]: after step k. From the return to the band after the first dip (gap
+    # interval 405 shows after step 411, then 4 steps of reheating) until the second gap
+    # shows (after step 418 + 6): in the band (before: down to 73.5 C)
+    assert min(temps[416:424]) >= R - band, min(temps[416:424])
+    assert peak <= R + 0.05, peak
 
 
 def test_heater_gap_two_gaps_apart():
