@@ -238,7 +238,16 @@ def test_official_client_watches_and_tunes_the_circuit(tmp_path):
         t_int = time.time()
         up.send_signal(signal.SIGINT)
         for c, subprotocol in zip(clients, SUBPROTOCOLS):
-            closed = c.next_event('closed', 10.0)
+            try:
+                closed = c.next_event('closed', 10.0)
+            except AssertionError as exc:
+                # what the graph said while it stopped (the bridge's log, the runner's)
+                try:
+                    out = up.communicate(timeout=30)[0]
+                except subprocess.TimeoutExpired:
+                    out = '(up still running 30 s after SIGINT)'
+                raise AssertionError(f'{str(exc)[-1500:]}\nup after SIGINT: {out[-4000:]}') \
+                    from None
             assert (closed['code'], closed['wasClean']) == (1000, True), (subprotocol, closed)
             assert closed['wall_ms'] / 1000.0 - t_int < 2.0, closed
         out, _ = up.communicate(timeout=60)
