@@ -625,12 +625,15 @@ def verdicts(res):
 
 def _stop_on_sigterm(signum, frame):
     """SIGTERM (a test's timeout, `kill`) unwinds like ^C: the finally blocks stop the
-    circuit's nodes and the hog (they run in their own sessions and would outlive us)."""
+    circuit's nodes and the hog (they run in their own sessions and would outlive us).
+    SIGINT is installed explicitly too: started as a background job of a script, the
+    campaign inherits SIGINT ignored, and Python then installs no handler of its own."""
     raise KeyboardInterrupt(f'signal {signum}')
 
 
 def main(argv=None):
     signal.signal(signal.SIGTERM, _stop_on_sigterm)
+    signal.signal(signal.SIGINT, _stop_on_sigterm)
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--quick', action='store_true',
                     help='one mode (rt50): a controller kill, a link cut, a sensor failure, '

@@ -38,6 +38,29 @@ def run_cli(args, env, timeout_s=180):
     return res, summary
 
 
+def logging_into(folder):
+    """Pids of the processes whose stdout is a file in ``folder``: the nodes of an
+    ``up --log-dir FOLDER`` (each in its own session, so a killpg of ``up`` misses them)."""
+    out = []
+    for pid in filter(str.isdigit, os.listdir('/proc')):
+        try:
+            target = os.readlink(f'/proc/{pid}/fd/1')
+        except OSError:
+            continue
+        if target.startswith(str(folder) + os.sep):
+            out.append(int(pid))
+    return out
+
+
+def kill_logging_into(folder):
+    """SIGKILL every process :func:`logging_into` finds (a test's cleanup)."""
+    for pid in logging_into(folder):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
 def domain_range():
     """(first, count) of the ROS_DOMAIN_IDs the tests may use: 1..100 unless
     ``SKINTRACE_TEST_DOMAINS=FIRST-LAST`` (inclusive) narrows it, so that two

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import pytest
 
-from rosgraph import SKINTRACE, TOP, fresh_domain_id, ros_env, wait_for
+from rosgraph import SKINTRACE, TOP, fresh_domain_id, kill_logging_into, ros_env, wait_for
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -209,7 +209,7 @@ def test_official_client_watches_and_tunes_the_circuit(tmp_path):
         [SKINTRACE, 'up', '--foxglove', str(port), '--mode', 'realtime', '--real-time-factor',
          str(RTF), '--arg', 'duration_s:=0.0', '--json', '--log-dir', str(tmp_path / 'logs')],
         env=env, cwd=TOP, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        start_new_session=True)   # its own process group: cleanup reaches every node
+        start_new_session=True)
     clients = []
     try:
         try:
@@ -263,7 +263,8 @@ def test_official_client_watches_and_tunes_the_circuit(tmp_path):
             except subprocess.TimeoutExpired:
                 pass
         try:
-            os.killpg(up.pid, signal.SIGKILL)   # nothing of this graph outlives the test
+            os.killpg(up.pid, signal.SIGKILL)
         except (ProcessLookupError, PermissionError):
             pass
         up.wait(10)
+        kill_logging_into(tmp_path / 'logs')   # the nodes too: each has its own session

@@ -388,9 +388,23 @@ def execute(args):
     expected = None
     old_handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
+    # SIGINT and SIGTERM handled explicitly, as ros2 launch does: a runner started with
+    # SIGINT ignored (a background job of a non-interactive shell inherits SIG_IGN, and
+    # Python then installs no handler of its own) still stops its nodes on SIGINT.
+    # The first signal ends the run; any later one is noted, and does not break off the
+    # orderly stop (whose own escalation bounds it), as a second Ctrl-C under ros2 launch
+    signals = {'stopping': False}
+
     def on_signal(signum, frame):
+        if signals['stopping']:
+            print(f'skintrace: {signal.Signals(signum).name} again while stopping: the '
+                  'nodes are being stopped (SIGINT, then SIGTERM, then SIGKILL)',
+                  file=sys.stderr, flush=True)
+            return
+        signals['stopping'] = True
         raise KeyboardInterrupt
 
+    signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     try:
         group.start()
@@ -479,6 +493,7 @@ def execute(args):
         failure = str(exc)
         t_ready = t_run = None
     finally:
+        signals['stopping'] = True
         if tty:
             sys.stderr.write('\n')
         marks['drained'] = time.monotonic()
