@@ -24,6 +24,7 @@ items see the same machine load), medians:
 Target (issue 13): ``up`` >= 1000 steps/s; the ratio to the ping-pong floor is
 reported. Exit code 1 when the target is missed. ``--update`` replaces this
 script's section of BENCHMARKS.md with what it printed. ``--repeats N``.
+``up --container`` (the nodes in one process) is measured beside it.
 """
 
 import json
@@ -177,10 +178,12 @@ def pingpong(domain, kind):
                 p.kill()
 
 
-def up(domain):
-    """``loop_steps_per_s`` of ``./skintrace up --duration-s 20000 --json``."""
+def up(domain, container=False):
+    """``loop_steps_per_s`` of ``./skintrace up --duration-s 20000 --json`` (with
+    ``--container``: the three nodes in one process)."""
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [SKINTRACE, 'up', '--json', '--duration-s', str(STEPS * 10.0), '--log-dir', tmp]
+        cmd += ['--container'] if container else []
         res = subprocess.run(cmd, env=env_for(domain), capture_output=True, text=True,
                              timeout=600, cwd=TOP)
     if res.returncode != 0:
@@ -215,6 +218,9 @@ def update_benchmarks(section):
 
 
 def main(argv):
+    if '-h' in argv or '--help' in argv:
+        print(__doc__)
+        return 0
     repeats = int(argv[argv.index('--repeats') + 1]) if '--repeats' in argv else REPEATS
     subprocess.run([SKINTRACE, '--help'], capture_output=True, cwd=TOP, check=True)
     sys.path.insert(0, os.path.join(TOP, 'tests'))
@@ -222,13 +228,15 @@ def main(argv):
     lo, n = domain_range()
     if n < 3:
         raise SystemExit('bench_lockstep needs 3 domains (SKINTRACE_TEST_DOMAINS)')
-    items = {k: [] for k in ('up', 'pingpong_sample', 'pingpong_rclpy', 'in_process')}
+    items = {k: [] for k in ('up', 'up_container', 'pingpong_sample', 'pingpong_rclpy',
+                             'in_process')}
     load = []
     domains = iter(lo + i % n for i in range(10 ** 6))   # a fresh domain for every run
     for r in range(repeats):
         load.append(os.getloadavg()[0])
         items['pingpong_sample'].append(pingpong(next(domains), 'sample'))
         items['up'].append(up(next(domains)))
+        items['up_container'].append(up(next(domains), container=True))
         items['pingpong_rclpy'].append(pingpong(next(domains), 'single_threaded'))
         items['in_process'].append(in_process())
     m = {k: statistics.median(v) for k, v in items.items()}
@@ -247,6 +255,7 @@ while this ran: compare the ratios, not the absolute rates).
 | floor: bare rclpy ping-pong, same hops, types and QoS, SampleExecutor | {floor:.0f} | {runs("pingpong_sample")} | 1 | |
 | the same ping-pong with rclpy's SingleThreadedExecutor | {m["pingpong_rclpy"]:.0f} | {runs("pingpong_rclpy")} | {m["pingpong_rclpy"] / floor:.2f} | |
 | `./skintrace up --duration-s 20000 --json`: `loop_steps_per_s` | {m["up"]:.0f} | {runs("up")} | {m["up"] / floor:.2f} | >= 1000: {"met" if target else "MISSED"} |
+| the same with `--container` (the three nodes in one process) | {m["up_container"]:.0f} | {runs("up_container")} | {m["up_container"] / floor:.2f} | |
 | in-process `closed_loop.simulate` (no ROS) | {m["in_process"]:.0f} | {runs("in_process")} | {m["in_process"] / floor:.1f} | |
 
 Per step the ping-pong sends the four messages of the loop's critical path
