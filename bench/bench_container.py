@@ -25,7 +25,8 @@ Measured in one run:
 
 Targets (issue 13): <= 30 MB per added circuit; p99 <= 50 ms for every circuit.
 Exit code 1 when a target is missed. ``--update`` replaces this script's section
-of BENCHMARKS.md.
+of BENCHMARKS.md. ``--realtime-only [N]``: only the 1x latency runs (plain and
+SCHED_FIFO, interleaved, N rounds), one JSON line, no BENCHMARKS.md update.
 """
 
 import json
@@ -354,11 +355,38 @@ def update_benchmarks(section):
         bench_startup.HEADING = old
 
 
+def realtime_only(lo, repeats):
+    """``--realtime-only [N]``: the 1x latency of 50 container circuits alone, N times
+    (default 1), plain and with SCHED_FIFO interleaved; prints one JSON line."""
+    import numpy as np
+    out = []
+    for r in range(repeats):
+        for name, extra in (('plain', ()), ('rt_priority', ('--arg', 'rt_priority:=10'))):
+            load = os.getloadavg()[0]
+            per, _ = realtime_latency(50, 60.0, lo + (2 * r + (name != 'plain')) % 10, extra)
+            p99 = [float(np.percentile(v, 99)) for v in per.values()]
+            allv = np.concatenate([np.array(v) for v in per.values()]) if per else [np.nan]
+            out.append({'round': r, 'run': name, 'load_1min': load, 'circuits': len(per),
+                        'p50_ms': float(np.percentile(allv, 50)),
+                        'p99_all_ms': float(np.percentile(allv, 99)),
+                        'worst_circuit_p99_ms': max(p99) if p99 else float('nan')})
+            print(f"round {r} {name}: load {load:.1f}, {len(per)} circuits, p50 "
+                  f"{out[-1]['p50_ms']:.2f} ms, p99 {out[-1]['p99_all_ms']:.2f} ms, worst "
+                  f"circuit p99 {out[-1]['worst_circuit_p99_ms']:.2f} ms", flush=True)
+    print(json.dumps({'realtime_only': out}))
+    return 0 if all(x['circuits'] == 50 and x['worst_circuit_p99_ms'] <= 50.0
+                    for x in out if x['run'] == 'plain') else 1
+
+
 def main(argv):
     import numpy as np
     from rosgraph import domain_range
     lo, n = domain_range()
     subprocess.run([SKINTRACE, '--help'], capture_output=True, cwd=TOP, check=True)
+    if '--realtime-only' in argv:
+        i = argv.index('--realtime-only')
+        reps = int(argv[i + 1]) if i + 1 < len(argv) and argv[i + 1].isdigit() else 1
+        return realtime_only(lo, reps)
     load = [os.getloadavg()[0]]
     mem = {}
     summaries = {}
