@@ -82,7 +82,11 @@ bridge runs (:meth:`SupervisedLoop.request_restart`: the converter's reports of 
 gap, each with its watchdog flag, coming a sample late): restarting there, with
 the gap's dip in the measurement, left the LADRC to answer the dip (the rt20
 fault campaign: 73.5 C after it, then a converter restart out of the band and
-82.3 C). Answered by the LADRC instead (told
+82.3 C). The pipe need not be in the band for a bridge when it is below it only
+because of an earlier gap that has shown in the last d + 1 samples (a controller
+killed while such a dip showed started at 78.0 C, unbridged, and 82.9 C followed
+in the rt20 campaign); above the band, or below it without such a gap (a load
+change, a cold pipe), the controller answers as before. Answered by the LADRC instead (told
 the metered power), one such interval on the paper plant was followed by
 82.2 C, and 3 % of the intervals at random at 0.3 m/s by 90.4 C; bridged,
 80.0 C (``test_supervised_loop``).
@@ -909,9 +913,13 @@ class SupervisedLoop:
         interval's ``newest_w``) if there is one and the pipe is at the setpoint (a
         settled loop); True when it began."""
         band = max(0.02 * abs(self._setpoint_c), 0.5)
-        if not earlier or abs(y - self._setpoint_c) > band:
+        hist = earlier + [newest_w]
+        if not earlier:
             return False
-        gap = self._gap(earlier + [newest_w])
+        if abs(y - self._setpoint_c) > band and not (
+                y < self._setpoint_c and self._dip_of_a_gap(hist)):
+            return False
+        gap = self._gap(hist)
         if gap is None:
             return False
         n, p_before = gap
@@ -923,6 +931,24 @@ class SupervisedLoop:
             f'{p_before:g} W, the power before the gap, held for at least {n} samples, '
             'then a bumpless restart'), stamp, p_before)
         return True
+
+    def _dip_of_a_gap(self, history_w):
+        """True when the pipe's dip below the band is that of an earlier heater gap: one
+        of the intervals that have shown in the measurement over the last d + 1 samples
+        was below :data:`HEATER_GAP_DEFICIT` times the steady heating before the newest
+        d + 1 (the pipe was held in band by steady heating, and what is out of the band
+        is the gap's own effect: seen in the rt20 fault campaign, a controller killed
+        while an earlier gap showed started at 77.8 C, not bridged, and 82.9 C followed)."""
+        d = self._delay()
+        if d <= 0 or self._h_ns is None:
+            return False
+        unseen = d + 1
+        shown = history_w[-2 * unseen:-unseen]
+        steady = [p for p in history_w[:-unseen] if math.isfinite(p)]
+        if not shown or not steady:
+            return False
+        ref = sorted(steady)[len(steady) // 2]
+        return ref > 0.0 and any(p < HEATER_GAP_DEFICIT * ref for p in shown)
 
     def _release(self):
         out = []

@@ -536,6 +536,67 @@ def test_a_restart_asked_while_bridging_extends_the_bridge():
     assert peak <= R + 0.05, peak
 
 
+def test_a_first_start_in_the_dip_of_an_earlier_gap_bridges_its_own_gap():
+    """The rt20 fault campaign's miss at 6c81711 (82.93 C): two intervals at 0 Hz (late
+    answers), then the controller killed for four samples; the new one started while the
+    first gap's dip was still showing (78.0 C, below the 2 % band), so its first start
+    did not bridge the gap of its own absence, and the LADRC's answer to that dip
+    overshot. The pipe is out of the band there only because of a gap that has shown:
+    the first start bridges (replayed here: 82.95 C before, <= 80.05 C with the bridge)."""
+    from skintrace_plant.simulator import PlantSimulator
+    pc = PlantConfig(disturbance='input')
+    ctl, cmd = build('ladrc', 'robust', pc)
+    loop = SupervisedLoop(ctl, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0)
+    sim = PlantSimulator(pc)
+    ctl.reset(sim.measurement(), 0.0)
+    g = 300
+    temps, reports = [], []
+    for k in range(g + 7):       # settled; intervals g, g + 1 at 0 Hz (the commander's watchdog)
+        (ans,) = loop.on_sample(k * H, sim.measurement())
+        rec = sim.step(0.0 if k in (g, g + 1) else cmd.command(ans.power_w).frequency_hz)
+        loop.on_applied(k * H, rec.power_w, source='converter')
+        reports.append((k * H, rec.power_w))
+        temps.append(rec.true_temperature_c)
+    for k in range(g + 7, g + 11):     # the controller is dead: the converter's 0 Hz
+        rec = sim.step(0.0)
+        reports.append((k * H, rec.power_w))
+        temps.append(rec.true_temperature_c)
+    ctl2, cmd2 = build('ladrc', 'robust', pc)
+    new = SupervisedLoop(ctl2, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0)
+    for st, p in reports:
+        new.note_applied(st, p)
+    y0 = sim.measurement()
+    assert y0 < R - 0.02 * R      # out of the band: the first gap's dip
+    new.initialise((g + 11) * H, y0, reports[-1][1])
+    assert [e.kind for e in new.take_events()] == ['bridge']
+    for k in range(g + 11, g + 80):
+        (ans,) = new.on_sample(k * H, sim.measurement())
+        rec = sim.step(cmd2.command(ans.power_w).frequency_hz)
+        new.on_applied(k * H, rec.power_w, source='converter')
+        temps.append(rec.true_temperature_c)
+    assert max(temps[g:]) <= R + 0.05, max(temps[g:])
+    assert abs(temps[-1] - R) <= 0.02 * R
+
+
+def test_no_bridge_out_of_the_band_without_a_gap_that_has_shown():
+    """Below the band with steady heating and no earlier gap (a load change, a cold
+    pipe): a restart gap is not bridged there; the controller answers."""
+    from skintrace_control.supervised_loop import SupervisedLoop as L
+    ctl, _ = build('ladrc', 'robust', PlantConfig())
+    loop = L(ctl, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0,
+             sample_period_s=10.0)
+    hist = [1000.0] * 20 + [0.0, 0.0]
+    assert loop._dip_of_a_gap(hist) is False
+    assert loop._start_bridge(30 * H, 70.0, hist[:-1], hist[-1], 'test') is False
+    # the same history with a gap that has shown over the last d + 1 samples: bridged
+    hist2 = [1000.0] * 10 + [0.0] + [1000.0] * 9 + [0.0, 0.0]
+    assert loop._dip_of_a_gap(hist2) is True
+    assert loop._start_bridge(30 * H, 70.0, hist2[:-1], hist2[-1], 'test') is True
+    # above the band: never from a dip
+    loop._bridge = None
+    assert loop._start_bridge(30 * H, 85.0, hist2[:-1], hist2[-1], 'test') is False
+
+
 def test_heater_gap_two_gaps_apart():
     """heater_gap: an earlier gap among the intervals before the unseen ones (already
     shown) does not count against steady heating, if min_before steady ones remain."""
