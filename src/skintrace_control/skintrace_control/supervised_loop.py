@@ -86,7 +86,12 @@ fault campaign: 73.5 C after it, then a converter restart out of the band and
 because of an earlier gap that has shown in the last d + 1 samples (a controller
 killed while such a dip showed started at 78.0 C, unbridged, and 82.9 C followed
 in the rt20 campaign); above the band, or below it without such a gap (a load
-change, a cold pipe), the controller answers as before. Answered by the LADRC instead (told
+change, a cold pipe), the controller answers as before. The heating before a
+gap is estimated from the heated intervals only: after a long gap, or two, most
+of the newest intervals are 0 W, and their median had said "no steady heating".
+With the three changes an in-process sweep of compound faults (random gaps,
+late restart requests and controller kills, bench/bench_bridge_sweep.py) stays
+within 80.06 C; before, it peaked at 88.8-93.9 C. Answered by the LADRC instead (told
 the metered power), one such interval on the paper plant was followed by
 82.2 C, and 3 % of the intervals at random at 0.3 m/s by 90.4 C; bridged,
 80.0 C (``test_supervised_loop``).
@@ -170,10 +175,15 @@ def heater_gap(history_w, delay_samples, min_before=3, deficit=HEATER_GAP_DEFICI
         return xs[len(xs) // 2] if len(xs) % 2 else 0.5 * (xs[len(xs) // 2 - 1] + xs[len(xs) // 2])
 
     want = max(int(min_before), unseen)
-    ref = median(hist[:-unseen][-want:])
     # an earlier gap among them (already shown in the measurement) is not the heating
     # the pipe was held at: the steady intervals are the newest others, further back
-    # if need be, at least min_before of them
+    # if need be, at least min_before of them. The first estimate of that heating is the
+    # median of the newest heated intervals (not of the newest intervals: after a long
+    # gap, or two, most of those are 0 W, and their median said "no heating")
+    heated = [p for p in hist[:-unseen] if p > 0.0]
+    if not heated:
+        return None
+    ref = median(heated[-want:])
     before = sorted([p for p in hist[:-unseen] if p >= deficit * ref][-want:])
     if len(before) < int(min_before):
         return None
@@ -916,13 +926,13 @@ class SupervisedLoop:
         hist = earlier + [newest_w]
         if not earlier:
             return False
-        if abs(y - self._setpoint_c) > band and not (
-                y < self._setpoint_c and self._dip_of_a_gap(hist)):
-            return False
         gap = self._gap(hist)
         if gap is None:
             return False
         n, p_before = gap
+        if abs(y - self._setpoint_c) > band and not (
+                y < self._setpoint_c and self._dip_of_a_gap(hist, p_before)):
+            return False
         self._bridge = {'end_ns': stamp + n * self._h_ns,
                         'cap_ns': stamp + (n + self._delay() + 1) * self._h_ns,
                         'power_w': p_before, 'why': why}
@@ -932,23 +942,22 @@ class SupervisedLoop:
             'then a bumpless restart'), stamp, p_before)
         return True
 
-    def _dip_of_a_gap(self, history_w):
+    def _dip_of_a_gap(self, history_w, heating_w):
         """True when the pipe's dip below the band is that of an earlier heater gap: one
         of the intervals that have shown in the measurement over the last d + 1 samples
-        was below :data:`HEATER_GAP_DEFICIT` times the steady heating before the newest
-        d + 1 (the pipe was held in band by steady heating, and what is out of the band
+        (this one included)
+        was below :data:`HEATER_GAP_DEFICIT` times ``heating_w``, the steady heating
+        before the gap (:func:`heater_gap`: the pipe was held in band by it, and what is out of the band
         is the gap's own effect: seen in the rt20 fault campaign, a controller killed
         while an earlier gap showed started at 77.8 C, not bridged, and 82.9 C followed)."""
         d = self._delay()
         if d <= 0 or self._h_ns is None:
             return False
         unseen = d + 1
-        shown = history_w[-2 * unseen:-unseen]
-        steady = [p for p in history_w[:-unseen] if math.isfinite(p)]
-        if not shown or not steady:
-            return False
-        ref = sorted(steady)[len(steady) // 2]
-        return ref > 0.0 and any(p < HEATER_GAP_DEFICIT * ref for p in shown)
+        # the sample at t_k shows the interval at t_k - (d + 1) h (the oldest of the
+        # d + 1 that heater_gap counts as unseen): the last d + 1 samples showed these
+        shown = history_w[-2 * unseen + 1:len(history_w) - unseen + 1]
+        return heating_w > 0.0 and any(p < HEATER_GAP_DEFICIT * heating_w for p in shown)
 
     def _release(self):
         out = []

@@ -586,11 +586,15 @@ def test_no_bridge_out_of_the_band_without_a_gap_that_has_shown():
     loop = L(ctl, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0,
              sample_period_s=10.0)
     hist = [1000.0] * 20 + [0.0, 0.0]
-    assert loop._dip_of_a_gap(hist) is False
+    assert loop._dip_of_a_gap(hist, 1000.0) is False
     assert loop._start_bridge(30 * H, 70.0, hist[:-1], hist[-1], 'test') is False
     # the same history with a gap that has shown over the last d + 1 samples: bridged
     hist2 = [1000.0] * 10 + [0.0] + [1000.0] * 9 + [0.0, 0.0]
-    assert loop._dip_of_a_gap(hist2) is True
+    assert loop._dip_of_a_gap(hist2, 1000.0) is True
+    # d = 6: the sample shows the interval 7 back (the oldest heater_gap counts as
+    # unseen); the 7 samples up to this one showed the intervals 13 back to 7 back
+    assert loop._dip_of_a_gap([1000.0] * 15 + [0.0] + [1000.0] * 6, 1000.0) is True
+    assert loop._dip_of_a_gap([1000.0] * 8 + [0.0] + [1000.0] * 13, 1000.0) is False
     assert loop._start_bridge(30 * H, 70.0, hist2[:-1], hist2[-1], 'test') is True
     # above the band: never from a dip
     loop._bridge = None
