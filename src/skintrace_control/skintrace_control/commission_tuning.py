@@ -54,6 +54,7 @@ from skintrace_plant.thermal import DiscreteFOPDT
 
 from .control_output import make_output as _output
 from .ladrc import Ladrc, LadrcConfig
+from .model_reference import ModelReference
 from .pid import Pid, PidConfig
 from .setpoint_filter import SetpointFilter
 from .tuning import simc_pid
@@ -338,6 +339,97 @@ class Prefiltered:
         return self._inner.update(measurement_c, self._filter.filter(setpoint_c))
 
 
+# --- the model reference for any controller -------------------------------------------
+@dataclass(frozen=True)
+class ReferencedConfig:
+    """A controller configuration (``inner``: PidConfig) behind the model reference
+    :class:`~skintrace_control.model_reference.ModelReference` (what ``reference_tau1_s``,
+    ``reference_tau2_s``, ``reference_partial_fraction`` and ``reference_check_samples``
+    give the LADRC: the searched PID gets the same planned trajectory and feedforward)."""
+
+    inner: object
+    model: DiscreteFOPDT
+    tau1_s: float
+    tau2_s: float
+    partial_fraction: float = 1.0
+    check_samples: int = 0
+
+    @property
+    def sample_period_s(self):
+        return self.inner.sample_period_s
+
+    @property
+    def name(self):
+        return self.inner.name
+
+    @property
+    def power_min_w(self):
+        return self.inner.power_min_w
+
+    @property
+    def power_max_w(self):
+        return self.inner.power_max_w
+
+    def describe(self):
+        return dict(self.inner.describe(), reference_tau1_s=self.tau1_s,
+                    reference_tau2_s=self.tau2_s,
+                    reference_partial_fraction=self.partial_fraction,
+                    reference_check_samples=self.check_samples)
+
+
+class Referenced:
+    """``controller`` on the deviation from the model reference's plan, plus its
+    feedforward, as :class:`~skintrace_control.ladrc.Ladrc` does with ``reference_tau1_s``.
+
+    The inner controller runs in a shifted power domain ``w = P - u_ff + offset`` (offset
+    twice the power range, its own limits wide), so that only the real limits
+    ``[power_min_w, power_max_w]`` on P act, through the applied power it is told.
+    """
+
+    def __init__(self, config):
+        c = config
+        self._config = c
+        self._lo, self._hi = float(c.inner.power_min_w), float(c.inner.power_max_w)
+        span = self._hi - self._lo
+        self._off = 2.0 * span + abs(self._lo)
+        self._inner = controller_from_config(replace(c.inner, power_min_w=0.0,
+                                                     power_max_w=6.0 * span + 4.0 * abs(self._lo)))
+        self._ref = ModelReference(c.model, c.tau1_s, c.tau2_s or c.tau1_s, c.partial_fraction,
+                                   c.check_samples, self._lo, self._hi)
+        self._started = False
+
+    @property
+    def config(self):
+        return self._config
+
+    def reset(self, measurement_c, applied_power_w=0.0, setpoint_c=None, earlier_power_w=()):
+        level = measurement_c if setpoint_c is None else setpoint_c
+        self._ref.reset(level, applied_power_w)
+        self._uff = 0.0
+        self._u = float(applied_power_w)
+        self._started = True
+        return self._inner.reset(measurement_c, self._u + self._off,
+                                 setpoint_c=setpoint_c,
+                                 earlier_power_w=[p + self._off for p in earlier_power_w])
+
+    def set_applied_power(self, applied_power_w):
+        self._u = float(applied_power_w)
+        self._inner.set_applied_power(self._u - self._uff + self._off)
+
+    def update(self, measurement_c, setpoint_c):
+        if not self._started:
+            self.reset(measurement_c, 0.0)
+        y_plan, u_ff = self._ref.step(measurement_c, setpoint_c, self._u)
+        out = self._inner.update(float(measurement_c) - y_plan, self._ref.level_c)
+        v = out.unlimited_power_w - self._off + u_ff
+        p = min(max(v, self._lo), self._hi)
+        self._uff = u_ff
+        self._u = p
+        self._inner.set_applied_power(p - u_ff + self._off)
+        return _output(p, v, p != v, out.proportional_term_w, out.integral_term_w - self._off,
+                           out.derivative_term_w, 0.0, (), 0.0, float('nan'))
+
+
 def simc_pi(model, power_min_w, power_max_w):
     """SIMC PI (tau_c = theta) of the model, as a :class:`Pid`-ready PidConfig."""
     base = simc_pid(model)
@@ -366,6 +458,8 @@ def controller_from_config(cfg):
         return SmithPredictorPi(cfg)
     if isinstance(cfg, PrefilteredConfig):
         return Prefiltered(cfg)
+    if isinstance(cfg, ReferencedConfig):
+        return Referenced(cfg)
     raise ValueError(f'unknown controller configuration {type(cfg).__name__}')
 
 
@@ -376,55 +470,88 @@ SEARCH_BUDGET = dict(popsize=8, maxiter=20, polish_evaluations=60, tol=1e-6)
 
 def _prefilter_of(x, h):
     """(setpoint_lead, setpoint_filter_s) from x[3:5] = (log10 lead, log10 T / h); no
-    prefilter (1, 0) when x has only the feedback's 3 entries."""
-    if len(x) < 5:
+    prefilter (1, 0) when x has only the feedback's 3 entries (or 6: the model reference)."""
+    if len(x) != 5:
         return 1.0, 0.0
     return 10 ** x[3], 10 ** x[4] * h
 
 
+#: m of the model reference's check (:mod:`skintrace_control.model_reference`): the plan
+#: is checked 2 samples after the first response is due (3 samples of response: a fit
+#: over 0.1-0.5 K of noise; 1 sample scored J 3.18 against 3.10 on the paper plant's
+#: identified model, noise-free)
+REFERENCE_CHECK_SAMPLES = 2
+
+
+def _reference_of(x, h):
+    """(tau1_s, tau2_s, partial_fraction) from x[3:6] = (log10 tau1 / h, log10 tau2 / h,
+    partial fraction)."""
+    return 10 ** x[3] * h, 10 ** x[4] * h, float(x[5])
+
+
 def ladrc_from_vector(x, model, power_min_w, power_max_w):
     """x = (log10 omega_c h, log10 omega_o / omega_c, log10 b0 h / b1[, log10 lead,
-    log10 T / h]) -> LadrcConfig.
+    log10 T / h | log10 tau1 / h, log10 tau2 / h, partial fraction]) -> LadrcConfig.
 
     Order 1 with the Smith predictor on the identified model (the structure the
-    controller node builds from ``tuning: fast`` on a model file), with the
-    setpoint prefilter (``setpoint_lead``, ``setpoint_filter_s``) when x has 5
-    entries: the reference path tuned apart from the feedback. The
-    delayed-input ESO was tried first: on the paper plant its best point in the
-    same budget scored J = 117 against 17 for the Smith structure (the objective
-    of 2026-12-16 02:00), because a plant one sample *faster* than the model
-    (d - 1 in the box) sets it oscillating.
+    controller node builds from ``tuning: fast`` on a model file). With 5 entries
+    the setpoint prefilter (``setpoint_lead``, ``setpoint_filter_s``) shapes the
+    reference path; with 6 entries (what :func:`tune_ladrc` searches) the model
+    reference (``reference_tau1_s``, ``reference_tau2_s``,
+    ``reference_partial_fraction``, ``reference_check_samples`` =
+    :data:`REFERENCE_CHECK_SAMPLES`): the law acts on the deviation from the planned
+    trajectory and the planned power is fed forward. The delayed-input ESO was
+    tried first: on the paper plant its best point in the same budget scored J = 117
+    against 17 for the Smith structure (the objective of 2026-12-16 02:00), because a
+    plant one sample *faster* than the model (d - 1 in the box) sets it oscillating.
     """
     h = model.sample_period_s
     wc = 10 ** x[0] / h
     lead, tf = _prefilter_of(x, h)
+    ref = {}
+    if len(x) == 6:
+        t1, t2, frac = _reference_of(x, h)
+        ref = dict(reference_tau1_s=t1, reference_tau2_s=t2, reference_partial_fraction=frac,
+                   reference_check_samples=REFERENCE_CHECK_SAMPLES)
     return LadrcConfig(order=1, omega_c=wc, omega_o=wc * 10 ** x[1],
                        b0=10 ** x[2] * model.b1 / h, sample_period_s=h,
                        dead_time_handling='smith', delay_samples=int(model.d), model=model,
                        power_min_w=power_min_w, power_max_w=power_max_w,
-                       setpoint_lead=lead, setpoint_filter_s=tf, name='ladrc-commissioned')
+                       setpoint_lead=lead, setpoint_filter_s=tf, name='ladrc-commissioned',
+                       **ref)
 
 
 #: bounds of the prefilter entries: lead 0.3 .. 10, T = h / 3 .. 30 h
 PREFILTER_BOUNDS = [(-0.5, 1.0), (-0.5, 1.5)]
-LADRC_BOUNDS = [(-2.0, math.log10(30.0)), (math.log10(0.1), math.log10(30.0)),
-                (math.log10(0.3), 2.0)] + PREFILTER_BOUNDS
+#: bounds of the model reference's entries: tau1, tau2 = h / 30 .. 10 h, partial 0.5 .. 1
+REFERENCE_BOUNDS = [(-1.5, 1.0), (-1.5, 1.0), (0.5, 1.0)]
+FEEDBACK_BOUNDS = [(-2.0, math.log10(30.0)), (math.log10(0.1), math.log10(30.0)),
+                   (math.log10(0.3), 2.0)]
+#: the 2-DOF LADRC of the setpoint prefilter (the commissioned structure until 2026-12-16)
+PREFILTER_LADRC_BOUNDS = FEEDBACK_BOUNDS + PREFILTER_BOUNDS
+LADRC_BOUNDS = FEEDBACK_BOUNDS + REFERENCE_BOUNDS
 
 
 def pid_from_vector(x, model, power_min_w, power_max_w):
-    """x = (log10 kp K, log10 Ti / h, Td / h[, log10 lead, log10 T / h]) -> PidConfig (D on
-    the measurement), behind the same setpoint prefilter as the LADRC when x has 5 entries."""
+    """x = (log10 kp K, log10 Ti / h, Td / h[, prefilter (2) | model reference (3)]) ->
+    PidConfig (D on the measurement), behind the same setpoint prefilter (5 entries) or
+    the same model reference (6 entries, :class:`ReferencedConfig`) as the LADRC."""
     h = model.sample_period_s
     kp = 10 ** x[0] / model.gain_k_per_w
     cfg = PidConfig(kp=kp, ti_s=10 ** x[1] * h, td_s=max(0.0, x[2]) * h, sample_period_s=h,
                     power_min_w=power_min_w, power_max_w=power_max_w, name='pid-searched')
+    if len(x) == 6:
+        t1, t2, frac = _reference_of(x, h)
+        return ReferencedConfig(cfg, model, t1, t2, frac, REFERENCE_CHECK_SAMPLES)
     if len(x) < 5:
         return cfg
     lead, tf = _prefilter_of(x, h)
     return PrefilteredConfig(cfg, lead, tf)
 
 
-PID_BOUNDS = [(-2.0, 1.0), (math.log10(0.3), 2.0), (0.0, 3.0)] + PREFILTER_BOUNDS
+PID_FEEDBACK_BOUNDS = [(-2.0, 1.0), (math.log10(0.3), 2.0), (0.0, 3.0)]
+PREFILTER_PID_BOUNDS = PID_FEEDBACK_BOUNDS + PREFILTER_BOUNDS
+PID_BOUNDS = PID_FEEDBACK_BOUNDS + REFERENCE_BOUNDS
 
 
 def _search(from_vector, bounds, model, rise_k, pmin, pmax, seed, budget, seeds_x=()):
@@ -463,29 +590,53 @@ def _search(from_vector, bounds, model, rise_k, pmin, pmax, seed, budget, seeds_
                                                 'evaluations': nfev[0], 'seed': seed}
 
 
-def tune_ladrc(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
-    """Search an order-1 delayed-input LADRC for ``model`` with the objective.
+#: start points of the model reference's entries (log10 tau1 / h, log10 tau2 / h,
+#: partial fraction): the best points of the first searches on the paper plant's
+#: identified model (check after 2 and after 1 sample) and a slow, plain plan
+REFERENCE_STARTS = ((-1.006, -1.235, 0.528), (-0.055, -0.905, 0.567), (0.3, 0.3, 0.8))
 
+
+def tune_ladrc(model, rise_k, power_min_w, power_max_w, seed=0, budget=None, structure='reference'):
+    """Search an order-1 Smith-predictor LADRC for ``model`` with the objective.
+
+    ``structure``: 'reference' (the model reference, 6 entries: what the commissioning
+    uses) or 'prefilter' (the setpoint prefilter, 5 entries: the structure before).
     Returns (LadrcConfig, info dict with ``objective``, ``evaluations``, ``x``, ``seconds``).
     """
     t0 = time.perf_counter()
-    # start points: the named robust and fast tunings applied to this model
-    starts = [(math.log10(4.214), math.log10(37.9 / 4.214), math.log10(4.214), 0.0, 0.0),
-              (-0.034, 1.058, 0.717, 0.0, 0.0), (0.29, 0.91, 0.79, -0.49, 0.79)]
-    cfg, info = _search(ladrc_from_vector, LADRC_BOUNDS, model, rise_k, power_min_w,
+    # start points: the named robust and fast tunings applied to this model (and their
+    # feedback with the reference's start points)
+    if structure == 'prefilter':
+        starts = [(math.log10(4.214), math.log10(37.9 / 4.214), math.log10(4.214), 0.0, 0.0),
+                  (-0.034, 1.058, 0.717, 0.0, 0.0), (0.29, 0.91, 0.79, -0.49, 0.79)]
+        bounds = PREFILTER_LADRC_BOUNDS
+    else:
+        starts = [(0.432, 1.141, 1.284) + REFERENCE_STARTS[0],
+                  (0.893, 0.223, 1.7) + REFERENCE_STARTS[1],
+                  (math.log10(4.214), math.log10(37.9 / 4.214), math.log10(4.214))
+                  + REFERENCE_STARTS[2]]
+        bounds = LADRC_BOUNDS
+    cfg, info = _search(ladrc_from_vector, bounds, model, rise_k, power_min_w,
                         power_max_w, seed, budget, seeds_x=starts)
     info['seconds'] = time.perf_counter() - t0
     return cfg, info
 
 
-def tune_pid(model, rise_k, power_min_w, power_max_w, seed=0, budget=None):
-    """Search a PID (D on the measurement) with the same objective and budget."""
+def tune_pid(model, rise_k, power_min_w, power_max_w, seed=0, budget=None,
+             structure='reference'):
+    """Search a PID (D on the measurement) with the same objective, budget and
+    ``structure`` (:func:`tune_ladrc`; the same reference start points, the SIMC
+    gains as the feedback's start)."""
     t0 = time.perf_counter()
     simc = simc_pid(model)
     h = model.sample_period_s
-    starts = [(math.log10(max(simc.kp * model.gain_k_per_w, 1e-2)),
-               math.log10(max(simc.ti_s or h, 0.3 * h) / h), 0.0, 0.0, 0.0)]
-    cfg, info = _search(pid_from_vector, PID_BOUNDS, model, rise_k, power_min_w, power_max_w,
+    fb = (math.log10(max(simc.kp * model.gain_k_per_w, 1e-2)),
+          math.log10(max(simc.ti_s or h, 0.3 * h) / h), 0.0)
+    if structure == 'prefilter':
+        starts, bounds = [fb + (0.0, 0.0)], PREFILTER_PID_BOUNDS
+    else:
+        starts, bounds = [fb + r for r in REFERENCE_STARTS], PID_BOUNDS
+    cfg, info = _search(pid_from_vector, bounds, model, rise_k, power_min_w, power_max_w,
                         seed, budget, seeds_x=starts)
     info['seconds'] = time.perf_counter() - t0
     return cfg, info

@@ -58,7 +58,7 @@ from skintrace_plant.simulator import PlantConfig
 
 from .closed_loop import build
 from .converter_link import ConverterLink
-from .controller_params import LADRC_CONTROLLER, LADRC_TUNABLE, LIMITS, PID_TUNABLE
+from .controller_params import LADRC_CONTROLLER, LADRC_TUNABLE, LIMITS, PID_TUNABLE, REFERENCE
 from .ladrc import Ladrc
 from .pid import Pid
 from .supervised_loop import SupervisedLoop, WallStaleWatch, earliest_ns
@@ -93,8 +93,8 @@ class HeatingController(Node):
                    if P.spec(n, self.variant).default is None}
         derived['ramp_limit_w_per_s'] = derived['ramp_limit_w_per_s'] or 0.0
         if self.is_ladrc:
-            structural = declare_all(self, P, ('order', 'dead_time_handling', 'delay_samples'),
-                                     derived, self.variant)
+            structural = declare_all(self, P, ('order', 'dead_time_handling', 'delay_samples')
+                                     + REFERENCE, derived, self.variant)
             changed = {k: v for k, v in structural.items() if v != getattr(base, k)}
             if changed:
                 model = base.model

@@ -22,6 +22,9 @@ _BUILT = 'from the tuning and the design model'
 LADRC_TUNABLE = ('omega_c', 'omega_o', 'b0', 'setpoint_lead', 'setpoint_filter_s')
 PID_TUNABLE = ('kp', 'ki', 'kd')
 LIMITS = ('power_min_w', 'power_max_w', 'ramp_limit_w_per_s')
+#: the model reference's parameters (read-only: its plan lives as long as the controller)
+REFERENCE = ('reference_tau1_s', 'reference_tau2_s', 'reference_partial_fraction',
+             'reference_check_samples')
 
 
 def variant_of(controller_type):
@@ -77,6 +80,24 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
               variant='ladrc'),
     ParamSpec('setpoint_filter_s', 'float', 0.0,
               'Time constant of the setpoint prefilter; 0: no prefilter', 's', 0.0, 1e5,
+              variant='ladrc'),
+    ParamSpec('reference_tau1_s', 'float', 0.0,
+              'Model reference (two degrees of freedom, needs a design model; excludes the '
+              'setpoint prefilter): time constant of the first lag of the planned '
+              'trajectory; the law acts on the deviation from the plan and the planned '
+              'power is fed forward; 0: no model reference', 's', 0.0, 1e5, read_only=True,
+              variant='ladrc'),
+    ParamSpec('reference_tau2_s', 'float', 0.0,
+              'Time constant of the second lag of the planned trajectory; 0: equal to '
+              'reference_tau1_s', 's', 0.0, 1e5, read_only=True, variant='ladrc'),
+    ParamSpec('reference_partial_fraction', 'float', 1.0,
+              'Share of a setpoint step the plan aims at until it has been checked against '
+              'the first response (reference_check_samples)', '', 0.01, 1.0, read_only=True,
+              variant='ladrc'),
+    ParamSpec('reference_check_samples', 'int', 0,
+              'Samples of response after the design dead time at which the plan is checked: '
+              'the gain and the delay (+-1 sample) of the plan model are refitted to the '
+              'measured rise; 0: no check', 'samples', 0, 1000, read_only=True,
               variant='ladrc'),
     # --- PID ---
     ParamSpec('kp', 'float', None, 'Proportional gain', 'W/K', 0.0, 1e9,

@@ -54,6 +54,7 @@ from .dead_time import DEAD_TIME_HANDLING, DeadTimeHandling, make_strategy
 from .ladrc_config import RETUNABLE, LadrcConfig, finite
 from .ladrc_tunings import (FAST_DEFAULT_HANDLING, LADRC_PAPER, ROBUST_DEFAULT_HANDLING, TUNINGS,
                             fast_tuning, nominal_model, robust_tuning)
+from .model_reference import ModelReference
 from .observer import CurrentDiscreteEso
 from .setpoint_filter import SetpointFilter
 
@@ -87,6 +88,14 @@ class Ladrc:
         # the dead-time strategy (its delay lines) is fixed for the controller's life:
         # retune() cannot change dead_time_handling, delay_samples or the model
         self._dead_time = make_strategy(config)
+        # the model reference (fixed for the controller's life, like the dead time)
+        self._ref = (ModelReference(config.model, config.reference_tau1_s,
+                                    config.reference_tau2_s or config.reference_tau1_s,
+                                    config.reference_partial_fraction,
+                                    config.reference_check_samples, config.power_min_w,
+                                    config.power_max_w)
+                     if config.reference_tau1_s > 0 else None)
+        self._u_off = 0.0     # the model reference's feedforward of the last update [W]
 
     def _apply(self, cfg):
         """Cache what update() needs from ``cfg`` (plain attributes are the fast path)."""
@@ -148,6 +157,10 @@ class Ladrc:
         # the prefilter starts at the setpoint after a bumpless restart, at the
         # measurement otherwise (a start away from the setpoint is a shaped step)
         self._sp_filter.reset(y if setpoint_c is None else finite('setpoint_c', setpoint_c))
+        # so does the model reference's plan (at rest there, with the power applied)
+        self._u_off = 0.0
+        if self._ref is not None:
+            self._ref.reset(y if setpoint_c is None else float(setpoint_c), u)
         if setpoint_c is not None:
             self._match_next_output(y, finite('setpoint_c', setpoint_c), u)
 
@@ -189,6 +202,16 @@ class Ladrc:
         if self._sp_active:
             r = self._sp_filter.filter(r)
         u_prev = self._u_applied
+        ref = self._ref
+        y_plan = u_ff = 0.0
+        if ref is not None:
+            # the law acts on the deviation from the plan: y - ym against the level at
+            # the reset, with the power it added itself (the applied power minus the
+            # feedforward of that sample)
+            y_plan, u_ff = ref.step(y, r, u_prev)
+            y = y - y_plan
+            r = ref.level_c
+            u_prev = u_prev - self._u_off
         y_eso, u_eso = self._dead_time.eso_inputs(y, u_prev)
         z = self._eso.update(y_eso, u_eso)
         if self._order == 1:
@@ -200,20 +223,23 @@ class Ladrc:
             p_term = self._kpb * (r - z1)
             d_term = -self._kdb * z2
         dist_term = -f * self._inv_b0
-        u = p_term + d_term + dist_term
+        u = p_term + d_term + dist_term + u_ff
         lim = self._pmin if u < self._pmin else (self._pmax if u > self._pmax else u)
         ramp = self._ramp
         if ramp is not None:
-            lim = min(max(lim, u_prev - ramp), u_prev + ramp)
+            u_last = self._u_applied
+            lim = min(max(lim, u_last - ramp), u_last + ramp)
         self._last_unlimited = u
         self._last_setpoint = r
         self._u_applied = lim     # until set_applied_power says otherwise
-        return make_output(lim, u, lim != u, p_term, 0.0, d_term, dist_term, z, f, z1)
+        self._u_off = u_ff
+        return make_output(lim, u, lim != u, p_term, 0.0, d_term, dist_term, z, f,
+                           z1 + y_plan)
 
     # --- run-time changes ------------------------------------------------------
     def _next_eso_input(self):
         """The input the ESO's next prediction will use (as far as it is known now)."""
-        return self._dead_time.next_eso_input(self._u_applied)
+        return self._dead_time.next_eso_input(self._u_applied - self._u_off)
 
     def _output_if_predicted(self, z, u_next, r):
         """Next sample's unlimited output if y(k+1) equals the ESO's prediction (e = 0)."""
@@ -253,6 +279,8 @@ class Ladrc:
             u_old = self._output_if_predicted(z, u_next, r)
         self._eso.set_parameters(new.omega_o, new.b0)
         self._apply(new)
+        if self._ref is not None:
+            self._ref.set_power_limits(new.power_min_w, new.power_max_w)
         if started:
             # the predicted output is affine in f: u(f) = u(0) - slope f
             z0 = z[:-1] + [0.0]

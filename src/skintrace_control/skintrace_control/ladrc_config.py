@@ -71,6 +71,19 @@ class LadrcConfig:
         is no prefilter.
     setpoint_filter_s : float >= 0
         Time constant of that prefilter [s]; 0 (default) is no prefilter.
+    reference_tau1_s : float >= 0
+        The model-based reference path
+        (:class:`~skintrace_control.model_reference.ModelReference`): time constant
+        of the first lag of its reference filter [s]; the law then acts on the
+        deviation from the planned trajectory and adds the planned power. 0
+        (default): no model reference (needs ``model``; excludes the prefilter).
+    reference_tau2_s : float >= 0
+        Time constant of the second lag [s]; 0: equal to ``reference_tau1_s``.
+    reference_partial_fraction : float in (0, 1]
+        Share of a setpoint step the plan aims at until its check [-] (1: all).
+    reference_check_samples : int >= 0
+        Samples of response after the model's dead time at which the plan is
+        checked against the measurement (gain and delay +-1 refitted); 0: no check.
     name : str
         Label for logs and reports.
     """
@@ -89,6 +102,10 @@ class LadrcConfig:
     predictor_filter_s: float = 0.0
     setpoint_lead: float = 1.0
     setpoint_filter_s: float = 0.0
+    reference_tau1_s: float = 0.0
+    reference_tau2_s: float = 0.0
+    reference_partial_fraction: float = 1.0
+    reference_check_samples: int = 0
     name: str = ''
 
     def __post_init__(self):
@@ -112,6 +129,23 @@ class LadrcConfig:
         finite('predictor_filter_s', self.predictor_filter_s, positive=True)
         finite('setpoint_lead', self.setpoint_lead, positive=True, allow_zero=False)
         finite('setpoint_filter_s', self.setpoint_filter_s, positive=True)
+        finite('reference_tau1_s', self.reference_tau1_s, positive=True)
+        finite('reference_tau2_s', self.reference_tau2_s, positive=True)
+        frac = finite('reference_partial_fraction', self.reference_partial_fraction)
+        if not 0.0 < frac <= 1.0:
+            raise ValueError(f'reference_partial_fraction must lie in (0, 1], got {frac!r}')
+        if (int(self.reference_check_samples) != self.reference_check_samples
+                or self.reference_check_samples < 0):
+            raise ValueError(f'reference_check_samples must be an integer >= 0, got '
+                             f'{self.reference_check_samples!r}')
+        if self.reference_tau1_s > 0:
+            if not isinstance(self.model, DiscreteFOPDT):
+                raise ValueError('reference_tau1_s > 0 (the model reference) needs '
+                                 'model=DiscreteFOPDT(...)')
+            if self.setpoint_filter_s > 0 and self.setpoint_lead != 1.0:
+                raise ValueError('the setpoint prefilter (setpoint_lead, setpoint_filter_s) and '
+                                 'the model reference (reference_tau1_s) are two reference '
+                                 'paths: use one')
         if self.dead_time_handling == 'smith':
             if not isinstance(self.model, DiscreteFOPDT):
                 raise ValueError("dead_time_handling 'smith' needs model=DiscreteFOPDT(...)")
@@ -121,7 +155,12 @@ class LadrcConfig:
             if abs(self.model.sample_period_s - self.sample_period_s) > 1e-12 * self.sample_period_s:
                 raise ValueError(f'model.sample_period_s ({self.model.sample_period_s:g} s) must equal '
                                  f'sample_period_s ({self.sample_period_s:g} s)')
-        elif self.model is not None and not isinstance(self.model, DiscreteFOPDT):
+        if self.model is not None and self.reference_tau1_s > 0 and (
+                abs(self.model.sample_period_s - self.sample_period_s)
+                > 1e-12 * self.sample_period_s):
+            raise ValueError(f'model.sample_period_s ({self.model.sample_period_s:g} s) must equal '
+                             f'sample_period_s ({self.sample_period_s:g} s)')
+        if self.model is not None and not isinstance(self.model, DiscreteFOPDT):
             raise ValueError(f'model must be a DiscreteFOPDT or None, got {type(self.model).__name__}')
 
     @property

@@ -294,6 +294,11 @@ def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
             'omega_c': float(cfg.omega_c), 'omega_o': float(cfg.omega_o), 'b0': float(cfg.b0),
             'setpoint_lead': float(cfg.setpoint_lead),
             'setpoint_filter_s': float(cfg.setpoint_filter_s),
+            # the model reference (planned trajectory, feedforward, check of the plan)
+            'reference_tau1_s': float(cfg.reference_tau1_s),
+            'reference_tau2_s': float(cfg.reference_tau2_s),
+            'reference_partial_fraction': float(cfg.reference_partial_fraction),
+            'reference_check_samples': int(cfg.reference_check_samples),
             'power_min_w': float(cfg.power_min_w), 'power_max_w': float(cfg.power_max_w)}},
         '/**/frequency_commander': {'ros__parameters': {
             'use_sim_time': True, 'plant_preset': model_path, 'sample_period_s': float(h),
@@ -328,8 +333,10 @@ def apply_live(node_name, params):
     ex.add_node(node)
     try:
         client = ParamClient(node, ex, node_name, timeout_s=10.0)
-        got = client.get(['controller_type', 'dead_time_handling', 'delay_samples'])
-        for key in ('controller_type', 'dead_time_handling', 'delay_samples'):
+        fixed = ('controller_type', 'dead_time_handling', 'delay_samples', 'reference_tau1_s',
+                 'reference_tau2_s', 'reference_partial_fraction', 'reference_check_samples')
+        got = client.get(list(fixed))
+        for key in fixed:
             if got[key] != params[key]:
                 raise CliError(f'--apply-live: {node_name} has {key} = {got[key]!r}, the '
                                f'commissioned controller {params[key]!r} (read-only): start it '

@@ -1,0 +1,202 @@
+"""Model-based reference path of a two-degree-of-freedom controller: a planned
+trajectory, its nominal power, and a check of the plan against the first response.
+
+The feedback controller (the LADRC, or the searched PID in the comparison)
+acts on the *deviation* from a plan computed from the identified model
+``y(k+1) = a y(k) + b u(k-d)`` (``a = -a1``, power in W, rise in K):
+
+- a reference filter, two first-order lags (time constants ``tau1_s`` and
+  ``tau2_s``, unity DC gain) driven by the setpoint, gives the desired path
+  ``rho(k)`` (a rise over the level at the last reset, in K);
+- the feedforward power is the one-step inverse of the plan model
+  ``(a, g b, d + s)`` (gain factor g, delay shift s; at first 1 and 0)::
+
+      u_ff(k) = (rho(k+1) - a ym_pred(k + d')) / (g b),   d' = d + s
+
+  clipped to what the converter can add (``[power_min_w, power_max_w]`` minus
+  the power at the reset), where ``ym_pred(k + d')`` is the plan model's output
+  d' samples ahead, already fixed by the feedforward applied so far; the
+  model's own response to ``u_ff`` is the planned trajectory ``ym(k)``, which
+  equals ``rho(k - d')`` when the model is right and nothing is clipped;
+- the feedback then sees ``y - ym`` and adds its power to ``u_ff``: with a
+  correct model the step follows the plan and the feedback only meets model
+  error and disturbances (:class:`~skintrace_control.ladrc.Ladrc` with
+  ``reference_tau1_s > 0``).
+
+The check (``check_samples`` m > 0): the first response to a step cannot be
+planned for a plant that is x1.25 or one sample faster than identified without
+either overshooting it or being slow on the nominal one, so the plan first
+aims at ``partial_fraction`` of the step; ``d + 1 + m`` samples after the step
+(when m + 1 samples of the response are in, one more or less for d -+ 1) the
+measured rise is fitted by least squares, ``y(j) = c + g p_s(j)`` with ``p_s``
+the unit-gain response of the identified model with delay ``d + s`` (s = -1,
+0, 1) to the power applied since the step; the best fit's g (clamped to
+[0.5, 2]) and s become the plan model, the model's trajectory is recomputed for
+them (the feedback sees the deviation from what *this* plant was expected to do
+with the power it got), and the plan aims at the whole step. Once per step;
+the estimate stays until the next step or reset.
+
+Pure Python; temperatures in degC, power in W, time in s.
+"""
+
+from collections import deque
+import math
+
+#: gain factors the check may conclude (a disconnected sensor is not a gain)
+GAIN_RANGE = (0.5, 2.0)
+
+
+class ModelReference:
+    """The plan of the module doc.
+
+    Parameters
+    ----------
+    model : DiscreteFOPDT
+        Identified linear part (a1, b1 [K/W], d [samples]).
+    tau1_s, tau2_s : float > 0
+        Time constants of the reference filter [s].
+    partial_fraction : float in (0, 1]
+        Share of a step the plan aims at until the check [-] (1 with m = 0).
+    check_samples : int >= 0
+        m of the module doc [samples]; 0: no check (the plan model stays the model).
+    power_min_w, power_max_w : float
+        What the converter can deliver [W].
+    """
+
+    def __init__(self, model, tau1_s, tau2_s, partial_fraction=1.0, check_samples=0,
+                 power_min_w=0.0, power_max_w=math.inf):
+        h = float(model.sample_period_s)
+        self._a = -float(model.a1)
+        self._b = float(model.b1)
+        self.delay_samples = int(model.d)
+        self._p1 = math.exp(-h / float(tau1_s))
+        self._p2 = math.exp(-h / float(tau2_s))
+        self.partial_fraction = float(partial_fraction) if check_samples else 1.0
+        self.check_samples = int(check_samples)
+        self._pmin, self._pmax = float(power_min_w), float(power_max_w)
+        d = self.delay_samples
+        # history kept: enough to re-run the plan model over a step's check window
+        self._keep = 3 * (d + 2) + self.check_samples + 4
+        self.reset(0.0, 0.0)
+
+    # --- state ---------------------------------------------------------------------
+    def reset(self, level_c, applied_power_w):
+        """Start at rest at ``level_c`` [degC] with ``applied_power_w`` [W] applied."""
+        self.level_c = float(level_c)
+        self._u0 = float(applied_power_w)
+        self.gain = 1.0
+        self.delay_shift = 0
+        self._x1 = 0.0                   # reference filter states (rise over level_c)
+        self._rho = 0.0
+        # the plan model run d' samples ahead: A(k) = ym(k + d'), A(k+1) = a A(k) + g b u_ff(k)
+        # (the output of the plan model without its dead time); ym(k) = A(k - d')
+        self._u = deque([0.0] * self._keep, maxlen=self._keep)     # u_ff(k-keep .. k-1)
+        self._ahead = deque([0.0] * self._keep, maxlen=self._keep)  # A(k-keep+1 .. k)
+        self._target = self.level_c      # the setpoint the current plan goes to
+        self._from = self.level_c        # ... and the one before it
+        self._window = None              # the running check: (measured y, applied power)
+        self._last_ff = 0.0
+        self.checks = 0                  # checks done since the reset
+
+    def set_power_limits(self, power_min_w, power_max_w):
+        """New converter limits [W] (the plan so far is kept)."""
+        self._pmin, self._pmax = float(power_min_w), float(power_max_w)
+
+    @property
+    def feedforward_w(self):
+        """The feedforward power of the last :meth:`step` [W] (over the reset's power)."""
+        return self._last_ff
+
+    # --- one sample ----------------------------------------------------------------------
+    def step(self, measurement_c, setpoint_c, applied_power_w=None):
+        """Sample k: returns ``(ym(k), u_ff(k))``, the planned rise [K] over ``level_c``
+        and the feedforward power [W] over the reset's power.
+
+        ``applied_power_w`` [W] is the power applied over the previous sample (None:
+        the reset's power plus the last feedforward), ``measurement_c`` y(k) [degC]
+        (both for the check only).
+        """
+        r = float(setpoint_c)
+        applied = self._u0 + self._last_ff if applied_power_w is None else float(applied_power_w)
+        if r != self._target:            # a new step: the plan aims at it, a check starts
+            self._from, self._target = self._target, r
+            # the window: measured y from this sample on, the applied power from this
+            # sample on over the power applied just before the step
+            self._window = ([], [], applied) if self.check_samples else None
+        if self._window is not None:
+            ys, us, base = self._window
+            if ys:
+                us.append(applied - base)
+            ys.append(float(measurement_c))
+            if len(ys) == self.delay_samples + 2 + self.check_samples:
+                self._check(ys, us)
+                self._window = None
+        aim = self._target
+        if self._window is not None:
+            aim = self._from + self.partial_fraction * (self._target - self._from)
+        x1 = self._p1 * self._x1 + (1.0 - self._p1) * (aim - self.level_c)
+        rho_next = self._p2 * self._rho + (1.0 - self._p2) * x1
+        d = self.delay_samples + self.delay_shift
+        gb = self.gain * self._b
+        ahead = self._ahead
+        a_k = ahead[-1]                  # ym(k + d'), fixed by the feedforward so far
+        u = (rho_next - self._a * a_k) / gb
+        u = min(max(u, self._pmin - self._u0), self._pmax - self._u0)
+        out = ahead[-1 - d]              # ym(k)
+        self._u.append(u)
+        ahead.append(self._a * a_k + gb * u)
+        self._x1, self._rho = x1, rho_next
+        self._last_ff = u
+        return out, u
+
+    # --- the check -----------------------------------------------------------------------
+    def _check(self, ys, us):
+        """Least squares of the module doc over the window; updates gain, delay_shift and
+        the plan model's trajectory."""
+        best = None
+        n = len(ys)
+        for s in (-1, 0, 1):
+            d = self.delay_samples + s
+            if d < 0:
+                continue
+            p = [0.0] * n
+            x = 0.0
+            for j in range(n - 1):       # p(j+1) = a p(j) + b u(j - d)
+                x = self._a * x + self._b * (us[j - d] if j - d >= 0 else 0.0)
+                p[j + 1] = x
+            sp = sum(p)
+            spp = sum(v * v for v in p)
+            sy = sum(ys)
+            spy = sum(v * w for v, w in zip(p, ys))
+            det = n * spp - sp * sp
+            if det <= 1e-12 * max(spp, 1e-300) * n:
+                continue
+            g = (n * spy - sp * sy) / det
+            c = (sy - g * sp) / n
+            res = sum((w - c - g * v) ** 2 for v, w in zip(p, ys))
+            if best is None or res < best[0]:
+                best = (res, g, s)
+        self.checks += 1
+        if best is None or not math.isfinite(best[1]) or best[1] <= 0:
+            return
+        lo, hi = GAIN_RANGE
+        self.gain = min(max(best[1], lo), hi)
+        self.delay_shift = best[2]
+        self._rerun_model()
+
+    def _rerun_model(self):
+        """The plan model's run-ahead output again over the kept history, with the new
+        gain (from the oldest kept value: the history reaches back to before the step's
+        first input, where the plan was at rest)."""
+        gb = self.gain * self._b
+        u = self._u                      # u[i] = u_ff(k - keep + i)
+        old = self._ahead                # old[i] = A(k - keep + 1 + i)
+        new = deque([old[0]], maxlen=self._keep)
+        x = old[0]
+        for i in range(1, len(old)):     # A(t) = a A(t - 1) + g b u_ff(t - 1)
+            x = self._a * x + gb * u[i]
+            new.append(x)
+        self._ahead = new
+
+
+__all__ = ['ModelReference', 'GAIN_RANGE']
