@@ -523,8 +523,15 @@ def ladrc_from_vector(x, model, power_min_w, power_max_w):
 
 #: bounds of the prefilter entries: lead 0.3 .. 10, T = h / 3 .. 30 h
 PREFILTER_BOUNDS = [(-0.5, 1.0), (-0.5, 1.5)]
-#: bounds of the model reference's entries: tau1, tau2 = h / 30 .. 10 h, partial 0.5 .. 1
-REFERENCE_BOUNDS = [(-1.5, 1.0), (-1.5, 1.0), (0.5, 1.0)]
+#: bounds of the model reference's entries: tau1, tau2 = h / 2 .. 10 h, partial 0.5 .. 1.
+#: Faster lags make the plan's inverse a pulse train (full power for one sample, then
+#: little): best on the identified first-order model, but what it does to the true plant
+#: depends on dynamics within one sample that the model does not hold (the input filter
+#: D(z), the hold). Measured in-process on d10-slow-high's true plant (D(z) at the input,
+#: noise 0.5 K) with the same feedback: lags of 1.3 s and 0.8 s (what the search found
+#: with a bound of h / 30) 14.5 % overshoot, perturbed truth up to 16 %; h / 2 each:
+#: 0.4 %, perturbed at most 9.1 %; h each: 0.4 % and 2.2 %
+REFERENCE_BOUNDS = [(-0.3, 1.0), (-0.3, 1.0), (0.5, 1.0)]
 FEEDBACK_BOUNDS = [(-2.0, math.log10(30.0)), (math.log10(0.1), math.log10(30.0)),
                    (math.log10(0.3), 2.0)]
 #: the 2-DOF LADRC of the setpoint prefilter (the commissioned structure until 2026-12-16)
@@ -559,8 +566,12 @@ def _search(from_vector, bounds, model, rise_k, pmin, pmax, seed, budget, seeds_
     b = dict(SEARCH_BUDGET, **(budget or {}))
     nfev = [0]
 
+    lo_b = np.array([lo for lo, _ in bounds])
+    hi_b = np.array([hi for _, hi in bounds])
+
     def obj(x):
         nfev[0] += 1
+        x = np.clip(x, lo_b, hi_b)       # the polish may step outside
         try:
             cfg = from_vector(x, model, pmin, pmax)
         except ValueError:
@@ -585,15 +596,16 @@ def _search(from_vector, bounds, model, rise_k, pmin, pmax, seed, budget, seeds_
         nm = minimize(obj, x, method='Nelder-Mead',
                       options=dict(maxfev=b['polish_evaluations'], xatol=1e-4, fatol=1e-4))
         if nm.fun < fun:
-            x, fun = nm.x, float(nm.fun)
+            x, fun = np.clip(nm.x, lo_b, hi_b), float(nm.fun)
     return from_vector(x, model, pmin, pmax), {'x': [float(v) for v in x], 'objective': fun,
                                                 'evaluations': nfev[0], 'seed': seed}
 
 
 #: start points of the model reference's entries (log10 tau1 / h, log10 tau2 / h,
 #: partial fraction): the best points of the first searches on the paper plant's
-#: identified model (check after 2 and after 1 sample) and a slow, plain plan
-REFERENCE_STARTS = ((-1.006, -1.235, 0.528), (-0.055, -0.905, 0.567), (0.3, 0.3, 0.8))
+#: identified model (check after 2 and after 1 sample; lags clipped to the bounds) and a
+#: slow, plain plan
+REFERENCE_STARTS = ((-0.3, -0.3, 0.528), (-0.055, -0.3, 0.567), (0.3, 0.3, 0.8))
 
 
 def tune_ladrc(model, rise_k, power_min_w, power_max_w, seed=0, budget=None, structure='reference'):

@@ -9,15 +9,16 @@ acts on the *deviation* from a plan computed from the identified model
   ``tau2_s``, unity DC gain) driven by the setpoint, gives the desired path
   ``rho(k)`` (a rise over the level at the last reset, in K);
 - the feedforward power is the one-step inverse of the plan model
-  ``(a, g b, d + s)`` (gain factor g, delay shift s; at first 1 and 0)::
+  ``y(k+1) = a y(k) + b (g0 u(k-d') + g1 u(k-d'-1))``, ``d' = d + s`` (taps g0, g1
+  and delay shift s; at first 1, 0 and 0, the identified model)::
 
-      u_ff(k) = (rho(k+1) - a ym_pred(k + d')) / (g b),   d' = d + s
+      u_ff(k) = (rho(k+1) - a ym(k + d') - g1 b u_ff(k-1)) / (g0 b)
 
   clipped to what the converter can add (``[power_min_w, power_max_w]`` minus
-  the power at the reset), where ``ym_pred(k + d')`` is the plan model's output
-  d' samples ahead, already fixed by the feedforward applied so far; the
-  model's own response to ``u_ff`` is the planned trajectory ``ym(k)``, which
-  equals ``rho(k - d')`` when the model is right and nothing is clipped;
+  the power at the reset), where ``ym(k + d')`` is the plan model's output d'
+  samples ahead, already fixed by the feedforward applied so far; the model's
+  own response to ``u_ff`` is the planned trajectory ``ym(k)``, which equals
+  ``rho(k - d')`` when nothing is clipped;
 - the feedback then sees ``y - ym`` and adds its power to ``u_ff``: with a
   correct model the step follows the plan and the feedback only meets model
   error and disturbances (:class:`~skintrace_control.ladrc.Ladrc` with
@@ -25,16 +26,22 @@ acts on the *deviation* from a plan computed from the identified model
 
 The check (``check_samples`` m > 0): the first response to a step cannot be
 planned for a plant that is x1.25 or one sample faster than identified without
-either overshooting it or being slow on the nominal one, so the plan first
-aims at ``partial_fraction`` of the step; ``d + 1 + m`` samples after the step
-(when m + 1 samples of the response are in, one more or less for d -+ 1) the
-measured rise is fitted by least squares, ``y(j) = c + g p_s(j)`` with ``p_s``
-the unit-gain response of the identified model with delay ``d + s`` (s = -1,
-0, 1) to the power applied since the step; the best fit's g (clamped to
-[0.5, 2]) and s become the plan model, the model's trajectory is recomputed for
-them (the feedback sees the deviation from what *this* plant was expected to do
-with the power it got), and the plan aims at the whole step. Once per step;
-the estimate stays until the next step or reset.
+either overshooting it or being slow on the nominal one (no causal controller
+settles before 2 floors while the x1.25 / d + 1 plant stays within 10 %,
+:mod:`skintrace_control.settling_bound`), so the plan first aims at
+``partial_fraction`` of the step; ``d + 1 + m`` samples after the step (when
+m + 1 samples of the response are in, one more or less for d -+ 1) the
+measured rise is fitted by least squares, ``y(j) = c + g0 p_s(j) + g1 p_s+1(j)``
+(and with g1 = 0), where ``p_s`` is the unit-gain response of the identified
+model with delay ``d + s`` (s = -1, 0, 1) to the power applied since the step:
+a plant slower or faster by one sample, or by a fraction of one (an input
+filter such as D(z) = 1 + 0.5 z^-1, which the first-order model lumps into
+b1), with another gain. The best fit with ``-0.5 g0 <= g1 <= 0.9 g0`` (an
+invertible plan) becomes the plan model (its gain g0 + g1 clamped to [0.5, 2]),
+the model's trajectory is recomputed for it (the feedback sees the deviation
+from what *this* plant was expected to do with the power it got), and the plan
+aims at the whole step. Once per step; the estimate stays until the next step
+or reset.
 
 Pure Python; temperatures in degC, power in W, time in s.
 """
@@ -44,6 +51,9 @@ import math
 
 #: gain factors the check may conclude (a disconnected sensor is not a gain)
 GAIN_RANGE = (0.5, 2.0)
+#: the second tap may lie between -0.5 and 0.9 times the first (the plan inverts the
+#: input filter g0 + g1 z^-1: its zero -g1/g0 must lie inside the unit circle)
+TAP_RATIO = (0.5, 0.9)
 
 
 class ModelReference:
@@ -84,8 +94,9 @@ class ModelReference:
         """Start at rest at ``level_c`` [degC] with ``applied_power_w`` [W] applied."""
         self.level_c = float(level_c)
         self._u0 = float(applied_power_w)
-        self.gain = 1.0
-        self.delay_shift = 0
+        self.gain = 1.0                  # g0 + g1: the plan model's gain factor
+        self.delay_shift = 0             # s
+        self._g0, self._g1 = 1.0, 0.0    # the taps at delays d + s and d + s + 1
         self._x1 = 0.0                   # reference filter states (rise over level_c)
         self._rho = 0.0
         # the plan model run d' samples ahead: A(k) = ym(k + d'), A(k+1) = a A(k) + g b u_ff(k)
@@ -97,6 +108,7 @@ class ModelReference:
         self._window = None              # the running check: (measured y, applied power)
         self._last_ff = 0.0
         self.checks = 0                  # checks done since the reset
+        self.last_fit = None             # the last check's fit (gain, delay_shift, rms_k, span_k)
 
     def set_power_limits(self, power_min_w, power_max_w):
         """New converter limits [W] (the plan so far is kept)."""
@@ -116,8 +128,36 @@ class ModelReference:
         the reset's power plus the last feedforward), ``measurement_c`` y(k) [degC]
         (both for the check only).
         """
-        r = float(setpoint_c)
+        r = setpoint_c
+        if self._window is not None or r != self._target:
+            self._track(measurement_c, r, applied_power_w)
+        aim = self._target
+        if self._window is not None:
+            aim = self._from + self.partial_fraction * (aim - self._from)
+        p1, p2, a = self._p1, self._p2, self._a
+        x1 = p1 * self._x1 + (1.0 - p1) * (aim - self.level_c)
+        rho_next = p2 * self._rho + (1.0 - p2) * x1
+        b = self._b
+        g1b = self._g1 * b
+        ahead = self._ahead
+        a_k = ahead[-1]                  # ym(k + d'), fixed by the feedforward so far
+        u_last = self._u[-1]
+        u = (rho_next - a * a_k - g1b * u_last) / (self._g0 * b)
+        lo = self._pmin - self._u0
+        hi = self._pmax - self._u0
+        u = lo if u < lo else (hi if u > hi else u)
+        out = ahead[-1 - self.delay_samples - self.delay_shift]    # ym(k)
+        self._u.append(u)
+        ahead.append(a * a_k + self._g0 * b * u + g1b * u_last)
+        self._x1 = x1
+        self._rho = rho_next
+        self._last_ff = u
+        return out, u
+
+    def _track(self, measurement_c, r, applied_power_w):
+        """A new step starts a check window; a running window takes the sample."""
         applied = self._u0 + self._last_ff if applied_power_w is None else float(applied_power_w)
+        r = float(r)
         if r != self._target:            # a new step: the plan aims at it, a check starts
             self._from, self._target = self._target, r
             # the window: measured y from this sample on, the applied power from this
@@ -131,72 +171,73 @@ class ModelReference:
             if len(ys) == self.delay_samples + 2 + self.check_samples:
                 self._check(ys, us)
                 self._window = None
-        aim = self._target
-        if self._window is not None:
-            aim = self._from + self.partial_fraction * (self._target - self._from)
-        x1 = self._p1 * self._x1 + (1.0 - self._p1) * (aim - self.level_c)
-        rho_next = self._p2 * self._rho + (1.0 - self._p2) * x1
-        d = self.delay_samples + self.delay_shift
-        gb = self.gain * self._b
-        ahead = self._ahead
-        a_k = ahead[-1]                  # ym(k + d'), fixed by the feedforward so far
-        u = (rho_next - self._a * a_k) / gb
-        u = min(max(u, self._pmin - self._u0), self._pmax - self._u0)
-        out = ahead[-1 - d]              # ym(k)
-        self._u.append(u)
-        ahead.append(self._a * a_k + gb * u)
-        self._x1, self._rho = x1, rho_next
-        self._last_ff = u
-        return out, u
 
     # --- the check -----------------------------------------------------------------------
     def _check(self, ys, us):
-        """Least squares of the module doc over the window; updates gain, delay_shift and
-        the plan model's trajectory."""
-        best = None
+        """Least squares of the module doc over the window; updates the taps, gain,
+        delay_shift and the plan model's trajectory."""
+        import numpy as np
         n = len(ys)
+        y = np.asarray(ys, dtype=float)
+        u = np.asarray(us, dtype=float)
+
+        def response(d):                 # unit-gain model, delay d, from rest at the step
+            p = np.zeros(n)
+            x = 0.0
+            for j in range(n - 1):       # p(j+1) = a p(j) + b u(j - d)
+                x = self._a * x + self._b * (u[j - d] if j - d >= 0 else 0.0)
+                p[j + 1] = x
+            return p
+
+        best = None
         for s in (-1, 0, 1):
             d = self.delay_samples + s
             if d < 0:
                 continue
-            p = [0.0] * n
-            x = 0.0
-            for j in range(n - 1):       # p(j+1) = a p(j) + b u(j - d)
-                x = self._a * x + self._b * (us[j - d] if j - d >= 0 else 0.0)
-                p[j + 1] = x
-            sp = sum(p)
-            spp = sum(v * v for v in p)
-            sy = sum(ys)
-            spy = sum(v * w for v, w in zip(p, ys))
-            det = n * spp - sp * sp
-            if det <= 1e-12 * max(spp, 1e-300) * n:
-                continue
-            g = (n * spy - sp * sy) / det
-            c = (sy - g * sp) / n
-            res = sum((w - c - g * v) ** 2 for v, w in zip(p, ys))
-            if best is None or res < best[0]:
-                best = (res, g, s)
+            p0, p1 = response(d), response(d + 1)
+            fits = []
+            if np.any(p1):
+                fits.append(np.column_stack([np.ones(n), p0, p1]))
+            fits.append(np.column_stack([np.ones(n), p0]))
+            for x in fits:
+                if not np.any(x[:, 1]):
+                    continue
+                coef, *_ = np.linalg.lstsq(x, y, rcond=None)
+                g0 = float(coef[1])
+                g1 = float(coef[2]) if coef.size > 2 else 0.0
+                if not (g0 > 0 and -TAP_RATIO[0] * g0 <= g1 <= TAP_RATIO[1] * g0):
+                    continue             # not a plant this plan can invert
+                res = float(np.sum((y - x @ coef) ** 2))
+                if best is None or res < best[0]:
+                    best = (res, g0, g1, s)
         self.checks += 1
-        if best is None or not math.isfinite(best[1]) or best[1] <= 0:
+        span = float(np.max(y) - np.min(y))
+        self.last_fit = None if best is None else {
+            'gain': best[1] + best[2], 'taps': (best[1], best[2]), 'delay_shift': best[3],
+            'span_k': span, 'rms_k': math.sqrt(best[0] / n)}
+        if best is None:
             return
+        g = best[1] + best[2]
         lo, hi = GAIN_RANGE
-        self.gain = min(max(best[1], lo), hi)
-        self.delay_shift = best[2]
+        scale = min(max(g, lo), hi) / g
+        self._g0, self._g1 = best[1] * scale, best[2] * scale
+        self.gain = self._g0 + self._g1
+        self.delay_shift = best[3]
         self._rerun_model()
 
     def _rerun_model(self):
         """The plan model's run-ahead output again over the kept history, with the new
-        gain (from the oldest kept value: the history reaches back to before the step's
+        taps (from the oldest kept value: the history reaches back to before the step's
         first input, where the plan was at rest)."""
-        gb = self.gain * self._b
+        b0, b1 = self._g0 * self._b, self._g1 * self._b
         u = self._u                      # u[i] = u_ff(k - keep + i)
         old = self._ahead                # old[i] = A(k - keep + 1 + i)
         new = deque([old[0]], maxlen=self._keep)
         x = old[0]
-        for i in range(1, len(old)):     # A(t) = a A(t - 1) + g b u_ff(t - 1)
-            x = self._a * x + gb * u[i]
+        for i in range(1, len(old)):     # A(t) = a A(t-1) + b (g0 u_ff(t-1) + g1 u_ff(t-2))
+            x = self._a * x + b0 * u[i] + b1 * u[i - 1]
             new.append(x)
         self._ahead = new
 
 
-__all__ = ['ModelReference', 'GAIN_RANGE']
+__all__ = ['ModelReference', 'GAIN_RANGE', 'TAP_RATIO']

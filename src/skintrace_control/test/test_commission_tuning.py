@@ -84,6 +84,35 @@ def test_objective_at_a_stored_two_degree_of_freedom_tuning_by_hand():
     assert j1 > j
 
 
+def test_objective_at_a_stored_model_reference_tuning():
+    """J at a stored 6-vector (feedback + model reference, the vector the search found on
+    the paper plant's identified model, 2026-12-16), evaluated on the paper model: the
+    nominal step settles in 2.28 floors and every box plant keeps overshoot < 10 % and
+    settling < 4 floors. Oracle: no causal controller settles the nominal step before
+    2 floors while the x1.25 / d + 1 plant stays within 10 % (the hand argument of
+    docs/commissioning.md: that plant gets the nominal inputs up to sample d, so it is at
+    1.25 x the nominal response up to sample 2d + 2); the nominal settling (interpolated
+    between samples) may lie at most one sample below."""
+    m = PAPER.model
+    x = [0.717, 0.937, 1.386, -1.589, -0.784, 0.436]
+    cfg = ct.ladrc_from_vector(x, m, 0.0, PMAX)
+    assert cfg.reference_tau1_s == pytest.approx(10 ** -1.589 * 10.0)
+    assert cfg.reference_partial_fraction == 0.436
+    assert cfg.reference_check_samples == ct.REFERENCE_CHECK_SAMPLES == 2
+    j, det = ct.commissioning_objective(lambda: ct.controller_from_config(cfg), m, 80.0, 0.0,
+                                        PMAX, details=True)
+    fl = det['floor_s']
+    assert j == pytest.approx(2.9659, abs=1e-3)
+    assert det['nominal']['settling_time_s'] / fl == pytest.approx(2.281, abs=1e-3)
+    assert det['nominal']['overshoot_pct'] < 0.5
+    assert det['worst_overshoot_pct'] < 10.0 and det['worst_settling_time_s'] < 4 * fl
+    assert det['nominal']['settling_time_s'] >= 2 * fl - m.sample_period_s
+    # the same feedback behind the setpoint prefilter the search found before (J 10.4)
+    pre = ct.ladrc_from_vector(x[:3] + [-0.49, 0.79], m, 0.0, PMAX)
+    assert ct.commissioning_objective(lambda: ct.controller_from_config(pre), m, 80.0, 0.0,
+                                      PMAX) > 3 * j
+
+
 def test_experiment_keeps_the_limit_and_finds_the_step_model():
     for a1, gx, d, dist in ((-0.2308, 1.0, 6, 'none'), (-0.9, 2.5, 10, 'input'),
                             (-0.02, 0.4, 2, 'none')):

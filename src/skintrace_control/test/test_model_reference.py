@@ -1,0 +1,199 @@
+"""The model reference (planned trajectory, model-inverse feedforward, the check of the
+plan against the first response) and the LADRC/PID built around it (pure, milliseconds)."""
+
+from dataclasses import replace
+import math
+
+import numpy as np
+import pytest
+
+from skintrace_plant.thermal import DiscreteFOPDT
+from skintrace_control import commission_tuning as ct
+from skintrace_control.ladrc import Ladrc, LadrcConfig, fast_tuning
+from skintrace_control.model_reference import ModelReference
+from skintrace_control.pid import PidConfig
+
+H = 10.0
+
+
+def _plant(y0, a, b, d, powers):
+    """Hand recursion y(k+1) = a y(k) + b u(k - d) from rest at y0 (u = 0 before k = 0)."""
+    y = [y0]
+    for k in range(len(powers) - 1):
+        y.append(a * y[-1] + b * (powers[k - d] if k - d >= 0 else 0.0))
+    return np.array(y)
+
+
+def test_plan_by_hand_on_a_tiny_model():
+    """a = 0.5, b = 2 K/W, d = 1, both lags exp(-1): the reference rho(k) by hand, the
+    feedforward u(k) = (rho(k+1) - a rho(k)) / b (the exact inverse), the planned rise
+    rho(k - d), and the model driven by that power lands on the plan."""
+    m = DiscreteFOPDT(-0.5, 2.0, 1, H)
+    ref = ModelReference(m, H, H)
+    ref.reset(20.0, 0.0)
+    p = math.exp(-1.0)
+    x1 = rho = 0.0
+    rhos = [0.0]
+    for _ in range(12):
+        x1 = p * x1 + (1 - p) * 10.0
+        rho = p * rho + (1 - p) * x1
+        rhos.append(rho)
+    assert rhos[1] == pytest.approx((1 - p) ** 2 * 10.0)
+    ys, us = [], []
+    for k in range(12):
+        y_plan, u = ref.step(20.0, 30.0, None)
+        ys.append(y_plan)
+        us.append(u)
+        assert u == pytest.approx((rhos[k + 1] - 0.5 * rhos[k]) / 2.0, rel=1e-12)
+    assert ys == pytest.approx([0.0] + rhos[:11], abs=1e-12)      # rho(k - 1)
+    y = _plant(0.0, 0.5, 2.0, 1, us)
+    np.testing.assert_allclose(y, ys, atol=1e-12)
+
+
+def test_plan_keeps_to_what_the_converter_can_add():
+    """A slow pipe (a = 0.9) and a fast plan: the inverse asks for more than the converter
+    has; the feedforward is clipped and the planned trajectory is the model's response to
+    the clipped power (not the unreachable reference)."""
+    m = DiscreteFOPDT(-0.9, 0.001, 2, H)
+    ref = ModelReference(m, 1.0, 1.0, power_min_w=0.0, power_max_w=30000.0)
+    ref.reset(0.0, 5000.0)       # 5 kW already applied: 25 kW left to add
+    us, ys = [], []
+    for _ in range(40):
+        y_plan, u = ref.step(0.0, 50.0)
+        us.append(u)
+        ys.append(y_plan)
+    assert max(us) == pytest.approx(25000.0)
+    assert min(us) >= -5000.0
+    np.testing.assert_allclose(_plant(0.0, 0.9, 0.001, 2, us), ys, atol=1e-9)
+    assert ys[-1] == pytest.approx(50.0, abs=0.05)
+
+
+@pytest.mark.parametrize('gain,shift', [(1.0, 0), (1.25, 1), (0.8, -1), (1.25, -1)])
+def test_the_check_finds_gain_and_delay_of_the_perturbed_plant(gain, shift):
+    """Noise-free, the fit of the check is exact: on a plant with b1 x gain and d + shift it
+    concludes exactly that; the plan then follows what that plant does with the power."""
+    m = DiscreteFOPDT(-0.6, 0.004, 4, H)
+    ref = ModelReference(m, 15.0, 12.0, partial_fraction=0.8, check_samples=2)
+    ref.reset(10.0, 0.0)
+    powers = []
+    y = 10.0
+    ys = []
+    for k in range(30):
+        ys.append(y)
+        plan, u = ref.step(y, 60.0, powers[-1] if powers else None)
+        powers.append(u)
+        dd = 4 + shift
+        y = 10.0 + (0.6 * (y - 10.0) + gain * 0.004 * (powers[k - dd] if k - dd >= 0 else 0.0))
+    assert ref.checks == 1
+    assert ref.gain == pytest.approx(gain, rel=1e-9)
+    assert ref.delay_shift == shift
+    # after the check the plan is that plant's response: y - 10 follows ym exactly
+    ref2 = ModelReference(m, 15.0, 12.0, partial_fraction=0.8, check_samples=2)
+    ref2.reset(10.0, 0.0)
+    plans = [ref2.step(yy, 60.0, powers[k - 1] if k else None)[0] for k, yy in enumerate(ys)]
+    np.testing.assert_allclose(np.array(ys[12:]) - 10.0, plans[12:], atol=1e-9)
+    assert ys[-1] == pytest.approx(60.0, abs=0.01)
+
+
+def test_the_check_finds_an_input_filter_as_two_taps():
+    """A plant with D(z) = 1 + 0.5 z^-1 at its input, identified as a first-order model with
+    the static gain lumped into b1 (b1 = 1.5 b): noise-free, the check's two-tap fit is exact
+    (taps 1/1.5 and 0.5/1.5 of the model's b1 at the identified delay), and after it the
+    plan is that plant's response to the power it got."""
+    b = 0.004
+    m = DiscreteFOPDT(-0.6, 1.5 * b, 4, H)
+    ref = ModelReference(m, 15.0, 12.0, partial_fraction=0.8, check_samples=2)
+    ref.reset(0.0, 0.0)
+    powers, ys = [], []
+    y = 0.0
+    for k in range(40):
+        ys.append(y)
+        powers.append(ref.step(y, 50.0, powers[-1] if powers else None)[1])
+        u = [powers[j] if j >= 0 else 0.0 for j in (k - 4, k - 5)]
+        y = 0.6 * y + b * (u[0] + 0.5 * u[1])
+    fit = ref.last_fit
+    assert fit['delay_shift'] == 0
+    assert fit['taps'] == pytest.approx((1 / 1.5, 0.5 / 1.5), rel=1e-9)
+    assert ref.gain == pytest.approx(1.0, rel=1e-9)
+    assert fit['rms_k'] < 1e-9
+    ref2 = ModelReference(m, 15.0, 12.0, partial_fraction=0.8, check_samples=2)
+    ref2.reset(0.0, 0.0)
+    plans = [ref2.step(yy, 50.0, powers[k - 1] if k else None)[0] for k, yy in enumerate(ys)]
+    np.testing.assert_allclose(ys[12:], plans[12:], atol=1e-9)
+    assert ys[-1] == pytest.approx(50.0, abs=0.01)
+
+
+def test_before_the_check_the_plan_aims_at_the_partial_step():
+    m = DiscreteFOPDT(-0.2, 0.003, 3, H)
+    ref = ModelReference(m, 5.0, 5.0, partial_fraction=0.6, check_samples=50)
+    ref.reset(0.0, 0.0)
+    for _ in range(40):
+        plan, _ = ref.step(0.0, 100.0)
+    assert plan == pytest.approx(60.0, rel=1e-6)
+    assert ref.checks == 0
+
+
+def _ladrc(model, **over):
+    cfg = replace(fast_tuning(model, power_min_w=0.0, power_max_w=1e6),
+                  reference_tau1_s=20.0, reference_tau2_s=15.0, **over)
+    return Ladrc(cfg)
+
+
+def test_ladrc_on_a_perfect_model_applies_the_plan_alone():
+    """Model = plant: the deviation the law sees stays zero, so the applied power is the
+    feedforward, the temperature is the plan, sample for sample (the feedback adds nothing)."""
+    m = DiscreteFOPDT(-0.5, 0.002, 3, H)
+    ctl = _ladrc(m)
+    y, pw = ct.simulate_model(ctl, m, 40.0, 60, 0.0, 1e6)
+    ref = ModelReference(m, 20.0, 15.0)
+    ref.reset(0.0, 0.0)
+    plan = [ref.step(0.0, 40.0)[1] for _ in range(60)]
+    np.testing.assert_allclose(pw, plan, rtol=1e-9, atol=1e-6)
+    np.testing.assert_allclose(y, _plant(0.0, 0.5, 0.002, 3, plan), atol=1e-9)
+    assert y[-1] == pytest.approx(40.0, abs=1e-3)
+
+
+def test_pid_behind_the_same_reference_applies_the_same_plan():
+    """The searched PID's reference wrapper: on the perfect model the same power as the
+    LADRC's (the plan), whatever the PID gains."""
+    m = DiscreteFOPDT(-0.5, 0.002, 3, H)
+    pid = PidConfig(kp=200.0, ti_s=40.0, sample_period_s=H, power_min_w=0.0, power_max_w=1e6)
+    cfg = ct.ReferencedConfig(pid, m, 20.0, 15.0)
+    _, p_pid = ct.simulate_model(ct.controller_from_config(cfg), m, 40.0, 60, 0.0, 1e6)
+    _, p_lad = ct.simulate_model(_ladrc(m), m, 40.0, 60, 0.0, 1e6)
+    np.testing.assert_allclose(p_pid, p_lad, rtol=1e-9, atol=1e-6)
+
+
+def test_ladrc_with_reference_rejects_a_load_and_keeps_the_limits():
+    m = DiscreteFOPDT(-0.5, 0.002, 3, H)
+    ctl = _ladrc(m, reference_partial_fraction=0.8, reference_check_samples=2)
+    y, pw = ct.simulate_model(ctl, m, 40.0, 200, 0.0, 40000.0, load_at=100, load_w=-5000.0)
+    assert 0.0 <= pw.min() and pw.max() <= 40000.0
+    assert abs(y[-1] - 40.0) < 0.05        # the load is integrated away by the LADRC
+
+
+def test_reference_configuration_is_validated():
+    m = DiscreteFOPDT(-0.5, 0.002, 3, H)
+    base = fast_tuning(m)
+    with pytest.raises(ValueError, match='two reference paths'):
+        replace(base, reference_tau1_s=20.0, setpoint_lead=0.5, setpoint_filter_s=30.0)
+    with pytest.raises(ValueError, match='needs model'):
+        LadrcConfig(omega_c=0.1, omega_o=1.0, b0=1e-4, reference_tau1_s=20.0)
+    with pytest.raises(ValueError, match='partial_fraction'):
+        replace(base, reference_tau1_s=20.0, reference_partial_fraction=1.5)
+    with pytest.raises(ValueError, match='check_samples'):
+        replace(base, reference_tau1_s=20.0, reference_check_samples=-1)
+    # off by default: the controller of today
+    assert base.reference_tau1_s == 0.0 and Ladrc(base)._ref is None
+
+
+def test_retune_keeps_the_plan_and_refuses_the_prefilter():
+    m = DiscreteFOPDT(-0.5, 0.002, 3, H)
+    ctl = _ladrc(m)
+    ctl.reset(0.0, 0.0)
+    for _ in range(5):
+        ctl.update(0.0, 40.0)
+    with pytest.raises(ValueError, match='two reference paths'):
+        ctl.retune(setpoint_lead=0.5, setpoint_filter_s=30.0)
+    ctl.retune(omega_c=ctl.config.omega_c * 0.8)
+    assert ctl.config.reference_tau1_s == 20.0
