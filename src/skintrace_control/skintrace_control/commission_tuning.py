@@ -353,6 +353,7 @@ class ReferencedConfig:
     tau2_s: float
     partial_fraction: float = 1.0
     check_samples: int = 0
+    peak_ratio: float = 0.0
 
     @property
     def sample_period_s(self):
@@ -374,7 +375,8 @@ class ReferencedConfig:
         return dict(self.inner.describe(), reference_tau1_s=self.tau1_s,
                     reference_tau2_s=self.tau2_s,
                     reference_partial_fraction=self.partial_fraction,
-                    reference_check_samples=self.check_samples)
+                    reference_check_samples=self.check_samples,
+                    reference_peak_ratio=self.peak_ratio)
 
 
 class Referenced:
@@ -395,7 +397,7 @@ class Referenced:
         self._inner = controller_from_config(replace(c.inner, power_min_w=0.0,
                                                      power_max_w=6.0 * span + 4.0 * abs(self._lo)))
         self._ref = ModelReference(c.model, c.tau1_s, c.tau2_s or c.tau1_s, c.partial_fraction,
-                                   c.check_samples, self._lo, self._hi)
+                                   c.check_samples, self._lo, self._hi, c.peak_ratio)
         self._started = False
 
     @property
@@ -481,6 +483,16 @@ def _prefilter_of(x, h):
 #: over 0.1-0.5 K of noise; 1 sample scored J 3.18 against 3.10 on the paper plant's
 #: identified model, noise-free)
 REFERENCE_CHECK_SAMPLES = 2
+#: the commissioned plan's band around the holding power (``reference_peak_ratio``): at
+#: most twice the holding power. Without it, the search's plan on a slow pipe with power to
+#: spare is a pulse train (full power for one sample, then little), best on the identified
+#: first-order model but at the mercy of dynamics within a sample that the model does not
+#: hold (D(z), the hold). Measured in-process on d10-slow-high's true plant (D(z) at the
+#: input, noise 0.5 K), same feedback and lags (1.3 s, 0.8 s): no band 14.5 % overshoot,
+#: perturbed truth up to 16 %; 2: 0.4 %, perturbed at most 6.3 % (3: 1.2 % / 9.3 %; the
+#: lags bounded to >= h / 2 instead: 0.4 % / 9.1 %, but 3.33 floors instead of 2.67 on
+#: d2-fast-low, where no band binds)
+REFERENCE_PEAK_RATIO = 2.0
 
 
 def _reference_of(x, h):
@@ -512,7 +524,8 @@ def ladrc_from_vector(x, model, power_min_w, power_max_w):
     if len(x) == 6:
         t1, t2, frac = _reference_of(x, h)
         ref = dict(reference_tau1_s=t1, reference_tau2_s=t2, reference_partial_fraction=frac,
-                   reference_check_samples=REFERENCE_CHECK_SAMPLES)
+                   reference_check_samples=REFERENCE_CHECK_SAMPLES,
+                   reference_peak_ratio=REFERENCE_PEAK_RATIO)
     return LadrcConfig(order=1, omega_c=wc, omega_o=wc * 10 ** x[1],
                        b0=10 ** x[2] * model.b1 / h, sample_period_s=h,
                        dead_time_handling='smith', delay_samples=int(model.d), model=model,
@@ -523,15 +536,8 @@ def ladrc_from_vector(x, model, power_min_w, power_max_w):
 
 #: bounds of the prefilter entries: lead 0.3 .. 10, T = h / 3 .. 30 h
 PREFILTER_BOUNDS = [(-0.5, 1.0), (-0.5, 1.5)]
-#: bounds of the model reference's entries: tau1, tau2 = h / 2 .. 10 h, partial 0.5 .. 1.
-#: Faster lags make the plan's inverse a pulse train (full power for one sample, then
-#: little): best on the identified first-order model, but what it does to the true plant
-#: depends on dynamics within one sample that the model does not hold (the input filter
-#: D(z), the hold). Measured in-process on d10-slow-high's true plant (D(z) at the input,
-#: noise 0.5 K) with the same feedback: lags of 1.3 s and 0.8 s (what the search found
-#: with a bound of h / 30) 14.5 % overshoot, perturbed truth up to 16 %; h / 2 each:
-#: 0.4 %, perturbed at most 9.1 %; h each: 0.4 % and 2.2 %
-REFERENCE_BOUNDS = [(-0.3, 1.0), (-0.3, 1.0), (0.5, 1.0)]
+#: bounds of the model reference's entries: tau1, tau2 = h / 30 .. 10 h, partial 0.5 .. 1
+REFERENCE_BOUNDS = [(-1.5, 1.0), (-1.5, 1.0), (0.5, 1.0)]
 FEEDBACK_BOUNDS = [(-2.0, math.log10(30.0)), (math.log10(0.1), math.log10(30.0)),
                    (math.log10(0.3), 2.0)]
 #: the 2-DOF LADRC of the setpoint prefilter (the commissioned structure until 2026-12-16)
@@ -549,7 +555,8 @@ def pid_from_vector(x, model, power_min_w, power_max_w):
                     power_min_w=power_min_w, power_max_w=power_max_w, name='pid-searched')
     if len(x) == 6:
         t1, t2, frac = _reference_of(x, h)
-        return ReferencedConfig(cfg, model, t1, t2, frac, REFERENCE_CHECK_SAMPLES)
+        return ReferencedConfig(cfg, model, t1, t2, frac, REFERENCE_CHECK_SAMPLES,
+                                REFERENCE_PEAK_RATIO)
     if len(x) < 5:
         return cfg
     lead, tf = _prefilter_of(x, h)
@@ -603,9 +610,8 @@ def _search(from_vector, bounds, model, rise_k, pmin, pmax, seed, budget, seeds_
 
 #: start points of the model reference's entries (log10 tau1 / h, log10 tau2 / h,
 #: partial fraction): the best points of the first searches on the paper plant's
-#: identified model (check after 2 and after 1 sample; lags clipped to the bounds) and a
-#: slow, plain plan
-REFERENCE_STARTS = ((-0.3, -0.3, 0.528), (-0.055, -0.3, 0.567), (0.3, 0.3, 0.8))
+#: identified model (check after 2 and after 1 sample) and a slow, plain plan
+REFERENCE_STARTS = ((-1.006, -1.235, 0.528), (-0.055, -0.905, 0.567), (0.3, 0.3, 0.8))
 
 
 def tune_ladrc(model, rise_k, power_min_w, power_max_w, seed=0, budget=None, structure='reference'):

@@ -24,7 +24,7 @@ PID_TUNABLE = ('kp', 'ki', 'kd')
 LIMITS = ('power_min_w', 'power_max_w', 'ramp_limit_w_per_s')
 #: the model reference's parameters (read-only: its plan lives as long as the controller)
 REFERENCE = ('reference_tau1_s', 'reference_tau2_s', 'reference_partial_fraction',
-             'reference_check_samples')
+             'reference_check_samples', 'reference_peak_ratio')
 
 
 def variant_of(controller_type):
@@ -99,6 +99,10 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
               'the gain and the delay (+-1 sample) of the plan model are refitted to the '
               'measured rise; 0: no check', 'samples', 0, 1000, read_only=True,
               variant='ladrc'),
+    ParamSpec('reference_peak_ratio', 'float', 0.0,
+              'The planned power stays within (ratio - 1) x the power that holds the '
+              'target of it (2: between 0 and twice it for a rise); 0: only the power '
+              'limits', '', 0.0, 1000.0, read_only=True, variant='ladrc'),
     # --- PID ---
     ParamSpec('kp', 'float', None, 'Proportional gain', 'W/K', 0.0, 1e9,
               default_doc='SIMC on the design model', variant='pid'),

@@ -93,7 +93,7 @@ class Ladrc:
                                     config.reference_tau2_s or config.reference_tau1_s,
                                     config.reference_partial_fraction,
                                     config.reference_check_samples, config.power_min_w,
-                                    config.power_max_w)
+                                    config.power_max_w, config.reference_peak_ratio)
                      if config.reference_tau1_s > 0 else None)
         self._u_off = 0.0     # the model reference's feedforward of the last update [W]
 

@@ -84,6 +84,9 @@ class LadrcConfig:
     reference_check_samples : int >= 0
         Samples of response after the model's dead time at which the plan is
         checked against the measurement (gain and delay +-1 refitted); 0: no check.
+    reference_peak_ratio : float >= 1, or 0
+        The planned power stays within ``(ratio - 1) |hold|`` of the power that
+        holds the target (2: between 0 and twice it for a rise); 0: only the limits.
     name : str
         Label for logs and reports.
     """
@@ -106,6 +109,7 @@ class LadrcConfig:
     reference_tau2_s: float = 0.0
     reference_partial_fraction: float = 1.0
     reference_check_samples: int = 0
+    reference_peak_ratio: float = 0.0
     name: str = ''
 
     def __post_init__(self):
@@ -138,6 +142,9 @@ class LadrcConfig:
                 or self.reference_check_samples < 0):
             raise ValueError(f'reference_check_samples must be an integer >= 0, got '
                              f'{self.reference_check_samples!r}')
+        peak = finite('reference_peak_ratio', self.reference_peak_ratio)
+        if peak != 0.0 and peak < 1.0:
+            raise ValueError(f'reference_peak_ratio must be 0 (no band) or >= 1, got {peak!r}')
         if self.reference_tau1_s > 0:
             if not isinstance(self.model, DiscreteFOPDT):
                 raise ValueError('reference_tau1_s > 0 (the model reference) needs '

@@ -15,7 +15,10 @@ acts on the *deviation* from a plan computed from the identified model
       u_ff(k) = (rho(k+1) - a ym(k + d') - g1 b u_ff(k-1)) / (g0 b)
 
   clipped to what the converter can add (``[power_min_w, power_max_w]`` minus
-  the power at the reset), where ``ym(k + d')`` is the plan model's output d'
+  the power at the reset) and, with ``peak_ratio``, to a band around the power
+  that holds the target (a deadbeat inverse of a slow pipe with power to spare
+  is a pulse train, whose effect on the true pipe depends on dynamics within a
+  sample that the model does not hold), where ``ym(k + d')`` is the plan model's output d'
   samples ahead, already fixed by the feedforward applied so far; the model's
   own response to ``u_ff`` is the planned trajectory ``ym(k)``, which equals
   ``rho(k - d')`` when nothing is clipped;
@@ -71,10 +74,14 @@ class ModelReference:
         m of the module doc [samples]; 0: no check (the plan model stays the model).
     power_min_w, power_max_w : float
         What the converter can deliver [W].
+    peak_ratio : float >= 1, or 0
+        The feedforward stays within ``(peak_ratio - 1) |hold|`` of ``hold``, the power
+        (over the reset's) that holds the target on the identified model: [0, 2 hold]
+        for 2 and a rise [-]; 0: only the converter's limits.
     """
 
     def __init__(self, model, tau1_s, tau2_s, partial_fraction=1.0, check_samples=0,
-                 power_min_w=0.0, power_max_w=math.inf):
+                 power_min_w=0.0, power_max_w=math.inf, peak_ratio=0.0):
         h = float(model.sample_period_s)
         self._a = -float(model.a1)
         self._b = float(model.b1)
@@ -84,6 +91,7 @@ class ModelReference:
         self.partial_fraction = float(partial_fraction) if check_samples else 1.0
         self.check_samples = int(check_samples)
         self._pmin, self._pmax = float(power_min_w), float(power_max_w)
+        self.peak_ratio = float(peak_ratio)
         d = self.delay_samples
         # history kept: enough to re-run the plan model over a step's check window
         self._keep = 3 * (d + 2) + self.check_samples + 4
@@ -145,6 +153,13 @@ class ModelReference:
         u = (rho_next - a * a_k - g1b * u_last) / (self._g0 * b)
         lo = self._pmin - self._u0
         hi = self._pmax - self._u0
+        if self.peak_ratio:
+            # within (peak_ratio - 1) |hold| of hold, the power that holds the target on the
+            # identified model (over the reset's power): [0, 2 hold] for 2 and a rise
+            hold = (self._target - self.level_c) * (1.0 - a) / self._b
+            room = (self.peak_ratio - 1.0) * abs(hold)
+            lo = max(lo, hold - room)
+            hi = min(hi, hold + room)
         u = lo if u < lo else (hi if u > hi else u)
         out = ahead[-1 - self.delay_samples - self.delay_shift]    # ym(k)
         self._u.append(u)

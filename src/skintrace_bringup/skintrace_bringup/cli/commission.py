@@ -299,6 +299,7 @@ def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
             'reference_tau2_s': float(cfg.reference_tau2_s),
             'reference_partial_fraction': float(cfg.reference_partial_fraction),
             'reference_check_samples': int(cfg.reference_check_samples),
+            'reference_peak_ratio': float(cfg.reference_peak_ratio),
             'power_min_w': float(cfg.power_min_w), 'power_max_w': float(cfg.power_max_w)}},
         '/**/frequency_commander': {'ros__parameters': {
             'use_sim_time': True, 'plant_preset': model_path, 'sample_period_s': float(h),
@@ -334,7 +335,8 @@ def apply_live(node_name, params):
     try:
         client = ParamClient(node, ex, node_name, timeout_s=10.0)
         fixed = ('controller_type', 'dead_time_handling', 'delay_samples', 'reference_tau1_s',
-                 'reference_tau2_s', 'reference_partial_fraction', 'reference_check_samples')
+                 'reference_tau2_s', 'reference_partial_fraction', 'reference_check_samples',
+                 'reference_peak_ratio')
         got = client.get(list(fixed))
         for key in fixed:
             if got[key] != params[key]:
