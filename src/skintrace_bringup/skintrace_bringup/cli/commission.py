@@ -334,14 +334,15 @@ def apply_live(node_name, params):
     ex.add_node(node)
     try:
         client = ParamClient(node, ex, node_name, timeout_s=10.0)
-        fixed = ('controller_type', 'dead_time_handling', 'delay_samples', 'reference_tau1_s',
-                 'reference_tau2_s', 'reference_partial_fraction', 'reference_check_samples',
-                 'reference_peak_ratio')
+        from skintrace_control.controller_params import LADRC_CONTROLLER, REFERENCE
+        fixed = ('controller_type', 'dead_time_handling', 'delay_samples') + REFERENCE
         got = client.get(list(fixed))
+        # a file without the model reference's entries means none (the schema's defaults)
+        want = {k: params.get(k, LADRC_CONTROLLER.spec(k, 'ladrc').default) for k in fixed}
         for key in fixed:
-            if got[key] != params[key]:
+            if got[key] != want[key]:
                 raise CliError(f'--apply-live: {node_name} has {key} = {got[key]!r}, the '
-                               f'commissioned controller {params[key]!r} (read-only): start it '
+                               f'commissioned controller {want[key]!r} (read-only): start it '
                                f'with the parameter file instead; nothing changed')
         values = {k: params[k] for k in ('b0', 'omega_o', 'omega_c', 'setpoint_lead',
                                          'setpoint_filter_s') if k in params}
