@@ -56,6 +56,11 @@ def main(argv=None):
     ap.add_argument('--structure', default='reference', choices=('reference', 'prefilter'))
     ap.add_argument('--out-json', default=None)
     ap.add_argument('--no-pid', action='store_true', help='skip the PID search')
+    ap.add_argument('--pid-both', action='store_true',
+                    help="also search the PID of the other structure ('prefilter' for "
+                         "'reference'): the LADRC's IAE ratios against both baseline sets")
+    ap.add_argument('--no-truth', action='store_true',
+                    help='skip the true-plant and perturbed runs (searches and ratios only)')
     args = ap.parse_args(argv)
     from bench_commission import PLANTS, Perturbed, truth, write_plant
     from skintrace_bringup.cli.commission import params_doc
@@ -86,22 +91,31 @@ def main(argv=None):
         if not args.no_pid:
             pid, pi_ = ct.tune_pid(model, rise, pmin, pmax, seed=1, structure=args.structure)
             entries.append(('pid_searched', pid, pi_))
+        if args.pid_both:
+            other = 'prefilter' if args.structure == 'reference' else 'reference'
+            pid2, pi2 = ct.tune_pid(model, rise, pmin, pmax, seed=1, structure=other)
+            entries.append((f'pid_searched_{other}', pid2, pi2))
         entries += [('pi_simc', ct.simc_pi(model, pmin, pmax), {}),
                     ('pi_smith_imc', ct.smith_pi(model, pmin, pmax), {})]
         sc = ct._scored(entries, model, rise, pmin, pmax)
         floor_id = ct.floor_s(model)
         floor = (m_true.d + 1) * 10.0
-        base = [k for k in sc if k != 'ladrc']
+        base = [k for k in sc if k != 'ladrc' and not k.startswith('pid_searched_')]
         det = sc['ladrc']['details']
         best_sp = min(sc[k]['details']['nominal']['iae'] for k in base)
         best_ld = min(sc[k]['details']['load_iae'] for k in base)
+        # the other baseline set: the PID of the other structure in place of the same one
+        alt = [k for k in sc if k.startswith('pid_searched_')]
+        alt_set = [k for k in base if k != 'pid_searched'] + alt
         pfile = os.path.join(tmp, f'{name}-params.yaml')
         with open(pfile, 'w') as fh:
             yaml.safe_dump(params_doc(lad, os.path.join(pdir, 'model.yaml'), sp, 300.0, 10.0),
                            fh)
-        tr = true_run(pfile, pre, dist, v, sp, noise, 2, floor)
+        tr = (true_run(pfile, pre, dist, v, sp, noise, 2, floor) if not args.no_truth else
+              {'settling_floors': None, 'overshoot_pct': float('nan'),
+               'undershoot_pct': float('nan')})
         pert = {}
-        for g in (0.8, 1.25):
+        for g in (0.8, 1.25) if not args.no_truth else ():
             for s in (-1, 1):
                 pp = Perturbed(pre, g, s)
                 reach = pp.discrete_model(v).gain_k_per_w * (1.5 if dist == 'input' else 1.0)
@@ -115,6 +129,9 @@ def main(argv=None):
                'model_box_overshoot_pct': det['worst_overshoot_pct'],
                'iae_ratio_setpoint': det['nominal']['iae'] / best_sp,
                'iae_ratio_load': det['load_iae'] / best_ld,
+               'iae_ratio_other_set': None if not alt else [
+                   det['nominal']['iae'] / min(sc[k]['details']['nominal']['iae'] for k in alt_set),
+                   det['load_iae'] / min(sc[k]['details']['load_iae'] for k in alt_set)],
                'iae_setpoint': {k: sc[k]['details']['nominal']['iae'] for k in sc},
                'iae_load': {k: sc[k]['details']['load_iae'] for k in sc},
                'objective_all': {k: sc[k]['objective'] for k in sc},
@@ -127,7 +144,9 @@ def main(argv=None):
               f"{row['model_box_overshoot_pct']:.1f} % | true {tr['settling_floors']} fl "
               f"os {tr['overshoot_pct']:.2f} dip {tr['undershoot_pct']:.2f} | perturbed "
               f"{ws} fl {wo} % | IAE {row['iae_ratio_setpoint']:.3f} / "
-              f"{row['iae_ratio_load']:.3f}", flush=True)
+              f"{row['iae_ratio_load']:.3f}"
+              + ('' if not alt else ' (other PID: {:.3f} / {:.3f})'.format(
+                  *row['iae_ratio_other_set'])), flush=True)
     if rows:
         st = [r['true']['settling_floors'] or 99 for r in rows]
         pv = [p for r in rows for p in r['perturbed'].values()]
@@ -142,6 +161,10 @@ def main(argv=None):
             'iae_ratio_load_median': float(np.median([r['iae_ratio_load'] for r in rows])),
             'iae_ratio_load_max': max(r['iae_ratio_load'] for r in rows),
             'search_s_median': float(np.median([r['search_s'] for r in rows])),
+            'iae_ratio_other_set_median': None if rows[0]['iae_ratio_other_set'] is None else [
+                float(np.median([r['iae_ratio_other_set'][i] for r in rows])) for i in (0, 1)],
+            'iae_ratio_other_set_load_max': None if rows[0]['iae_ratio_other_set'] is None
+            else max(r['iae_ratio_other_set'][1] for r in rows),
             'load_average': os.getloadavg()[0]}
         print(json.dumps(summary))
         if args.out_json:

@@ -1,7 +1,12 @@
-"""The searched PID with and without the setpoint prefilter, on the identified models of a
+"""The searched PID of the run and another searched PID, on the identified models of a
 `bench_commission.py --out DIR` run (issue 11's fair-baseline check, "report both ways").
 
-    bash -c 'source scripts/env.sh; python bench/commission_pid_both_ways.py DIR [PLANT ...]'
+    bash -c 'source scripts/env.sh; python bench/commission_pid_both_ways.py DIR [PLANT ...]
+             [--other=prefilter]'
+
+The other PID: 1-DOF (default), or behind the setpoint prefilter (``--other=prefilter``:
+the structure the baselines had before the model reference; the run's own searched PID is
+then the one behind the model reference). The columns "1dof" name the other PID.
 
 For each plant in DIR: the 1-DOF PID (kp, Ti, Td) searched with the commissioning
 objective and the same budget as the 2-DOF PID and the LADRC of the run's report, and the
@@ -22,6 +27,13 @@ sys.path.insert(0, os.path.join(ROOT, 'bench'))
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
+    # --other=prefilter: the PID behind the setpoint prefilter (the structure before the
+    # model reference) as the other searched PID, instead of the 1-DOF PID
+    other = '1dof'
+    for a in list(argv):
+        if a.startswith('--other='):
+            other = a.split('=', 1)[1]
+            argv.remove(a)
     out, only = argv[0], set(argv[1:])
     from bench_commission import PLANTS
     from skintrace_control import commission_tuning as ct
@@ -42,8 +54,12 @@ def main(argv=None):
         rise = sp - m['ambient_c']
         b = rep['baselines']
         x0 = tuple(b['pid_searched']['search']['x'][:3])
-        pid1, _ = ct._search(ct.pid_from_vector, ct.PID_BOUNDS[:3], model, rise, pmin, pmax,
-                             1, None, seeds_x=[x0])
+        if other == 'prefilter':
+            pid1, _ = ct._search(ct.pid_from_vector, ct.PREFILTER_PID_BOUNDS, model, rise,
+                                 pmin, pmax, 1, None, seeds_x=[x0 + (0.0, 0.0)])
+        else:
+            pid1, _ = ct._search(ct.pid_from_vector, ct.PID_FEEDBACK_BOUNDS, model, rise,
+                                 pmin, pmax, 1, None, seeds_x=[x0])
         j, det = ct.commissioning_objective(lambda: ct.controller_from_config(pid1), model,
                                             rise, pmin, pmax, details=True)
         one = {'objective': j, 'iae_setpoint': det['nominal']['iae'], 'iae_load': det['load_iae']}

@@ -65,6 +65,9 @@ def test_commission_chain_through_the_graph(tmp_path, name, a1, d, gain_x, dist,
         doc = yaml.safe_load(fh)
     p = doc['/**/ladrc_controller']['ros__parameters']
     assert p['delay_samples'] == d and os.path.exists(p['plant_preset'])
+    # the commissioned structure: the LADRC behind the model reference with its check
+    assert p['reference_tau1_s'] > 0 and p['reference_check_samples'] == 2
+    assert p['reference_peak_ratio'] == 2.0
     assert os.path.isdir(summary['bag'])
     # every exciter command is in the bag from the first sample on: the recorder subscribes
     # to the temperature (which the plant waits for) only once it has matched the exciter
@@ -73,6 +76,39 @@ def test_commission_chain_through_the_graph(tmp_path, name, a1, d, gain_x, dist,
     counts = {t['topic_metadata']['name']: t['message_count']
               for t in meta['topics_with_message_count']}
     assert counts['/heating/frequency'] >= summary['experiment_samples'] - 1, counts
+
+
+def test_commissioned_parameter_file_builds_the_model_reference(tmp_path):
+    """Pure: the file the command writes (params_doc) built back the way the nodes build
+    their controller (simulate's --controller-params loader) is the searched controller,
+    model reference included, and it runs the same samples as the searched config."""
+    import argparse
+    from dataclasses import replace
+    from skintrace_bringup.cli.commission import params_doc
+    from skintrace_bringup.cli.simulate import controller_from_params
+    from skintrace_control import commission_tuning as ct
+    from skintrace_plant.presets import PAPER
+    from skintrace_plant.simulator import PlantConfig
+    m = PAPER.model
+    pmax = 0.67 * 300.0 ** 2
+    cfg = ct.ladrc_from_vector([0.717, 0.937, 1.386, -1.2, -0.784, 0.436], m, 0.0, pmax)
+    model_file = tmp_path / 'model.yaml'
+    with open(model_file, 'w') as fh:
+        yaml.safe_dump({'model': PAPER.to_dict()}, fh)
+    path = tmp_path / 'params.yaml'
+    with open(path, 'w') as fh:
+        yaml.safe_dump(params_doc(cfg, str(model_file), 80.0, 300.0, 10.0), fh)
+    ctl, _ = controller_from_params(str(path), PlantConfig(),
+                                    argparse.Namespace(inverse='model', slew_hz_per_s=None))
+    got = ctl.config
+    for key in ('reference_tau1_s', 'reference_tau2_s', 'reference_partial_fraction',
+                'reference_check_samples', 'reference_peak_ratio', 'omega_c', 'omega_o', 'b0',
+                'delay_samples', 'dead_time_handling'):
+        assert getattr(got, key) == pytest.approx(getattr(cfg, key)), key
+    y1, _ = ct.simulate_model(ctl, m, 80.0, 60, 0.0, pmax)
+    y2, _ = ct.simulate_model(ct.controller_from_config(replace(cfg, model=got.model)), m,
+                              80.0, 60, 0.0, pmax)
+    assert list(y1) == list(y2)
 
 
 def test_commission_pipe_that_does_not_respond(tmp_path):
