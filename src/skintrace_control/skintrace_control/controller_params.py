@@ -24,7 +24,7 @@ PID_TUNABLE = ('kp', 'ki', 'kd')
 LIMITS = ('power_min_w', 'power_max_w', 'ramp_limit_w_per_s')
 #: the model reference's parameters (read-only: its plan lives as long as the controller)
 REFERENCE = ('reference_tau1_s', 'reference_tau2_s', 'reference_partial_fraction',
-             'reference_check_samples', 'reference_peak_ratio')
+             'reference_check_samples', 'reference_peak_ratio', 'reference_ambient_c')
 
 
 def variant_of(controller_type):
@@ -103,6 +103,12 @@ LADRC_CONTROLLER = NodeSchema('ladrc_controller', 'ladrc_controller', (
               'The planned power stays within (ratio - 1) x the power that holds the '
               'target of it (2: between 0 and twice it for a rise); 0: only the power '
               'limits', '', 0.0, 1000.0, read_only=True, variant='ladrc'),
+    ParamSpec('reference_ambient_c', 'float', -300.0,
+              "The pipe's rest temperature without heating on the design model: a fresh "
+              "start plans from the model's power for the start temperature instead of the "
+              "converter's report (at a cold start its floor, which never heated the pipe); "
+              'below -273.15: not given (the reported power)', 'degC', -300.0, 1000.0,
+              read_only=True, variant='ladrc'),
     # --- PID ---
     ParamSpec('kp', 'float', None, 'Proportional gain', 'W/K', 0.0, 1e9,
               default_doc='SIMC on the design model', variant='pid'),

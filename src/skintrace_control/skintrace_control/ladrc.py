@@ -93,7 +93,8 @@ class Ladrc:
                                     config.reference_tau2_s or config.reference_tau1_s,
                                     config.reference_partial_fraction,
                                     config.reference_check_samples, config.power_min_w,
-                                    config.power_max_w, config.reference_peak_ratio)
+                                    config.power_max_w, config.reference_peak_ratio,
+                                    config.reference_ambient_c)
                      if config.reference_tau1_s > 0 else None)
         self._u_off = 0.0     # the model reference's feedforward of the last update [W]
 
@@ -160,7 +161,9 @@ class Ladrc:
         # so does the model reference's plan (at rest there, with the power applied)
         self._u_off = 0.0
         if self._ref is not None:
-            self._ref.reset(y if setpoint_c is None else float(setpoint_c), u)
+            # a start without a setpoint is a fresh one (a bumpless restart gives it)
+            self._ref.reset(y if setpoint_c is None else float(setpoint_c), u,
+                            fresh=setpoint_c is None)
         if setpoint_c is not None:
             self._match_next_output(y, finite('setpoint_c', setpoint_c), u)
 

@@ -87,6 +87,12 @@ class LadrcConfig:
     reference_peak_ratio : float >= 1, or 0
         The planned power stays within ``(ratio - 1) |hold|`` of the power that
         holds the target (2: between 0 and twice it for a rise); 0: only the limits.
+    reference_ambient_c : float or None
+        The pipe's rest temperature without heating on the design model [degC]: a
+        fresh start (a reset without a setpoint) then plans from the model's power
+        for the start temperature, not from the converter's report (which, at a cold
+        start, is the converter's floor: it never heated the pipe). None, or below
+        -273.15 (the node parameter's "not given"): the reported power.
     name : str
         Label for logs and reports.
     """
@@ -110,6 +116,7 @@ class LadrcConfig:
     reference_partial_fraction: float = 1.0
     reference_check_samples: int = 0
     reference_peak_ratio: float = 0.0
+    reference_ambient_c: float = None
     name: str = ''
 
     def __post_init__(self):
@@ -142,6 +149,10 @@ class LadrcConfig:
                 or self.reference_check_samples < 0):
             raise ValueError(f'reference_check_samples must be an integer >= 0, got '
                              f'{self.reference_check_samples!r}')
+        amb = self.reference_ambient_c
+        if amb is not None:
+            amb = finite('reference_ambient_c', amb)
+            object.__setattr__(self, 'reference_ambient_c', amb if amb >= -273.15 else None)
         peak = finite('reference_peak_ratio', self.reference_peak_ratio)
         if peak != 0.0 and peak < 1.0:
             raise ValueError(f'reference_peak_ratio must be 0 (no band) or >= 1, got {peak!r}')

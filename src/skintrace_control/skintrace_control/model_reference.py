@@ -78,10 +78,17 @@ class ModelReference:
         The feedforward stays within ``(peak_ratio - 1) |hold|`` of ``hold``, the power
         (over the reset's) that holds the target on the identified model: [0, 2 hold]
         for 2 and a rise [-]; 0: only the converter's limits.
+    ambient_c : float or None
+        The pipe's rest temperature without heating on the identified model [degC].
+        Given, a fresh start (:meth:`reset` with ``fresh``) plans from the power that
+        holds the start temperature on the model, ``(level - ambient) / K``, instead of
+        taking the power applied at the reset for it: a converter whose floor is above
+        0 W (the `physical` pipe: 7.67 kW at 0 Hz) reports that floor at a cold start,
+        which never heated the pipe. None: the reset's power holds the start.
     """
 
     def __init__(self, model, tau1_s, tau2_s, partial_fraction=1.0, check_samples=0,
-                 power_min_w=0.0, power_max_w=math.inf, peak_ratio=0.0):
+                 power_min_w=0.0, power_max_w=math.inf, peak_ratio=0.0, ambient_c=None):
         h = float(model.sample_period_s)
         self._a = -float(model.a1)
         self._b = float(model.b1)
@@ -92,16 +99,24 @@ class ModelReference:
         self.check_samples = int(check_samples)
         self._pmin, self._pmax = float(power_min_w), float(power_max_w)
         self.peak_ratio = float(peak_ratio)
+        self.ambient_c = None if ambient_c is None else float(ambient_c)
         d = self.delay_samples
         # history kept: enough to re-run the plan model over a step's check window
         self._keep = 3 * (d + 2) + self.check_samples + 4
         self.reset(0.0, 0.0)
 
     # --- state ---------------------------------------------------------------------
-    def reset(self, level_c, applied_power_w):
-        """Start at rest at ``level_c`` [degC] with ``applied_power_w`` [W] applied."""
+    def reset(self, level_c, applied_power_w, fresh=False):
+        """Start at rest at ``level_c`` [degC] with ``applied_power_w`` [W] applied
+        (``fresh`` with ``ambient_c``: held by the model's power for ``level_c``)."""
         self.level_c = float(level_c)
         self._u0 = float(applied_power_w)
+        # the feedforward's constant correction of the start's holding power [W]
+        self._hold_fix = 0.0
+        if fresh and self.ambient_c is not None:
+            self._hold_fix = ((self.level_c - self.ambient_c) * (1.0 - self._a) / self._b
+                              - self._u0)
+        self._first = True
         self.gain = 1.0                  # g0 + g1: the plan model's gain factor
         self.delay_shift = 0             # s
         self._g0, self._g1 = 1.0, 0.0    # the taps at delays d + s and d + s + 1
@@ -151,23 +166,27 @@ class ModelReference:
         a_k = ahead[-1]                  # ym(k + d'), fixed by the feedforward so far
         u_last = self._u[-1]
         u = (rho_next - a * a_k - g1b * u_last) / (self._g0 * b)
-        lo = self._pmin - self._u0
-        hi = self._pmax - self._u0
+        fix = self._hold_fix
         if self.peak_ratio:
-            # within (peak_ratio - 1) |hold| of hold, the power that holds the target on the
-            # identified model (over the reset's power): [0, 2 hold] for 2 and a rise
+            # the plan's change within (peak_ratio - 1) |hold| of hold, the change that
+            # holds the target on the identified model: [0, 2 hold] for 2 and a rise
             hold = (self._target - self.level_c) * (1.0 - a) / self._b
             room = (self.peak_ratio - 1.0) * abs(hold)
-            lo = max(lo, hold - room)
-            hi = min(hi, hold + room)
+            u = hold - room if u < hold - room else (hold + room if u > hold + room else u)
+        # what goes out (the change plus the correction of the start's holding power,
+        # which is no change for the pipe: it never had the other) within what the
+        # converter can add over the reset's power
+        lo = self._pmin - self._u0 - fix
+        hi = self._pmax - self._u0 - fix
         u = lo if u < lo else (hi if u > hi else u)
         out = ahead[-1 - self.delay_samples - self.delay_shift]    # ym(k)
         self._u.append(u)
         ahead.append(a * a_k + self._g0 * b * u + g1b * u_last)
         self._x1 = x1
         self._rho = rho_next
-        self._last_ff = u
-        return out, u
+        self._last_ff = u + fix
+        self._first = False
+        return out, u + fix
 
     def _track(self, measurement_c, r, applied_power_w):
         """A new step starts a check window; a running window takes the sample."""
@@ -177,7 +196,9 @@ class ModelReference:
             self._from, self._target = self._target, r
             # the window: measured y from this sample on, the applied power from this
             # sample on over the power applied just before the step
-            self._window = ([], [], applied) if self.check_samples else None
+            # (before the first sample of a fresh start: the model's holding power)
+            base = applied + (self._hold_fix if self._first else 0.0)
+            self._window = ([], [], base) if self.check_samples else None
         if self._window is not None:
             ys, us, base = self._window
             if ys:

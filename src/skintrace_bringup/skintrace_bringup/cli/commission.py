@@ -268,8 +268,10 @@ def _atomic_yaml(path, doc):
     os.replace(tmp, path)
 
 
-def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
-    """The commissioned controller and commander as a ROS 2 parameter file."""
+def params_doc(cfg, model_path, setpoint_c, f_max_hz, h, ambient_c=None):
+    """The commissioned controller and commander as a ROS 2 parameter file (``ambient_c``:
+    the identified rest temperature, for the model reference's fresh start)."""
+    amb = cfg.reference_ambient_c if ambient_c is None else ambient_c
     return {
         '/**/ladrc_controller': {'ros__parameters': {
             # 'fast' on a model file is the Smith-predictor LADRC with that model as its
@@ -300,6 +302,7 @@ def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
             'reference_partial_fraction': float(cfg.reference_partial_fraction),
             'reference_check_samples': int(cfg.reference_check_samples),
             'reference_peak_ratio': float(cfg.reference_peak_ratio),
+            'reference_ambient_c': float(amb) if amb is not None else -300.0,
             'power_min_w': float(cfg.power_min_w), 'power_max_w': float(cfg.power_max_w)}},
         '/**/frequency_commander': {'ros__parameters': {
             'use_sim_time': True, 'plant_preset': model_path, 'sample_period_s': float(h),
@@ -499,7 +502,7 @@ def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max,
     model_path = os.path.join(out, 'model.yaml')
     params_path = os.path.join(out, 'params.yaml')
     write_model(model_path, res, k0, curve, note)
-    pdoc = params_doc(lad, model_path, setpoint, f_max, h)
+    pdoc = params_doc(lad, model_path, setpoint, f_max, h, ambient_c=res.ambient_c)
 
     # 4. verification through the graph: setpoint step, then a flow step
     _progress('verify')

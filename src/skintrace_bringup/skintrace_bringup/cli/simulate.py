@@ -177,7 +177,7 @@ def controller_from_params(path, pc, args):
     keys = ('order', 'dead_time_handling', 'delay_samples', 'omega_c', 'omega_o', 'b0', 'kp',
             'ki', 'kd', 'power_min_w', 'power_max_w', 'setpoint_lead', 'setpoint_filter_s',
             'reference_tau1_s', 'reference_tau2_s', 'reference_partial_fraction',
-            'reference_check_samples', 'reference_peak_ratio')
+            'reference_check_samples', 'reference_peak_ratio', 'reference_ambient_c')
     over = {k: c[k] for k in keys if k in c and hasattr(cfg, k)}
     cfg = replace(cfg, **over)
     ctl = type(ctl)(cfg)
