@@ -123,6 +123,34 @@ def test_the_check_finds_an_input_filter_as_two_taps():
     assert ys[-1] == pytest.approx(50.0, abs=0.01)
 
 
+def test_a_fresh_start_plans_from_the_models_holding_power():
+    """A cold pipe (at its rest temperature) behind a converter whose floor is 7.67 kW: the
+    reset is told that floor was applied. With ``ambient_c`` the fresh start plans from the
+    model's holding power (0 W at the rest temperature): the same trajectory as a start at
+    0 W, the feedforward lower by the floor; without it the floor is taken for the power
+    that held the pipe (everything planned on top of it). A bumpless restart
+    (``fresh=False``) keeps the reported power."""
+    m = DiscreteFOPDT(-0.3, 0.002, 3, H)
+    ref0 = ModelReference(m, 12.0, 8.0, power_min_w=0.0, power_max_w=60000.0)
+    ref0.reset(4.0, 0.0)
+    amb = ModelReference(m, 12.0, 8.0, power_min_w=7666.0, power_max_w=60000.0, ambient_c=4.0)
+    amb.reset(4.0, 7666.0, fresh=True)
+    naive = ModelReference(m, 12.0, 8.0, power_min_w=7666.0, power_max_w=60000.0)
+    naive.reset(4.0, 7666.0)
+    for k in range(30):
+        y0, u0 = ref0.step(4.0, 80.0)
+        ya, ua = amb.step(4.0, 80.0)
+        yn, un = naive.step(4.0, 80.0)
+        assert ya == pytest.approx(y0, abs=1e-9)
+        if 7666.0 <= u0:             # the plan above the floor: the same total power
+            assert 7666.0 + ua == pytest.approx(u0, rel=1e-12)
+        assert yn == pytest.approx(y0, abs=1e-9) and un == pytest.approx(u0, rel=1e-12)
+    assert 7666.0 + ua == pytest.approx(76.0 * 0.7 / 0.002, rel=1e-6)   # holds 80 C on the model
+    again = ModelReference(m, 12.0, 8.0, power_min_w=7666.0, power_max_w=60000.0, ambient_c=4.0)
+    again.reset(60.0, 30000.0, fresh=False)
+    assert again.step(60.0, 60.0) == (0.0, 0.0)
+
+
 def test_before_the_check_the_plan_aims_at_the_partial_step():
     m = DiscreteFOPDT(-0.2, 0.003, 3, H)
     ref = ModelReference(m, 5.0, 5.0, partial_fraction=0.6, check_samples=50)
