@@ -33,7 +33,7 @@ from pathlib import Path
 
 import pytest
 
-from rosgraph import SKINTRACE, TOP, fresh_domain_id, ros_env, wait_for
+from rosgraph import SKINTRACE, TOP, fresh_domain_id, kill_logging_into, ros_env, wait_for
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -209,7 +209,7 @@ def test_official_client_watches_and_tunes_the_circuit(tmp_path):
         [SKINTRACE, 'up', '--foxglove', str(port), '--mode', 'realtime', '--real-time-factor',
          str(RTF), '--arg', 'duration_s:=0.0', '--json', '--log-dir', str(tmp_path / 'logs')],
         env=env, cwd=TOP, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        start_new_session=True)   # its own process group: cleanup reaches every node
+        start_new_session=True)
     clients = []
     try:
         try:
@@ -238,7 +238,16 @@ def test_official_client_watches_and_tunes_the_circuit(tmp_path):
         t_int = time.time()
         up.send_signal(signal.SIGINT)
         for c, subprotocol in zip(clients, SUBPROTOCOLS):
-            closed = c.next_event('closed', 10.0)
+            try:
+                closed = c.next_event('closed', 10.0)
+            except AssertionError as exc:
+                # what the graph said while it stopped (the bridge's log, the runner's)
+                try:
+                    out = up.communicate(timeout=30)[0]
+                except subprocess.TimeoutExpired:
+                    out = '(up still running 30 s after SIGINT)'
+                raise AssertionError(f'{str(exc)[-1500:]}\nup after SIGINT: {out[-4000:]}') \
+                    from None
             assert (closed['code'], closed['wasClean']) == (1000, True), (subprotocol, closed)
             assert closed['wall_ms'] / 1000.0 - t_int < 2.0, closed
         out, _ = up.communicate(timeout=60)
@@ -254,7 +263,8 @@ def test_official_client_watches_and_tunes_the_circuit(tmp_path):
             except subprocess.TimeoutExpired:
                 pass
         try:
-            os.killpg(up.pid, signal.SIGKILL)   # nothing of this graph outlives the test
+            os.killpg(up.pid, signal.SIGKILL)
         except (ProcessLookupError, PermissionError):
             pass
         up.wait(10)
+        kill_logging_into(tmp_path / 'logs')   # the nodes too: each has its own session

@@ -77,7 +77,21 @@ The same bridge answers a gap in mid-run: a converter report for the sample
 just answered that is below half the power asked for
 (:data:`HEATER_GAP_DEFICIT`: the commander's watchdog sent 0 Hz before a late
 answer, in real time under load) begins one at the next sample, or extends the
-running one until that gap too has shown. Answered by the LADRC instead (told
+running one until that gap too has shown. So does a restart asked for while a
+bridge runs (:meth:`SupervisedLoop.request_restart`: the converter's reports of a
+gap, each with its watchdog flag, coming a sample late): restarting there, with
+the gap's dip in the measurement, left the LADRC to answer the dip (the rt20
+fault campaign: 73.5 C after it, then a converter restart out of the band and
+82.3 C). The pipe need not be in the band for a bridge when it is below it only
+because of an earlier gap that has shown in the last d + 1 samples (a controller
+killed while such a dip showed started at 78.0 C, unbridged, and 82.9 C followed
+in the rt20 campaign); above the band, or below it without such a gap (a load
+change, a cold pipe), the controller answers as before. The heating before a
+gap is estimated from the heated intervals only: after a long gap, or two, most
+of the newest intervals are 0 W, and their median had said "no steady heating".
+With the three changes an in-process sweep of compound faults (random gaps,
+late restart requests and controller kills, bench/bench_bridge_sweep.py) stays
+within 80.06 C; before, it peaked at 88.8-93.9 C. Answered by the LADRC instead (told
 the metered power), one such interval on the paper plant was followed by
 82.2 C, and 3 % of the intervals at random at 0.3 m/s by 90.4 C; bridged,
 80.0 C (``test_supervised_loop``).
@@ -161,10 +175,15 @@ def heater_gap(history_w, delay_samples, min_before=3, deficit=HEATER_GAP_DEFICI
         return xs[len(xs) // 2] if len(xs) % 2 else 0.5 * (xs[len(xs) // 2 - 1] + xs[len(xs) // 2])
 
     want = max(int(min_before), unseen)
-    ref = median(hist[:-unseen][-want:])
     # an earlier gap among them (already shown in the measurement) is not the heating
     # the pipe was held at: the steady intervals are the newest others, further back
-    # if need be, at least min_before of them
+    # if need be, at least min_before of them. The first estimate of that heating is the
+    # median of the newest heated intervals (not of the newest intervals: after a long
+    # gap, or two, most of those are 0 W, and their median said "no heating")
+    heated = [p for p in hist[:-unseen] if p > 0.0]
+    if not heated:
+        return None
+    ref = median(heated[-want:])
     before = sorted([p for p in hist[:-unseen] if p >= deficit * ref][-want:])
     if len(before) < int(min_before):
         return None
@@ -603,6 +622,13 @@ class SupervisedLoop:
         out = None
         restart = None
         if verdict.use_measurement and self.supervisor.mode == 'run':
+            if self._restart_requested and self._bridge is not None and not verdict.reinit:
+                # asked again while bridging (the converter's watchdog report for a gap
+                # interval came a sample late): the bridge goes on, over any new gap; its
+                # end is the bumpless restart. Restarting here, in the gap's dip (out of
+                # the band), would leave the LADRC to answer the dip (rt20 campaign: 82.3 C)
+                self._extend_bridge(stamp, self._restart_requested)
+                self._restart_requested = ''
             if verdict.reinit or self._restart_requested:
                 self._bridge = None
                 self._gap_seen = None
@@ -707,6 +733,23 @@ class SupervisedLoop:
                             b['power_w'])
             return
         self._start_bridge(stamp, float(y), self.earlier_power_w(stamp), float(got_w), why)
+
+    def _extend_bridge(self, stamp, why):
+        """A restart asked for while a bridge runs: the bridge is extended until a gap
+        in the newest intervals (the history and the restart power) has shown too."""
+        b = self._bridge
+        power, how = self._restart_power()
+        gap = self._gap(self.earlier_power_w(stamp) + [power])
+        if gap is None:
+            return
+        n, _ = gap
+        shows = stamp + n * self._h_ns
+        if shows > b['end_ns']:
+            b['end_ns'] = shows
+            b['cap_ns'] = max(b['cap_ns'], shows + (self._delay() + 1) * self._h_ns)
+            self._event('bridge', 'info', f'restart asked at t = {stamp * 1e-9:g} s while '
+                        f'bridging ({why}; {how}): {b["power_w"]:g} W held until the newest '
+                        'gap has shown', stamp, b['power_w'])
 
     def _bridge_ends(self, stamp, y):
         """The bridge ends once the gap has shown in the measurement and the pipe is
@@ -880,12 +923,16 @@ class SupervisedLoop:
         interval's ``newest_w``) if there is one and the pipe is at the setpoint (a
         settled loop); True when it began."""
         band = max(0.02 * abs(self._setpoint_c), 0.5)
-        if not earlier or abs(y - self._setpoint_c) > band:
+        hist = earlier + [newest_w]
+        if not earlier:
             return False
-        gap = self._gap(earlier + [newest_w])
+        gap = self._gap(hist)
         if gap is None:
             return False
         n, p_before = gap
+        if abs(y - self._setpoint_c) > band and not (
+                y < self._setpoint_c and self._dip_of_a_gap(hist, p_before)):
+            return False
         self._bridge = {'end_ns': stamp + n * self._h_ns,
                         'cap_ns': stamp + (n + self._delay() + 1) * self._h_ns,
                         'power_w': p_before, 'why': why}
@@ -894,6 +941,23 @@ class SupervisedLoop:
             f'{p_before:g} W, the power before the gap, held for at least {n} samples, '
             'then a bumpless restart'), stamp, p_before)
         return True
+
+    def _dip_of_a_gap(self, history_w, heating_w):
+        """True when the pipe's dip below the band is that of an earlier heater gap: one
+        of the intervals that have shown in the measurement over the last d + 1 samples
+        (this one included)
+        was below :data:`HEATER_GAP_DEFICIT` times ``heating_w``, the steady heating
+        before the gap (:func:`heater_gap`: the pipe was held in band by it, and what is out of the band
+        is the gap's own effect: seen in the rt20 fault campaign, a controller killed
+        while an earlier gap showed started at 77.8 C, not bridged, and 82.9 C followed)."""
+        d = self._delay()
+        if d <= 0 or self._h_ns is None:
+            return False
+        unseen = d + 1
+        # the sample at t_k shows the interval at t_k - (d + 1) h (the oldest of the
+        # d + 1 that heater_gap counts as unseen): the last d + 1 samples showed these
+        shown = history_w[-2 * unseen + 1:len(history_w) - unseen + 1]
+        return heating_w > 0.0 and any(p < HEATER_GAP_DEFICIT * heating_w for p in shown)
 
     def _release(self):
         out = []

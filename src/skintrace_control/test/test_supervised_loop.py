@@ -453,11 +453,12 @@ def test_a_first_start_beside_a_converter_that_held_0_hz_bridges_the_gap():
     assert 'restart' in [e.kind for e in new.take_events()]
 
 
-def run_with_gaps(gaps, n=900, velocity_m_s=0.5):
+def run_with_gaps(gaps, n=900, velocity_m_s=0.5, restarts=(), temps=None):
     """The paper plant in-process under the loop, the converter reporting what it applied:
     0 Hz over the intervals in ``gaps`` (the commander's watchdog before a late answer)
-    whatever the loop asked. Returns (peak true temperature from sample 300 on [degC],
-    events)."""
+    whatever the loop asked; before the samples in ``restarts`` the node asks for a restart
+    (the converter's report said its watchdog acted). Returns (peak true temperature from
+    sample 300 on [degC], events); ``temps``, a list, gets every true temperature."""
     from skintrace_plant.simulator import PlantSimulator
     from skintrace_control.supervision import Supervisor
     pc = PlantConfig(flow_velocity_m_s=velocity_m_s)
@@ -469,12 +470,16 @@ def run_with_gaps(gaps, n=900, velocity_m_s=0.5):
     com.reset(0.0)
     peak, events = -math.inf, []
     for k in range(n):
+        if k in restarts:
+            loop.request_restart("the converter's own watchdog acted")
         (ans,) = loop.on_sample(k * H, sim.measurement())
         c = com.command(ans.power_w)
         f, p = (0.0, 0.0) if k in gaps else (c.frequency_hz, c.expected_power_w)
         loop.on_applied(k * H, p, source='converter')
         sim.step(f)
         events += loop.take_events()
+        if temps is not None:
+            temps.append(sim.true_temperature_c())
         if k >= 300:
             peak = max(peak, sim.true_temperature_c())
     return peak, events
@@ -506,6 +511,94 @@ def test_random_heater_gaps_never_take_the_pipe_above_the_setpoint(share, veloci
     assert len(gaps) >= 10
     assert peak <= R + 0.1, (peak, len(gaps))
     assert sum(e.kind == 'bridge' for e in events) >= len(gaps) // 2
+
+
+def test_a_restart_asked_while_bridging_extends_the_bridge():
+    """The rt20 fault campaign's one miss (82.3 C): six intervals at 0 Hz, each reported
+    by the converter with its watchdog flag, every report a sample late, so the last
+    restart request came when the gap's dip was showing (39 C). The loop restarted the
+    LADRC there, out of the band; it answered the dip, the pipe fell back to 73.5 C, and a
+    converter restart 13 samples later found the pipe out of the band too (no bridge: the
+    overshoot). Now a restart asked for while bridging extends the bridge: the pipe is
+    back in the band when the controller restarts, and the second gap is bridged too."""
+    gap1, gap2 = set(range(400, 406)), set(range(418, 422))
+    temps = []
+    peak, events = run_with_gaps(gap1 | gap2, n=520, restarts={k + 2 for k in gap1 | gap2},
+                                 temps=temps)
+    restarts = [e for e in events if e.kind == 'restart']
+    assert len(restarts) == 2 and all('after bridging a heater gap' in e.message
+                                      for e in restarts), [e.message for e in restarts]
+    band = 0.02 * R
+    # temps[k]: after step k. From the return to the band after the first dip (gap
+    # interval 405 shows after step 411, then 4 steps of reheating) until the second gap
+    # shows (after step 418 + 6): in the band (before: down to 73.5 C)
+    assert min(temps[416:424]) >= R - band, min(temps[416:424])
+    assert peak <= R + 0.05, peak
+
+
+def test_a_first_start_in_the_dip_of_an_earlier_gap_bridges_its_own_gap():
+    """The rt20 fault campaign's miss at 6c81711 (82.93 C): two intervals at 0 Hz (late
+    answers), then the controller killed for four samples; the new one started while the
+    first gap's dip was still showing (78.0 C, below the 2 % band), so its first start
+    did not bridge the gap of its own absence, and the LADRC's answer to that dip
+    overshot. The pipe is out of the band there only because of a gap that has shown:
+    the first start bridges (replayed here: 82.95 C before, <= 80.05 C with the bridge)."""
+    from skintrace_plant.simulator import PlantSimulator
+    pc = PlantConfig(disturbance='input')
+    ctl, cmd = build('ladrc', 'robust', pc)
+    loop = SupervisedLoop(ctl, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0)
+    sim = PlantSimulator(pc)
+    ctl.reset(sim.measurement(), 0.0)
+    g = 300
+    temps, reports = [], []
+    for k in range(g + 7):       # settled; intervals g, g + 1 at 0 Hz (the commander's watchdog)
+        (ans,) = loop.on_sample(k * H, sim.measurement())
+        rec = sim.step(0.0 if k in (g, g + 1) else cmd.command(ans.power_w).frequency_hz)
+        loop.on_applied(k * H, rec.power_w, source='converter')
+        reports.append((k * H, rec.power_w))
+        temps.append(rec.true_temperature_c)
+    for k in range(g + 7, g + 11):     # the controller is dead: the converter's 0 Hz
+        rec = sim.step(0.0)
+        reports.append((k * H, rec.power_w))
+        temps.append(rec.true_temperature_c)
+    ctl2, cmd2 = build('ladrc', 'robust', pc)
+    new = SupervisedLoop(ctl2, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0)
+    for st, p in reports:
+        new.note_applied(st, p)
+    y0 = sim.measurement()
+    assert y0 < R - 0.02 * R      # out of the band: the first gap's dip
+    new.initialise((g + 11) * H, y0, reports[-1][1])
+    assert [e.kind for e in new.take_events()] == ['bridge']
+    for k in range(g + 11, g + 80):
+        (ans,) = new.on_sample(k * H, sim.measurement())
+        rec = sim.step(cmd2.command(ans.power_w).frequency_hz)
+        new.on_applied(k * H, rec.power_w, source='converter')
+        temps.append(rec.true_temperature_c)
+    assert max(temps[g:]) <= R + 0.05, max(temps[g:])
+    assert abs(temps[-1] - R) <= 0.02 * R
+
+
+def test_no_bridge_out_of_the_band_without_a_gap_that_has_shown():
+    """Below the band with steady heating and no earlier gap (a load change, a cold
+    pipe): a restart gap is not bridged there; the controller answers."""
+    from skintrace_control.supervised_loop import SupervisedLoop as L
+    ctl, _ = build('ladrc', 'robust', PlantConfig())
+    loop = L(ctl, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0,
+             sample_period_s=10.0)
+    hist = [1000.0] * 20 + [0.0, 0.0]
+    assert loop._dip_of_a_gap(hist, 1000.0) is False
+    assert loop._start_bridge(30 * H, 70.0, hist[:-1], hist[-1], 'test') is False
+    # the same history with a gap that has shown over the last d + 1 samples: bridged
+    hist2 = [1000.0] * 10 + [0.0] + [1000.0] * 9 + [0.0, 0.0]
+    assert loop._dip_of_a_gap(hist2, 1000.0) is True
+    # d = 6: the sample shows the interval 7 back (the oldest heater_gap counts as
+    # unseen); the 7 samples up to this one showed the intervals 13 back to 7 back
+    assert loop._dip_of_a_gap([1000.0] * 15 + [0.0] + [1000.0] * 6, 1000.0) is True
+    assert loop._dip_of_a_gap([1000.0] * 8 + [0.0] + [1000.0] * 13, 1000.0) is False
+    assert loop._start_bridge(30 * H, 70.0, hist2[:-1], hist2[-1], 'test') is True
+    # above the band: never from a dip
+    loop._bridge = None
+    assert loop._start_bridge(30 * H, 85.0, hist2[:-1], hist2[-1], 'test') is False
 
 
 def test_heater_gap_two_gaps_apart():
