@@ -340,7 +340,7 @@ def markdown(rep):
               'Perturbed truth: the tuning in-process on the true plant with b1 x0.8/x1.25 and '
               'd +-1 (unseen; combinations the converter cannot bring to the setpoint are left '
               'out). IAE ratios: the commissioned LADRC over the best of SIMC PI, IMC '
-              'Smith-predictor PI and the searched PID (with the same setpoint prefilter, '
+              'Smith-predictor PI and the searched PID (behind the same model reference, '
               'objective and budget), each scored on the identified model, i.e. the scenario '
               'set the LADRC and the PID were searched on.']
     return '\n'.join(lines)
