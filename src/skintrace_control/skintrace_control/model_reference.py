@@ -43,8 +43,10 @@ b1), with another gain. The best fit with ``-0.5 g0 <= g1 <= 0.9 g0`` (an
 invertible plan) becomes the plan model (its gain g0 + g1 clamped to [0.5, 2]),
 the model's trajectory is recomputed for it (the feedback sees the deviation
 from what *this* plant was expected to do with the power it got), and the plan
-aims at the whole step. Once per step; the estimate stays until the next step
-or reset.
+aims at the whole step; when the fit needs a second tap above 0.15 of the
+first (``SECOND_TAP_SLOW``: a pipe whose shape the model does not hold), the rest
+of the plan runs with lags of at least one sample. Once per step; the estimate
+stays until the next step or reset.
 
 Pure Python; temperatures in degC, power in W, time in s.
 """
@@ -54,6 +56,14 @@ import math
 
 #: gain factors the check may conclude (a disconnected sensor is not a gain)
 GAIN_RANGE = (0.5, 2.0)
+#: a check that fits a second tap above this share of the first (a pipe of another shape
+#: than the first-order model's: an input filter, a fractional delay) finishes the plan
+#: with lags of at least one sample each. The plan's inverse uses the identified pole, which
+#: is a compromise on such a pipe, and a fast re-plan then wobbles. Measured in-process on
+#: the true plants of the bench run /tmp/bc_ff (same parameter files): the dips of the
+#: D(z) plants went from 3.8-6.0 % to 0.1-0.5 %; their settling went from 3.70-4.60 to
+#: 2.45-5.00 floors; the plants without D(z) were unchanged (their fits have no second tap)
+SECOND_TAP_SLOW = 0.15
 #: the second tap may lie between -0.5 and 0.9 times the first (the plan inverts the
 #: input filter g0 + g1 z^-1: its zero -g1/g0 must lie inside the unit circle)
 TAP_RATIO = (0.5, 0.9)
@@ -95,10 +105,12 @@ class ModelReference:
         self.delay_samples = int(model.d)
         self._p1 = math.exp(-h / float(tau1_s))
         self._p2 = math.exp(-h / float(tau2_s))
+        self._p_searched = (self._p1, self._p2)
         self.partial_fraction = float(partial_fraction) if check_samples else 1.0
         self.check_samples = int(check_samples)
         self._pmin, self._pmax = float(power_min_w), float(power_max_w)
         self.peak_ratio = float(peak_ratio)
+        self.slow_second_tap = SECOND_TAP_SLOW
         self.ambient_c = None if ambient_c is None else float(ambient_c)
         d = self.delay_samples
         # history kept: enough to re-run the plan model over a step's check window
@@ -113,6 +125,7 @@ class ModelReference:
         self._u0 = float(applied_power_w)
         # the feedforward's constant correction of the start's holding power [W]
         self._hold_fix = 0.0
+        self._p1, self._p2 = self._p_searched
         if fresh and self.ambient_c is not None:
             self._hold_fix = ((self.level_c - self.ambient_c) * (1.0 - self._a) / self._b
                               - self._u0)
@@ -194,6 +207,7 @@ class ModelReference:
         r = float(r)
         if r != self._target:            # a new step: the plan aims at it, a check starts
             self._from, self._target = self._target, r
+            self._p1, self._p2 = self._p_searched
             # the window: measured y from this sample on, the applied power from this
             # sample on over the power applied just before the step
             # (before the first sample of a fresh start: the model's holding power)
@@ -259,6 +273,11 @@ class ModelReference:
         self._g0, self._g1 = best[1] * scale, best[2] * scale
         self.gain = self._g0 + self._g1
         self.delay_shift = best[3]
+        if self.slow_second_tap and self._g1 > self.slow_second_tap * self._g0:
+            # a pipe of another shape than the model's: the rest of the plan no faster than
+            # lags of one sample each (the inverse of a wrong pole wobbles: a dip)
+            lim = math.exp(-1.0)
+            self._p1, self._p2 = max(self._p1, lim), max(self._p2, lim)
         self._rerun_model()
 
     def _rerun_model(self):
@@ -276,4 +295,4 @@ class ModelReference:
         self._ahead = new
 
 
-__all__ = ['ModelReference', 'GAIN_RANGE', 'TAP_RATIO']
+__all__ = ['ModelReference', 'GAIN_RANGE', 'TAP_RATIO', 'SECOND_TAP_SLOW']
