@@ -268,8 +268,10 @@ def _atomic_yaml(path, doc):
     os.replace(tmp, path)
 
 
-def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
-    """The commissioned controller and commander as a ROS 2 parameter file."""
+def params_doc(cfg, model_path, setpoint_c, f_max_hz, h, ambient_c=None):
+    """The commissioned controller and commander as a ROS 2 parameter file (``ambient_c``:
+    the identified rest temperature, for the model reference's fresh start)."""
+    amb = cfg.reference_ambient_c if ambient_c is None else ambient_c
     return {
         '/**/ladrc_controller': {'ros__parameters': {
             # 'fast' on a model file is the Smith-predictor LADRC with that model as its
@@ -294,6 +296,13 @@ def params_doc(cfg, model_path, setpoint_c, f_max_hz, h):
             'omega_c': float(cfg.omega_c), 'omega_o': float(cfg.omega_o), 'b0': float(cfg.b0),
             'setpoint_lead': float(cfg.setpoint_lead),
             'setpoint_filter_s': float(cfg.setpoint_filter_s),
+            # the model reference (planned trajectory, feedforward, check of the plan)
+            'reference_tau1_s': float(cfg.reference_tau1_s),
+            'reference_tau2_s': float(cfg.reference_tau2_s),
+            'reference_partial_fraction': float(cfg.reference_partial_fraction),
+            'reference_check_samples': int(cfg.reference_check_samples),
+            'reference_peak_ratio': float(cfg.reference_peak_ratio),
+            'reference_ambient_c': float(amb) if amb is not None else -300.0,
             'power_min_w': float(cfg.power_min_w), 'power_max_w': float(cfg.power_max_w)}},
         '/**/frequency_commander': {'ros__parameters': {
             'use_sim_time': True, 'plant_preset': model_path, 'sample_period_s': float(h),
@@ -328,11 +337,15 @@ def apply_live(node_name, params):
     ex.add_node(node)
     try:
         client = ParamClient(node, ex, node_name, timeout_s=10.0)
-        got = client.get(['controller_type', 'dead_time_handling', 'delay_samples'])
-        for key in ('controller_type', 'dead_time_handling', 'delay_samples'):
-            if got[key] != params[key]:
+        from skintrace_control.controller_params import LADRC_CONTROLLER, REFERENCE
+        fixed = ('controller_type', 'dead_time_handling', 'delay_samples') + REFERENCE
+        got = client.get(list(fixed))
+        # a file without the model reference's entries means none (the schema's defaults)
+        want = {k: params.get(k, LADRC_CONTROLLER.spec(k, 'ladrc').default) for k in fixed}
+        for key in fixed:
+            if got[key] != want[key]:
                 raise CliError(f'--apply-live: {node_name} has {key} = {got[key]!r}, the '
-                               f'commissioned controller {params[key]!r} (read-only): start it '
+                               f'commissioned controller {want[key]!r} (read-only): start it '
                                f'with the parameter file instead; nothing changed')
         values = {k: params[k] for k in ('b0', 'omega_o', 'omega_c', 'setpoint_lead',
                                          'setpoint_filter_s') if k in params}
@@ -489,7 +502,7 @@ def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max,
     model_path = os.path.join(out, 'model.yaml')
     params_path = os.path.join(out, 'params.yaml')
     write_model(model_path, res, k0, curve, note)
-    pdoc = params_doc(lad, model_path, setpoint, f_max, h)
+    pdoc = params_doc(lad, model_path, setpoint, f_max, h, ambient_c=res.ambient_c)
 
     # 4. verification through the graph: setpoint step, then a flow step
     _progress('verify')
