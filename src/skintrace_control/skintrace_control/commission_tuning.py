@@ -286,15 +286,8 @@ class SmithPredictorPi:
 
 
 # --- the setpoint prefilter for any controller ------------------------------------------
-@dataclass(frozen=True)
-class PrefilteredConfig:
-    """A controller configuration (``inner``: PidConfig, ...) behind the setpoint prefilter
-    :class:`~skintrace_control.setpoint_filter.SetpointFilter` (what ``setpoint_lead`` and
-    ``setpoint_filter_s`` give the LADRC: the searched PID gets the same freedom)."""
-
-    inner: object
-    setpoint_lead: float = 1.0
-    setpoint_filter_s: float = 0.0
+class _WrapsConfig:
+    """What a configuration that wraps another (``inner``) passes through unchanged."""
 
     @property
     def sample_period_s(self):
@@ -303,6 +296,17 @@ class PrefilteredConfig:
     @property
     def name(self):
         return self.inner.name
+
+
+@dataclass(frozen=True)
+class PrefilteredConfig(_WrapsConfig):
+    """A controller configuration (``inner``: PidConfig, ...) behind the setpoint prefilter
+    :class:`~skintrace_control.setpoint_filter.SetpointFilter` (what ``setpoint_lead`` and
+    ``setpoint_filter_s`` give the LADRC: the searched PID gets the same freedom)."""
+
+    inner: object
+    setpoint_lead: float = 1.0
+    setpoint_filter_s: float = 0.0
 
     def describe(self):
         return dict(self.inner.describe(), setpoint_lead=self.setpoint_lead,
@@ -341,7 +345,7 @@ class Prefiltered:
 
 # --- the model reference for any controller -------------------------------------------
 @dataclass(frozen=True)
-class ReferencedConfig:
+class ReferencedConfig(_WrapsConfig):
     """A controller configuration (``inner``: PidConfig) behind the model reference
     :class:`~skintrace_control.model_reference.ModelReference` (what ``reference_tau1_s``,
     ``reference_tau2_s``, ``reference_partial_fraction`` and ``reference_check_samples``
@@ -354,14 +358,6 @@ class ReferencedConfig:
     partial_fraction: float = 1.0
     check_samples: int = 0
     peak_ratio: float = 0.0
-
-    @property
-    def sample_period_s(self):
-        return self.inner.sample_period_s
-
-    @property
-    def name(self):
-        return self.inner.name
 
     @property
     def power_min_w(self):
