@@ -45,8 +45,15 @@ def test_up_started_with_sigint_ignored_stops_its_nodes_on_sigint(tmp_path, twic
         assert len(logging_into(logs)) >= 3     # the check below sees the nodes
         up.send_signal(signal.SIGINT)
         if twice:
-            time.sleep(0.05)
-            up.send_signal(signal.SIGINT)
+            # SIGINT again and again until up has exited: some come while its nodes stop
+            # (two signals close together may reach Python's handler as one)
+            deadline = time.monotonic() + 30.0
+            while up.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.02)
+                try:
+                    up.send_signal(signal.SIGINT)
+                except ProcessLookupError:
+                    break
         try:
             out, _ = up.communicate(timeout=30)
         except subprocess.TimeoutExpired:

@@ -78,6 +78,9 @@ class HeatingController(Node):
         self.applied_timeout_s = v['applied_power_timeout_s']
         self.link = ConverterLink(declare(self, P, 'converter_feedback'))
         self.started = False           # the controller has been initialised once
+        self.h_ns = int(round(float(h) * 1e9))
+        self.first_pending = None      # (sample, wall ns of its first arrival): the first
+                                       # start waits for the converter's history
         self.first_acted_ns = None     # stamp of the first sample it acted on
         self.restart_pending = False   # the link was lost: restart when it is back
         self.wait_reported_stamp = None
@@ -211,6 +214,8 @@ class HeatingController(Node):
                 self._wait_link(msg, stamp)
                 return
         if not self.started:
+            if self._first_waits(msg, stamp):
+                return
             self._first_start(stamp, msg.temperature)
         elif self.link.using_converter and self.link.take_restart(self.first_acted_ns):
             self.loop.request_restart("the converter's own watchdog acted")
@@ -218,6 +223,30 @@ class HeatingController(Node):
             self.loop.request_restart('the link to the converter was lost and is back')
             self.restart_pending = False
         self._send(self.loop.on_sample(stamp, msg.temperature, self.last_sample_wall_ns))
+
+    def _first_waits(self, msg, stamp):
+        """True (the sample is held) while the converter's history lags the first sample
+        (ConverterLink.history_behind), for at most the applied-power timeout (1 s when
+        that is 0) of wall time; the report that completes it starts the controller."""
+        if not self.link.history_behind(stamp, self.h_ns):
+            self.first_pending = None
+            return False
+        now = self._wall_ns()
+        since = self.first_pending[1] if self.first_pending is not None else now
+        limit_ns = int((self.applied_timeout_s or 1.0) * 1e9)
+        if now - since > limit_ns:
+            self.get_logger().warn(f'first start at t = {stamp * 1e-9:g} s without the '
+                                   "converter's full history (it did not arrive within "
+                                   f'{limit_ns * 1e-9:g} s)')
+            self.first_pending = None
+            return False
+        if self.first_pending is None:
+            newest = self.link.newest_interval_ns * 1e-9
+            self.get_logger().info(f'first start at t = {stamp * 1e-9:g} s waits for the '
+                                   f"converter's history (its reports so far end at "
+                                   f't = {newest:g} s)')
+        self.first_pending = (msg, since)
+        return True
 
     def _first_start(self, stamp, temperature):
         """Initialise the controller from the power the converter reports applied (0 W
@@ -266,6 +295,10 @@ class HeatingController(Node):
         if self.link.using_converter and rep.sample_period_s > 0:
             self._send(self.loop.on_applied(stamp, self.link.observer_power_w(rep),
                                             source='converter'))
+        if self.first_pending is not None and not self.started:
+            held = self.first_pending[0]
+            if not self.link.history_behind(time_to_ns(held.header.stamp), self.h_ns):
+                self._on_temperature(held)   # the history is complete: start on it
 
     def _on_matched(self, info):
         """A matched event of one of the link's paths (a peer matched or gone)."""

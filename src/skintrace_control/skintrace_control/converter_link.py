@@ -249,6 +249,25 @@ class ConverterLink:
         echo = self._echoes.get(rep.stamp_ns)
         return rep.power_w if echo is None else echo
 
+    def history_behind(self, stamp_ns, sample_period_ns):
+        """True while the converter's interval reports are known to lag the sample at
+        ``stamp_ns``: some have arrived, but not yet the one for the interval just
+        before it. A restarted controller receives the converter's transient-local
+        history in a burst that can come after its first sample (seen under load: a
+        first start with reports up to 250 s for a sample at 740 s, every interval
+        between taken as 0 W, and the pipe cooled to 0 C); its first start waits for it.
+        False without converter reports (a cold start, or the commander's echo in use)."""
+        newest = self.newest_interval_ns
+        if not self.using_converter or newest is None:
+            return False
+        h = int(sample_period_ns)
+        return newest < int(stamp_ns) - h - h // 2
+
+    @property
+    def newest_interval_ns(self):
+        """Stamp [ns] of the newest interval report kept (None before any)."""
+        return max(self._reports) if self._reports else None
+
     def report(self, stamp_ns):
         """The converter's :class:`Report` for the interval at ``stamp_ns`` (or None)."""
         return self._reports.get(stamp_ns)

@@ -100,6 +100,28 @@ def test_history_is_bounded():
     assert link.report(0) is None and link.report(9 * H).power_w == 9.0
 
 
+def test_history_behind_the_first_sample():
+    """A restarted controller's first sample can come before the converter's history
+    has all arrived: the link says so until the report of the interval just before."""
+    h = 10 * 10 ** 9
+    link = ConverterLink('converter')
+    link.set_matched(1, 1, 1, 1)
+    assert not link.history_behind(740 * 10 ** 9, h)        # no report yet: a cold start
+    link.on_report(0, 0.0, 0.0, 0.0)                          # the idle state only
+    assert not link.history_behind(740 * 10 ** 9, h)
+    for k in range(26):                                       # intervals 0 .. 250 s
+        link.on_report(k * h, 17000.0, 160.0, 10.0)
+    assert link.newest_interval_ns == 250 * 10 ** 9
+    assert link.history_behind(740 * 10 ** 9, h)
+    assert not link.history_behind(260 * 10 ** 9, h)          # 250 s is the interval before
+    for k in range(26, 74):
+        link.on_report(k * h, 17000.0, 160.0, 10.0)
+    assert not link.history_behind(740 * 10 ** 9, h)          # 730 s is in
+    echo = ConverterLink('commander')
+    echo.on_report(0, 17000.0, 160.0, 10.0)
+    assert not echo.history_behind(740 * 10 ** 9, h)          # reports not used
+
+
 def test_unknown_source():
     with pytest.raises(ValueError, match='source'):
         ConverterLink('magic')
