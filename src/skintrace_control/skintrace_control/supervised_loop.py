@@ -721,35 +721,34 @@ class SupervisedLoop:
         g, self._gap_seen = self._gap_seen, None
         gap_s, got_w, asked_w = g[0] * 1e-9, g[1], g[2]
         why = f'the converter applied {got_w:g} W over t = {gap_s:g} s, {asked_w:g} W asked'
-        b = self._bridge
-        if b is not None:
-            d = self._delay()
-            shows = g[0] + (d + 1) * self._h_ns        # the sample that gap interval shows in
-            if shows > b['end_ns']:
-                b['end_ns'] = shows
-                b['cap_ns'] = max(b['cap_ns'], shows + (d + 1) * self._h_ns)
-                self._event('bridge', 'info', f'heater gap at t = {gap_s:g} s while bridging '
-                            f'({why}): {b["power_w"]:g} W held until it has shown', stamp,
-                            b['power_w'])
+        if self._bridge is not None:
+            # the sample that gap interval shows in
+            self._hold_until(g[0] + (self._delay() + 1) * self._h_ns, stamp,
+                             f'heater gap at t = {gap_s:g} s while bridging ({why})',
+                             'until it has shown')
             return
         self._start_bridge(stamp, float(y), self.earlier_power_w(stamp), float(got_w), why)
+
+    def _hold_until(self, shows_ns, stamp, what, until):
+        """Extend the running bridge to the sample ``shows_ns`` (and its cap d + 1
+        samples later) if that is later than its end; one 'bridge' event when it is."""
+        b = self._bridge
+        if shows_ns <= b['end_ns']:
+            return
+        b['end_ns'] = shows_ns
+        b['cap_ns'] = max(b['cap_ns'], shows_ns + (self._delay() + 1) * self._h_ns)
+        self._event('bridge', 'info', f'{what}: {b["power_w"]:g} W held {until}', stamp,
+                    b['power_w'])
 
     def _extend_bridge(self, stamp, why):
         """A restart asked for while a bridge runs: the bridge is extended until a gap
         in the newest intervals (the history and the restart power) has shown too."""
-        b = self._bridge
         power, how = self._restart_power()
         gap = self._gap(self.earlier_power_w(stamp) + [power])
-        if gap is None:
-            return
-        n, _ = gap
-        shows = stamp + n * self._h_ns
-        if shows > b['end_ns']:
-            b['end_ns'] = shows
-            b['cap_ns'] = max(b['cap_ns'], shows + (self._delay() + 1) * self._h_ns)
-            self._event('bridge', 'info', f'restart asked at t = {stamp * 1e-9:g} s while '
-                        f'bridging ({why}; {how}): {b["power_w"]:g} W held until the newest '
-                        'gap has shown', stamp, b['power_w'])
+        if gap is not None:
+            self._hold_until(stamp + gap[0] * self._h_ns, stamp,
+                             f'restart asked at t = {stamp * 1e-9:g} s while bridging '
+                             f'({why}; {how})', 'until the newest gap has shown')
 
     def _bridge_ends(self, stamp, y):
         """The bridge ends once the gap has shown in the measurement and the pipe is
