@@ -420,7 +420,8 @@ class Referenced:
         y_plan, u_ff = self._ref.step(measurement_c, setpoint_c, self._u)
         out = self._inner.update(float(measurement_c) - y_plan, self._ref.level_c)
         v = out.unlimited_power_w - self._off + u_ff
-        p = min(max(v, self._lo), self._hi)
+        lo, hi = self._lo, self._hi
+        p = lo if v < lo else (hi if v > hi else v)
         self._uff = u_ff
         self._u = p
         self._inner.set_applied_power(p - u_ff + self._off)

@@ -53,6 +53,7 @@ Pure Python; temperatures in degC, power in W, time in s.
 
 from collections import deque
 import math
+from operator import mul
 
 #: gain factors the check may conclude (a disconnected sensor is not a gain)
 GAIN_RANGE = (0.5, 2.0)
@@ -67,6 +68,60 @@ SECOND_TAP_SLOW = 0.15
 #: the second tap may lie between -0.5 and 0.9 times the first (the plan inverts the
 #: input filter g0 + g1 z^-1: its zero -g1/g0 must lie inside the unit circle)
 TAP_RATIO = (0.5, 0.9)
+
+
+def least_squares(columns, y):
+    """Least-squares coefficients c minimising ``sum_j (y[j] - sum_i c[i] columns[i][j])^2``.
+
+    For the check's few columns and samples (2-3 columns, d + 2 + m rows): the normal
+    equations, solved by Gaussian elimination, in pure Python (a
+    tenth of numpy's ``lstsq`` call overhead at this size, which was a third of the
+    commissioning search's time). A near-singular system (a pivot below 1e-9 of the
+    largest diagonal entry: collinear columns) is solved by ``numpy.linalg.lstsq``
+    (SVD, minimum norm), which is what every system was solved with before.
+
+    Parameters
+    ----------
+    columns : sequence of sequences of float
+        The regressors, one sequence of len(y) values per coefficient.
+    y : sequence of float
+        The data.
+
+    Returns
+    -------
+    list of float
+        One coefficient per column.
+    """
+    m = len(columns)
+    g = [[0.0] * (m + 1) for _ in range(m)]
+    for i in range(m):
+        ci = columns[i]
+        for j in range(i, m):
+            g[i][j] = g[j][i] = sum(map(mul, ci, columns[j]))
+        g[i][m] = sum(map(mul, ci, y))
+    scale = max(g[i][i] for i in range(m))
+    ok = scale > 0.0
+    # the Gram matrix is symmetric positive semi-definite: elimination in order (no
+    # pivoting) is stable, and a small pivot is a (near) collinear column
+    for k in range(m):
+        gk = g[k]
+        if not ok or gk[k] <= 1e-9 * scale:
+            ok = False
+            break
+        for i in range(k + 1, m):
+            gi = g[i]
+            f = gi[k] / gk[k]
+            for j in range(k, m + 1):
+                gi[j] -= f * gk[j]
+    if ok:
+        c = [0.0] * m
+        for k in range(m - 1, -1, -1):
+            gk = g[k]
+            c[k] = (gk[m] - sum(gk[j] * c[j] for j in range(k + 1, m))) / gk[k]
+        return c
+    import numpy as np
+    coef, *_ = np.linalg.lstsq(np.column_stack(columns), np.asarray(y, dtype=float), rcond=None)
+    return [float(v) for v in coef]
 
 
 class ModelReference:
@@ -226,42 +281,43 @@ class ModelReference:
     def _check(self, ys, us):
         """Least squares of the module doc over the window; updates the taps, gain,
         delay_shift and the plan model's trajectory."""
-        import numpy as np
         n = len(ys)
-        y = np.asarray(ys, dtype=float)
-        u = np.asarray(us, dtype=float)
+        y = [float(v) for v in ys]
+        u = [float(v) for v in us]
+        a, b = self._a, self._b
 
         def response(d):                 # unit-gain model, delay d, from rest at the step
-            p = np.zeros(n)
+            p = [0.0] * n
             x = 0.0
             for j in range(n - 1):       # p(j+1) = a p(j) + b u(j - d)
-                x = self._a * x + self._b * (u[j - d] if j - d >= 0 else 0.0)
+                x = a * x + b * (u[j - d] if j - d >= 0 else 0.0)
                 p[j + 1] = x
             return p
 
+        ones = [1.0] * n
         best = None
         for s in (-1, 0, 1):
             d = self.delay_samples + s
             if d < 0:
                 continue
             p0, p1 = response(d), response(d + 1)
-            fits = []
-            if np.any(p1):
-                fits.append(np.column_stack([np.ones(n), p0, p1]))
-            fits.append(np.column_stack([np.ones(n), p0]))
-            for x in fits:
-                if not np.any(x[:, 1]):
-                    continue
-                coef, *_ = np.linalg.lstsq(x, y, rcond=None)
-                g0 = float(coef[1])
-                g1 = float(coef[2]) if coef.size > 2 else 0.0
+            if not any(p0):
+                continue
+            fits = [(ones, p0, p1), (ones, p0)] if any(p1) else [(ones, p0)]
+            for cols in fits:
+                coef = least_squares(cols, y)
+                g0 = coef[1]
+                g1 = coef[2] if len(coef) > 2 else 0.0
                 if not (g0 > 0 and -TAP_RATIO[0] * g0 <= g1 <= TAP_RATIO[1] * g0):
                     continue             # not a plant this plan can invert
-                res = float(np.sum((y - x @ coef) ** 2))
+                fit = [coef[0] + coef[1] * v for v in p0]
+                if len(coef) > 2:
+                    fit = [f + coef[2] * v for f, v in zip(fit, p1)]
+                res = sum((yj - fj) ** 2 for yj, fj in zip(y, fit))
                 if best is None or res < best[0]:
                     best = (res, g0, g1, s)
         self.checks += 1
-        span = float(np.max(y) - np.min(y))
+        span = max(y) - min(y)
         self.last_fit = None if best is None else {
             'gain': best[1] + best[2], 'taps': (best[1], best[2]), 'delay_shift': best[3],
             'span_k': span, 'rms_k': math.sqrt(best[0] / n)}
@@ -295,4 +351,4 @@ class ModelReference:
         self._ahead = new
 
 
-__all__ = ['ModelReference', 'GAIN_RANGE', 'TAP_RATIO', 'SECOND_TAP_SLOW']
+__all__ = ['ModelReference', 'least_squares', 'GAIN_RANGE', 'TAP_RATIO', 'SECOND_TAP_SLOW']

@@ -24,7 +24,7 @@ terms at the last sample.
 from dataclasses import dataclass, fields
 import math
 
-from .control_output import DEFAULT_POWER_MAX_W, ControlOutput
+from .control_output import DEFAULT_POWER_MAX_W, make_output
 
 RETUNABLE = ('kp', 'ki', 'kd', 'power_min_w', 'power_max_w', 'ramp_limit_w_per_s',
              'back_calculation_gain', 'derivative_filter_n')
@@ -143,6 +143,7 @@ class Pid:
         if not isinstance(config, PidConfig):
             raise ValueError(f'config must be a PidConfig, got {type(config).__name__}')
         self._config = config
+        self._kb_h = config.tracking_gain_per_sample   # kb h of this configuration
         self._initialised = False
         self._i = 0.0
         self._d = 0.0
@@ -181,14 +182,14 @@ class Pid:
 
     def set_applied_power(self, applied_power_w):
         p = float(applied_power_w)
-        if not math.isfinite(p):
+        if p - p != 0.0:   # NaN or inf
             raise ValueError(f'applied_power_w must be finite, got {applied_power_w!r}')
         self._u_applied = p
 
     def update(self, measurement_c, setpoint_c):
         y = float(measurement_c)
         r = float(setpoint_c)
-        if not (math.isfinite(y) and math.isfinite(r)):
+        if y - y != 0.0 or r - r != 0.0:   # NaN or inf
             raise ValueError(f'measurement_c and setpoint_c must be finite, got {measurement_c!r}, '
                              f'{setpoint_c!r}')
         if not self._initialised:
@@ -197,7 +198,7 @@ class Pid:
         h = c.sample_period_s
         if self._pending is not None:
             e_prev, v_prev = self._pending
-            self._i += c.ki * h * e_prev + c.tracking_gain_per_sample * (self._u_applied - v_prev)
+            self._i += c.ki * h * e_prev + self._kb_h * (self._u_applied - v_prev)
         e = r - y
         p_term = c.kp * e
         if c.kd > 0:
@@ -208,7 +209,8 @@ class Pid:
             self._d = 0.0
         self._y_prev = y
         v = p_term + self._i + self._d
-        u = min(max(v, c.power_min_w), c.power_max_w)
+        lo, hi = c.power_min_w, c.power_max_w
+        u = lo if v < lo else (hi if v > hi else v)
         if c.ramp_limit_w_per_s is not None:
             step = c.ramp_limit_w_per_s * h
             u = min(max(u, self._u_applied - step), self._u_applied + step)
@@ -216,7 +218,7 @@ class Pid:
         self._last_p = p_term
         i_term = self._i
         self._u_applied = u
-        return ControlOutput(u, v, u != v, p_term, i_term, self._d, 0.0, (), math.nan, math.nan)
+        return make_output(u, v, u != v, p_term, i_term, self._d, 0.0, (), math.nan, math.nan)
 
     def retune(self, **changes):
         """Change gains or limits at run time, bumplessly (module doc)."""
@@ -241,6 +243,7 @@ class Pid:
             self._last_p = new_p
             self._pending = (e_prev, new_p + self._i + new_d)
         self._config = new
+        self._kb_h = new.tracking_gain_per_sample
 
 
 __all__ = ['Pid', 'PidConfig']

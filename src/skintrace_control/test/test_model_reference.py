@@ -225,3 +225,26 @@ def test_retune_keeps_the_plan_and_refuses_the_prefilter():
         ctl.retune(setpoint_lead=0.5, setpoint_filter_s=30.0)
     ctl.retune(omega_c=ctl.config.omega_c * 0.8)
     assert ctl.config.reference_tau1_s == 20.0
+
+
+def test_least_squares_matches_numpy_lstsq_on_check_windows():
+    """The check's pure-Python least squares against numpy.linalg.lstsq (SVD; the oracle,
+    and what the check used before): windows of a step response with noise, 2 and 3
+    columns (ones, p_d, p_d+1), agree to 1e-9 relative; collinear columns (a window
+    whose two responses are equal) fall back to lstsq's minimum-norm answer."""
+    from skintrace_control.model_reference import least_squares
+    rng = np.random.default_rng(3)
+    for n in (4, 10, 25):
+        u = np.concatenate([np.full(3, 1000.0), np.full(n - 3, 400.0)])
+        p0 = _plant(0.0, 0.7, 0.002, 1, u)
+        p1 = _plant(0.0, 0.7, 0.002, 2, u)
+        y = 0.1 + 1.1 * p0 + 0.3 * p1 + rng.normal(0.0, 0.2, n)
+        for cols in ((np.ones(n), p0), (np.ones(n), p0, p1)):
+            want, *_ = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)
+            got = least_squares([list(c) for c in cols], list(y))
+            assert np.allclose(got, want, rtol=1e-9, atol=1e-9 * np.max(np.abs(want)))
+    p = list(_plant(0.0, 0.7, 0.002, 1, np.full(10, 1000.0)))
+    y = [2.0 * v for v in p]
+    want, *_ = np.linalg.lstsq(np.column_stack([p, p]), y, rcond=None)
+    got = least_squares([p, p], y)
+    assert np.allclose(got, want) and np.allclose(got, [1.0, 1.0])
