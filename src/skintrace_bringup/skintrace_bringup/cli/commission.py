@@ -413,6 +413,27 @@ def run(args):
     except ValueError as exc:
         raise CliError(str(exc)) from None
 
+    # the baselines' search runs in a second process (below); it starts now, so that its
+    # interpreter and imports (scipy.optimize) are ready when the tuning begins
+    import multiprocessing
+    pool = multiprocessing.get_context('spawn').Pool(1)
+    try:
+        pool.apply_async(_warm_baseline_process)
+        return _experiment_and_tuning(args, t_start, h, f_max, setpoint, tmax, out, logs, pp,
+                                      v0, pool)
+    finally:
+        pool.terminate()   # done (or failed): no baseline search left running
+        pool.join()
+
+
+def _warm_baseline_process():
+    """The imports of the baselines' search, in the pool's process before it is needed."""
+    import scipy.optimize  # noqa: F401
+    from skintrace_control import commission_tuning  # noqa: F401
+
+
+def _experiment_and_tuning(args, t_start, h, f_max, setpoint, tmax, out, logs, pp, v0, pool):
+    """Stages 1-3: the experiment graph, the identification, the tuning (then stages 4-5)."""
     # 1. the experiment through the graph
     _progress('experiment')
     exp_bag = os.path.join(out, 'experiment_bag')
@@ -475,21 +496,15 @@ def run(args):
     from skintrace_control import commission_tuning as ct
     t_tune = time.monotonic()
     wall_identify = t_tune - t_identify
-    # the baselines (the PID search) run in a second process beside the LADRC search and
+    # the baselines (the PID search) run in the second process beside the LADRC search and
     # the verification graph: only the LADRC is needed before the verification
-    import multiprocessing
-    pool = multiprocessing.get_context('spawn').Pool(1)
-    try:
-        fut = pool.apply_async(ct.baselines, (model, rise, pmin, pmax, args.seed))
-        cmp_ = ct.commissioned_ladrc(model, rise, pmin, pmax, seed=args.seed)
-        wall_tune = time.monotonic() - t_tune
-        return _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res,
-                                  k0, curve, note, model, rise, pmin, pmax, v0, ct, cmp_, fut,
-                                  wall_experiment, wall_tune, status, t_start,
-                                  dict(experiment=exp_timing, identify_s=wall_identify))
-    finally:
-        pool.terminate()   # done (or failed): no baseline search left running
-        pool.join()
+    fut = pool.apply_async(ct.baselines, (model, rise, pmin, pmax, args.seed))
+    cmp_ = ct.commissioned_ladrc(model, rise, pmin, pmax, seed=args.seed)
+    wall_tune = time.monotonic() - t_tune
+    return _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res,
+                              k0, curve, note, model, rise, pmin, pmax, v0, ct, cmp_, fut,
+                              wall_experiment, wall_tune, status, t_start,
+                              dict(experiment=exp_timing, identify_s=wall_identify))
 
 
 def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res, k0, curve,
