@@ -208,11 +208,11 @@ def realtime_latency(circuits, wall_s, domain, extra=()):
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
     per = {}
-    for (i, k), tc in sent_cmd.items():
+    for (i, k), tc in sorted(sent_cmd.items()):
         tt = sent_temp.get((i, k))
         if tt is not None:
             per.setdefault(i, []).append((tc - tt) * 1e-6)
-    return per, result
+    return per, result   # per circuit, in the order of the samples' stamps
 
 
 def idle_cost(circuits, domain, window_s=10.0):
@@ -366,13 +366,25 @@ def realtime_only(lo, repeats):
             per, _ = realtime_latency(50, 60.0, lo + (2 * r + (name != 'plain')) % 10, extra)
             p99 = [float(np.percentile(v, 99)) for v in per.values()]
             allv = np.concatenate([np.array(v) for v in per.values()]) if per else [np.nan]
+            # where the tail is: each circuit's first answered sample (its controller's
+            # first start, while the runner still unpauses the other plants) and the rest
+            first = [v[0] for v in per.values() if v]
+            p99_rest = [float(np.percentile(v[1:], 99)) for v in per.values() if len(v) > 1]
             out.append({'round': r, 'run': name, 'load_1min': load, 'circuits': len(per),
                         'p50_ms': float(np.percentile(allv, 50)),
                         'p99_all_ms': float(np.percentile(allv, 99)),
-                        'worst_circuit_p99_ms': max(p99) if p99 else float('nan')})
+                        'worst_circuit_p99_ms': max(p99) if p99 else float('nan'),
+                        'first_sample_max_ms': max(first) if first else float('nan'),
+                        'first_sample_p50_ms': float(np.median(first)) if first else float('nan'),
+                        'worst_circuit_p99_after_first_ms':
+                            max(p99_rest) if p99_rest else float('nan'),
+                        'samples_per_circuit': min(len(v) for v in per.values()) if per else 0})
             print(f"round {r} {name}: load {load:.1f}, {len(per)} circuits, p50 "
                   f"{out[-1]['p50_ms']:.2f} ms, p99 {out[-1]['p99_all_ms']:.2f} ms, worst "
-                  f"circuit p99 {out[-1]['worst_circuit_p99_ms']:.2f} ms", flush=True)
+                  f"circuit p99 {out[-1]['worst_circuit_p99_ms']:.2f} ms; first samples: "
+                  f"median {out[-1]['first_sample_p50_ms']:.2f} ms, max "
+                  f"{out[-1]['first_sample_max_ms']:.2f} ms; after them, worst circuit p99 "
+                  f"{out[-1]['worst_circuit_p99_after_first_ms']:.2f} ms", flush=True)
     print(json.dumps({'realtime_only': out}))
     return 0 if all(x['circuits'] == 50 and x['worst_circuit_p99_ms'] <= 50.0
                     for x in out if x['run'] == 'plain') else 1
