@@ -27,20 +27,28 @@ def _plant(tmp_path, name, a1, d, gain_x):
     return path, b1 / (1 + a1)
 
 
-@pytest.mark.parametrize('name,a1,d,gain_x,dist,experiment', [
-    ('slow-d3', -0.6, 3, 1.6, 'none', 'open_loop'),
-    ('fast-d8', -0.15, 8, 0.8, 'input', 'closed_loop'),
+@pytest.mark.parametrize('name,a1,d,gain_x,dist,experiment,baselines', [
+    ('slow-d3', -0.6, 3, 1.6, 'none', 'open_loop', True),
+    # --no-baselines: the same chain without the PID search beside the LADRC's (half the
+    # tuning's CPU; the baselines' path is the other chain's)
+    ('fast-d8', -0.15, 8, 0.8, 'input', 'closed_loop', False),
 ])
-def test_commission_chain_through_the_graph(tmp_path, name, a1, d, gain_x, dist, experiment):
+def test_commission_chain_through_the_graph(tmp_path, name, a1, d, gain_x, dist, experiment,
+                                            baselines):
     plant, gain = _plant(tmp_path, name, a1, d, gain_x)
     if dist == 'input':
         gain *= 1.5
     out = tmp_path / 'out'
     res, summary = run_cli(['commission', '--plant-model', plant, '--disturbance', dist,
                             '--noise-c', '0.3', '--seed', '2', '--experiment', experiment,
-                            '--out', str(out), '--json'], ros_env(fresh_domain_id()),
-                           timeout_s=600)
+                            '--out', str(out), '--json']
+                           + ([] if baselines else ['--no-baselines']),
+                           ros_env(fresh_domain_id()), timeout_s=600)
     assert res.returncode == 0, res.stderr[-2000:]
+    want = {'ladrc', 'pid_searched', 'pi_simc', 'pi_smith_imc'} if baselines else {'ladrc'}
+    assert set(summary['baselines']) == want
+    for v in summary['baselines'].values():
+        assert v['objective'] > 0 and v['iae_setpoint'] > 0 and v['iae_load'] > 0
     for key in ('model', 'experiment_s', 'experiment_max_temperature_c', 'params_file',
                 'verification', 'predicted', 'bag', 'wall_s'):
         assert key in summary

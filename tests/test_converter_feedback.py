@@ -126,8 +126,13 @@ def test_wait_link_then_controller_restart_from_converter_power(tmp_path):
         after = [states[k].true_temperature_c for k in states if k > k_kill]
         assert max(after) <= SETPOINT + 0.05, max(after)
         assert min(after) >= SETPOINT - 0.02 * SETPOINT, min(after)
+        # the restarted controller's first status (STALE: no sample yet, at its start) can
+        # be the newest here: its next comes with the diagnostics' wall-clock period, and
+        # the 40 lockstep samples above can take less (seen once in a fresh-clone make test)
+        wait_for(lambda: diag('ladrc_controller: circuit main')[-1].level == b'\x00', 15.0,
+                 spin=spin, what=lambda: "the restarted controller's status OK (newest: "
+                 f"{[(s.level, s.message) for s in diag('ladrc_controller: circuit main')[-3:]]})")
         ok = diag('ladrc_controller: circuit main')
-        assert ok and ok[-1].level == b'\x00', [(s.level, s.message) for s in ok[-3:]]
         values = {kv.key: kv.value for kv in ok[-1].values}
         assert values['mode'] == 'run' and values['alarm'] == 'none'
         assert float(values['setpoint_c']) == SETPOINT

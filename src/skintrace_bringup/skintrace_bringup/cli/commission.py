@@ -72,6 +72,11 @@ def add_arguments(parser):
                              'the running controller NODE (e.g. /ladrc_controller) on this '
                              'ROS_DOMAIN_ID; its retune is bumpless. Refused (nothing changed) '
                              'when its dead-time handling or delay differ')
+    parser.add_argument('--no-baselines', action='store_true',
+                        help='skip the baselines (SIMC PI, IMC Smith PI, the searched PID) '
+                             'scored next to the commissioned LADRC: the PID search is half '
+                             "of the tuning's CPU; the JSON's baselines then holds the "
+                             'LADRC alone')
     parser.add_argument('--json', action='store_true', help='summary as a JSON line (last line)')
 
 
@@ -415,6 +420,9 @@ def run(args):
 
     # the baselines' search runs in a second process (below); it starts now, so that its
     # interpreter and imports (scipy.optimize) are ready when the tuning begins
+    if args.no_baselines:
+        return _experiment_and_tuning(args, t_start, h, f_max, setpoint, tmax, out, logs, pp,
+                                      v0, None)
     import multiprocessing
     pool = multiprocessing.get_context('spawn').Pool(1)
     try:
@@ -498,7 +506,8 @@ def _experiment_and_tuning(args, t_start, h, f_max, setpoint, tmax, out, logs, p
     wall_identify = t_tune - t_identify
     # the baselines (the PID search) run in the second process beside the LADRC search and
     # the verification graph: only the LADRC is needed before the verification
-    fut = pool.apply_async(ct.baselines, (model, rise, pmin, pmax, args.seed))
+    fut = None if pool is None else pool.apply_async(ct.baselines,
+                                                     (model, rise, pmin, pmax, args.seed))
     cmp_ = ct.commissioned_ladrc(model, rise, pmin, pmax, seed=args.seed)
     wall_tune = time.monotonic() - t_tune
     return _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max, res,
@@ -558,7 +567,8 @@ def _verify_and_report(args, out, logs, h, f_max, setpoint, tmax, data, exp_max,
     predicted = step_report(t[:n_sp], yp + res.ambient_c, setpoint, res.ambient_c)
 
     t_wait = time.monotonic()
-    cmp_.update(fut.get())
+    if fut is not None:
+        cmp_.update(fut.get())
     wall_baselines_wait = time.monotonic() - t_wait
     _atomic_yaml(params_path, pdoc)
     applied = None
