@@ -76,9 +76,9 @@ if _TESTS not in sys.path:
 
 #: measured wall seconds (set-up + call + tear-down) of the tests that take more than a
 #: fraction of a second (``python bench/bench_suite.py --update-durations``; the file of
-#: 2026-12-16 08:20 UTC: a full make test at load 8-13, three tests re-run alone after
-#: it); only the order of the tests under pytest-xdist depends on it (nothing is
-#: asserted from it)
+#: 2026-12-16 17:17 UTC: a make test -n 3 without the upstream ROS tools, whose tests
+#: (test_launch_testing, test_real_cli) keep the figures of 08:20 UTC); only the order of
+#: the tests under pytest-xdist depends on it (nothing is asserted from it)
 _DURATIONS = os.path.join(_TESTS, 'durations.json')
 
 
@@ -99,13 +99,13 @@ def plain_nodeid(nodeid):
 
 @pytest.hookimpl(trylast=True)
 def pytest_collection_modifyitems(items):
-    """Under pytest-xdist (``make test``: ``-n 2 --dist loadfile --no-loadscope-reorder``):
+    """Under pytest-xdist (``make test``: ``-n 3 --dist loadfile --no-loadscope-reorder``):
     the test files in the order of their measured seconds, longest first
     (tests/durations.json; a test not listed counts 10 s if marked ``slow``, 3 s if
     ``graph``, else 0.05 s), each file's tests together in pytest's order. loadfile
     gives a worker one whole file at a time when it is nearly idle, so a file's
     module-scoped start-up (a shared graph, a recorded bag) happens once, the long
-    files start at once and the many short ones fill the gaps: both workers end
+    files start at once and the many short ones fill the gaps: the workers end
     together. (Finer groups, ``--dist loadgroup``, do not work with pytest 9:
     pytest-xdist 3.8 renames the node ids to group them, which pytest 9 ignores, so
     every test would be scheduled on its own and the start-ups repeated.)

@@ -6,7 +6,7 @@
     python bench/bench_suite.py --clone --baseline REV   # and the same for REV, same run
     python bench/bench_suite.py --update-durations       # also rewrite tests/durations.json
 
-The pytest phase runs as ``make test`` runs it (``-n 2 --dist loadfile
+The pytest phase runs as ``make test`` runs it (``-n 3 --dist loadfile
 --no-loadscope-reorder``) with ``SKINTRACE_TEST_TIMELINE`` (root conftest.py: one line
 per test, worker, start, end, CPU seconds), so the report has each file's seconds, each worker's busy
 seconds and how long a worker sat idle at the end. ``--clone`` times what CI pays in a
@@ -28,7 +28,7 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TOP = os.path.dirname(HERE)
-PYTEST_ARGS = '-n 2 --dist loadfile --no-loadscope-reorder -q -p no:randomly'
+PYTEST_ARGS = '-n 3 --dist loadfile --no-loadscope-reorder -q -p no:randomly'
 
 
 def load1():

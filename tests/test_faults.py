@@ -254,9 +254,12 @@ def test_stale_timer_quiet_while_samples_flow_then_fires(tmp_path):
                                if time_to_ns(s.header.stamp) >= sent[0]]
         wait_for(lambda: len(since_first()) >= len(sent) - 2, 10.0, spin=spin,
                  what='the answers to the samples')
-        # (the states' transient-local history also brings the start-up's init state)
-        before = [s for s in states[:n_wait] if s.mode not in ('wait_link', 'run', 'init')] + [
-            s for s in states[n_wait:] if time_to_ns(s.header.stamp) < sent[0]]
+        # (the states' transient-local history also brings the start-up's init state; the
+        # answers to the start-up's last samples can arrive after n_wait was taken: seen
+        # under load, a 'run' state stamped before sent[0])
+        before = [s for s in states[:n_wait] + [s for s in states[n_wait:]
+                                                if time_to_ns(s.header.stamp) < sent[0]]
+                  if s.mode not in ('wait_link', 'run', 'init')]
         assert all(s.mode == 'safe_hold' and s.alarm_sensor_failure for s in before), before
         flowing = since_first()
         assert len(flowing) >= 10
