@@ -378,7 +378,9 @@ def realtime_only(lo, repeats):
                         'first_sample_p50_ms': float(np.median(first)) if first else float('nan'),
                         'worst_circuit_p99_after_first_ms':
                             max(p99_rest) if p99_rest else float('nan'),
-                        'samples_per_circuit': min(len(v) for v in per.values()) if per else 0})
+                        'samples_per_circuit': min(len(v) for v in per.values()) if per else 0,
+                        'first_sample_ms_by_circuit': {i: round(v[0], 2) for i, v in
+                                                       sorted(per.items()) if v}})
             print(f"round {r} {name}: load {load:.1f}, {len(per)} circuits, p50 "
                   f"{out[-1]['p50_ms']:.2f} ms, p99 {out[-1]['p99_all_ms']:.2f} ms, worst "
                   f"circuit p99 {out[-1]['worst_circuit_p99_ms']:.2f} ms; first samples: "

@@ -48,6 +48,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Temperature
 from skintrace_msgs.msg import AppliedHeating, ControllerState, FrequencyCommand, HeatingPower
 from skintrace_msgs.srv import ResetTrip
+from skintrace_infra.event_log import log_here
 from skintrace_infra.node_main import run_node
 from skintrace_infra.params import ParameterValidator, declare, declare_all
 from skintrace_infra.qos import COMMAND_PUB_QOS, HISTORY_QOS, LATEST_QOS, STATE_QOS
@@ -453,25 +454,22 @@ class HeatingController(Node):
             v = a.verdict
             if v.use_measurement:
                 self._retrigger_stale_timer()
+            self._publish(a)   # the answer first: the log lines below cost about 1 ms each
             edges = {e.message for e in v.events}
             rest = '; '.join(m for m in v.message.split('; ') if m and m not in edges)
             if rest and not a.notice:
                 self.get_logger().warn(rest, throttle_duration_sec=5.0)
-            self._publish(a)
         self._log_events()
         self._arm_wall_timer()
 
     def _log_events(self):
-        """The loop's events, each once, never throttled (one call site per severity:
-        rclpy fixes the severity of a call site)."""
+        """The loop's events, each once, never throttled; through
+        :func:`skintrace_infra.event_log.log_here` (this runs in the callback that answers
+        the sample: rclpy's own logger call costs about 1 ms in finding its caller)."""
         log = self.get_logger()
         for ev in self.loop.take_events():
-            if ev.level == 'error':
-                log.error(ev.message)
-            elif ev.level == 'warn':
-                log.warn(ev.message)
-            else:
-                log.info(ev.message)
+            level = ev.level if ev.level in ('error', 'warn') else 'info'
+            log_here(log, level, ev.message)
 
     def _publish(self, a):
         header = HeatingPower().header
