@@ -64,6 +64,20 @@ def write_plant(path, d, a1, gain_x):
     return path
 
 
+def identified_problem(plant_dir, setpoint_c, f_max_hz=300.0):
+    """What the tuning was given for a commissioned plant of a run's ``--out`` folder: its
+    identified ``model.yaml`` as (model, power_min_w, power_max_w, rise_k, model document)."""
+    import yaml
+    from skintrace_plant.presets import get_preset
+    from skintrace_plant.thermal import DiscreteFOPDT
+    path = os.path.join(plant_dir, 'model.yaml')
+    with open(path, encoding='utf-8') as fh:
+        m = yaml.safe_load(fh)['model']
+    model = DiscreteFOPDT(m['a1'], m['b1'], m['d'], m['sample_period_s'])
+    nl = get_preset(path).nonlinearity(f_max_hz)
+    return model, float(nl.power_w(0.0)), float(nl.max_power_w), setpoint_c - m['ambient_c'], m
+
+
 def truth(preset_path, disturbance, v):
     from skintrace_plant.presets import get_preset
     pre = get_preset(preset_path)

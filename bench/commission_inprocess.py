@@ -62,11 +62,9 @@ def main(argv=None):
     ap.add_argument('--no-truth', action='store_true',
                     help='skip the true-plant and perturbed runs (searches and ratios only)')
     args = ap.parse_args(argv)
-    from bench_commission import PLANTS, Perturbed, truth, write_plant
+    from bench_commission import PLANTS, Perturbed, identified_problem, truth, write_plant
     from skintrace_bringup.cli.commission import params_doc
     from skintrace_control import commission_tuning as ct
-    from skintrace_plant.presets import get_preset
-    from skintrace_plant.thermal import DiscreteFOPDT
     tmp = tempfile.mkdtemp(prefix='commission_inprocess_')
     rows = []
     for name, d, a1, gx, dist, noise, sp, preset, v in PLANTS:
@@ -78,12 +76,7 @@ def main(argv=None):
             preset = write_plant(os.path.join(tmp, f'{name}.yaml'), d, a1, gx)
         v = v or 0.5
         pre, m_true, _ = truth(preset, dist, v)
-        with open(os.path.join(pdir, 'model.yaml')) as fh:
-            mdoc = yaml.safe_load(fh)['model']
-        model = DiscreteFOPDT(mdoc['a1'], mdoc['b1'], mdoc['d'], mdoc['sample_period_s'])
-        nl = get_preset(os.path.join(pdir, 'model.yaml')).nonlinearity(300.0)
-        pmin, pmax = float(nl.power_w(0.0)), float(nl.max_power_w)
-        rise = sp - mdoc['ambient_c']
+        model, pmin, pmax, rise, _ = identified_problem(pdir, sp)
         t0 = time.perf_counter()
         lad, li = ct.tune_ladrc(model, rise, pmin, pmax, seed=1, structure=args.structure)
         t_lad = time.perf_counter() - t0
@@ -119,7 +112,7 @@ def main(argv=None):
             for s in (-1, 1):
                 pp = Perturbed(pre, g, s)
                 reach = pp.discrete_model(v).gain_k_per_w * (1.5 if dist == 'input' else 1.0)
-                if reach * nl.max_power_w <= sp - pre.ambient_c:
+                if reach * pmax <= sp - pre.ambient_c:
                     continue
                 pert[f'x{g:g} d{s:+d}'] = true_run(pfile, pp, dist, v, sp, noise, 3, floor)
         row = {'plant': name, 'objective': sc['ladrc']['objective'],

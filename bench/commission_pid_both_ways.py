@@ -19,7 +19,6 @@ import json
 import os
 import sys
 
-import yaml
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, 'bench'))
@@ -35,10 +34,8 @@ def main(argv=None):
             other = a.split('=', 1)[1]
             argv.remove(a)
     out, only = argv[0], set(argv[1:])
-    from bench_commission import PLANTS
+    from bench_commission import PLANTS, identified_problem
     from skintrace_control import commission_tuning as ct
-    from skintrace_plant.presets import get_preset
-    from skintrace_plant.thermal import DiscreteFOPDT
     rows = []
     for name, *_, sp, _preset, _v in [(p[0], p[6], p[7], p[8]) for p in PLANTS]:
         d = os.path.join(out, name)
@@ -46,12 +43,7 @@ def main(argv=None):
             continue
         with open(os.path.join(d, 'report.json')) as fh:
             rep = json.load(fh)
-        with open(os.path.join(d, 'model.yaml')) as fh:
-            m = yaml.safe_load(fh)['model']
-        model = DiscreteFOPDT(m['a1'], m['b1'], m['d'], m['sample_period_s'])
-        nl = get_preset(os.path.join(d, 'model.yaml')).nonlinearity(300.0)
-        pmin, pmax = float(nl.power_w(0.0)), float(nl.max_power_w)
-        rise = sp - m['ambient_c']
+        model, pmin, pmax, rise, _ = identified_problem(d, sp)
         b = rep['baselines']
         x0 = tuple(b['pid_searched']['search']['x'][:3])
         if other == 'prefilter':
