@@ -297,6 +297,14 @@ class _WrapsConfig:
     def name(self):
         return self.inner.name
 
+    @property
+    def power_min_w(self):
+        return self.inner.power_min_w
+
+    @property
+    def power_max_w(self):
+        return self.inner.power_max_w
+
 
 @dataclass(frozen=True)
 class PrefilteredConfig(_WrapsConfig):
@@ -358,14 +366,6 @@ class ReferencedConfig(_WrapsConfig):
     partial_fraction: float = 1.0
     check_samples: int = 0
     peak_ratio: float = 0.0
-
-    @property
-    def power_min_w(self):
-        return self.inner.power_min_w
-
-    @property
-    def power_max_w(self):
-        return self.inner.power_max_w
 
     def describe(self):
         return dict(self.inner.describe(), reference_tau1_s=self.tau1_s,
