@@ -58,7 +58,7 @@ from skintrace_infra.diagnostics_ros import DiagnosticsPublisher
 from skintrace_plant.simulator import PlantConfig
 
 from .closed_loop import build
-from .converter_link import ConverterLink
+from .converter_link import ConverterLink, FirstStartGate
 from .controller_params import LADRC_CONTROLLER, LADRC_TUNABLE, LIMITS, PID_TUNABLE, REFERENCE
 from .ladrc import Ladrc
 from .pid import Pid
@@ -79,9 +79,8 @@ class HeatingController(Node):
         self.applied_timeout_s = v['applied_power_timeout_s']
         self.link = ConverterLink(declare(self, P, 'converter_feedback'))
         self.started = False           # the controller has been initialised once
-        self.h_ns = int(round(float(h) * 1e9))
-        self.first_pending = None      # (sample, wall ns of its first arrival): the first
-                                       # start waits for the converter's history
+        # the first start waits for the converter's history
+        self.first_gate = FirstStartGate(int(round(float(h) * 1e9)), self.applied_timeout_s)
         self.first_acted_ns = None     # stamp of the first sample it acted on
         self.restart_pending = False   # the link was lost: restart when it is back
         self.wait_reported_stamp = None
@@ -191,6 +190,7 @@ class HeatingController(Node):
         if 'applied_power_timeout_s' in changes:
             self.applied_timeout_s = float(changes['applied_power_timeout_s'])
             self.loop.applied_power_timeout_s = self.applied_timeout_s
+            self.first_gate.set_timeout_s(self.applied_timeout_s)
         if 'stale_wall_s' in changes:
             self.stale_wall_s = float(changes['stale_wall_s'])
             self.wall_stale.stale_wall_s = self.stale_wall_s
@@ -227,27 +227,19 @@ class HeatingController(Node):
 
     def _first_waits(self, msg, stamp):
         """True (the sample is held) while the converter's history lags the first sample
-        (ConverterLink.history_behind), for at most the applied-power timeout (1 s when
-        that is 0) of wall time; the report that completes it starts the controller."""
-        if not self.link.history_behind(stamp, self.h_ns):
-            self.first_pending = None
-            return False
-        now = self._wall_ns()
-        since = self.first_pending[1] if self.first_pending is not None else now
-        limit_ns = int((self.applied_timeout_s or 1.0) * 1e9)
-        if now - since > limit_ns:
+        (:class:`~skintrace_control.converter_link.FirstStartGate`)."""
+        gate = self.first_gate
+        verdict = gate.offer(self.link, msg, stamp, self._wall_ns())
+        if verdict == gate.LATE:
             self.get_logger().warn(f'first start at t = {stamp * 1e-9:g} s without the '
                                    "converter's full history (it did not arrive within "
-                                   f'{limit_ns * 1e-9:g} s)')
-            self.first_pending = None
-            return False
-        if self.first_pending is None:
+                                   f'{gate.limit_ns * 1e-9:g} s)')
+        elif verdict == gate.WAIT:
             newest = self.link.newest_interval_ns * 1e-9
             self.get_logger().info(f'first start at t = {stamp * 1e-9:g} s waits for the '
                                    f"converter's history (its reports so far end at "
                                    f't = {newest:g} s)')
-        self.first_pending = (msg, since)
-        return True
+        return verdict in (gate.WAIT, gate.HELD)
 
     def _first_start(self, stamp, temperature):
         """Initialise the controller from the power the converter reports applied (0 W
@@ -296,9 +288,9 @@ class HeatingController(Node):
         if self.link.using_converter and rep.sample_period_s > 0:
             self._send(self.loop.on_applied(stamp, self.link.observer_power_w(rep),
                                             source='converter'))
-        if self.first_pending is not None and not self.started:
-            held = self.first_pending[0]
-            if not self.link.history_behind(time_to_ns(held.header.stamp), self.h_ns):
+        if not self.started:
+            held = self.first_gate.released(self.link)
+            if held is not None:
                 self._on_temperature(held)   # the history is complete: start on it
 
     def _on_matched(self, info):

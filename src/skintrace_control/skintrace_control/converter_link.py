@@ -293,4 +293,64 @@ class ConverterLink:
         return 0.0
 
 
-__all__ = ['ConverterLink', 'Report', 'SOURCES']
+class FirstStartGate:
+    """The first start's wait for the converter's history (pure; the controller node offers
+    it every sample until it has started).
+
+    A sample is held while :meth:`ConverterLink.history_behind` says the reports lag it,
+    for at most ``limit_ns`` of wall time from the first sample held; the report that
+    completes the history releases the held sample (:meth:`released`).
+
+    Parameters
+    ----------
+    sample_period_ns : int
+        Sample period h [ns].
+    timeout_s : float >= 0
+        Longest wait [s of wall time] before starting without the full history (the
+        controller's ``applied_power_timeout_s``); 0: :data:`DEFAULT_WAIT_S`.
+    """
+
+    #: verdicts of :meth:`offer`
+    START, LATE, WAIT, HELD = 'start', 'late', 'wait', 'held'
+    #: the wait when the timeout is 0 (no applied-power timeout) [s]
+    DEFAULT_WAIT_S = 1.0
+
+    def __init__(self, sample_period_ns, timeout_s):
+        self.h_ns = int(sample_period_ns)
+        self.set_timeout_s(timeout_s)
+        self._held = None          # (sample, stamp [ns], wall ns of the first held sample)
+
+    def set_timeout_s(self, timeout_s):
+        """A new longest wait [s] (0: :data:`DEFAULT_WAIT_S`); a sample held keeps its start."""
+        self.limit_ns = int((float(timeout_s) or self.DEFAULT_WAIT_S) * 1e9)
+
+    @property
+    def held(self):
+        """The sample held now (None when none is)."""
+        return None if self._held is None else self._held[0]
+
+    def offer(self, link, sample, stamp_ns, wall_ns):
+        """What to do with ``sample`` (stamp ``stamp_ns``) at wall time ``wall_ns``:
+        ``START`` (the history is complete, or there is none to wait for), ``LATE`` (held
+        for longer than the limit: start without it), ``WAIT`` (held now, the first time)
+        or ``HELD`` (held, still waiting). The newest sample offered is the one held."""
+        if not link.history_behind(stamp_ns, self.h_ns):
+            self._held = None
+            return self.START
+        since = wall_ns if self._held is None else self._held[2]
+        if wall_ns - since > self.limit_ns:
+            self._held = None
+            return self.LATE
+        verdict = self.WAIT if self._held is None else self.HELD
+        self._held = (sample, int(stamp_ns), since)
+        return verdict
+
+    def released(self, link):
+        """The held sample once the history no longer lags it (to offer again and start
+        on), else None."""
+        if self._held is None or link.history_behind(self._held[1], self.h_ns):
+            return None
+        return self._held[0]
+
+
+__all__ = ['ConverterLink', 'FirstStartGate', 'Report', 'SOURCES']

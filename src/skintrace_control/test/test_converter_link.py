@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from skintrace_control.converter_link import ConverterLink
+from skintrace_control.converter_link import ConverterLink, FirstStartGate
 
 H = 10_000_000_000
 
@@ -120,6 +120,46 @@ def test_history_behind_the_first_sample():
     echo = ConverterLink('commander')
     echo.on_report(0, 17000.0, 160.0, 10.0)
     assert not echo.history_behind(740 * 10 ** 9, h)          # reports not used
+
+
+def test_first_start_gate_holds_until_the_history_or_the_timeout():
+    """The first start's wait, by hand: a restarted controller's first sample at 740 s
+    with the converter's reports up to 250 s is held (WAIT, then HELD for the next one,
+    which replaces it); the report of 730 s releases the held sample and offering it
+    again starts; with no report ever, the wait ends LATE after the timeout of wall time
+    (0 s of timeout: 1 s)."""
+    h = 10 * 10 ** 9
+    s_ = 10 ** 9
+    link = ConverterLink('converter')
+    link.set_matched(1, 1, 1, 1)
+    gate = FirstStartGate(h, 2.0)
+    assert gate.offer(link, 'cold', 0, 0) == gate.START      # no report: a cold start
+    for k in range(26):
+        link.on_report(k * h, 17000.0, 160.0, 10.0)
+    assert gate.offer(link, 's740', 740 * s_, 5 * s_) == gate.WAIT
+    assert gate.released(link) is None and gate.held == 's740'
+    assert gate.offer(link, 's750', 750 * s_, 6 * s_) == gate.HELD
+    assert gate.held == 's750'
+    for k in range(26, 74):
+        link.on_report(k * h, 17000.0, 160.0, 10.0)
+    assert gate.released(link) is None                        # 740 s shown, not yet 750 s's
+    link.on_report(74 * h, 17000.0, 160.0, 10.0)
+    assert gate.released(link) == 's750'
+    assert gate.offer(link, 's750', 750 * s_, 6.2 * s_) == gate.START
+    assert gate.held is None and gate.released(link) is None
+    # the converter's history never completes: held for the timeout of wall time, then LATE
+    late = FirstStartGate(h, 0.0)
+    assert late.limit_ns == 10 ** 9
+    assert late.offer(link, 'a', 2000 * s_, 0) == late.WAIT
+    assert late.offer(link, 'b', 2010 * s_, 10 ** 9) == late.HELD      # exactly 1 s: held
+    assert late.offer(link, 'c', 2020 * s_, 10 ** 9 + 1) == late.LATE
+    assert late.held is None
+    late.set_timeout_s(3.0)
+    assert late.limit_ns == 3 * 10 ** 9
+    # the commander's echo in use: nothing to wait for
+    echo = ConverterLink('commander')
+    echo.on_report(0, 17000.0, 160.0, 10.0)
+    assert FirstStartGate(h, 2.0).offer(echo, 'x', 740 * s_, 0) == FirstStartGate.START
 
 
 def test_unknown_source():
