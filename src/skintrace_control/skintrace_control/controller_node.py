@@ -446,7 +446,7 @@ class HeatingController(Node):
             v = a.verdict
             if v.use_measurement:
                 self._retrigger_stale_timer()
-            self._publish(a)   # the answer first: the log lines below cost about 1 ms each
+            self._publish(a)   # the answer first: the log lines below cost 1-2 ms each (bench_log_cost.py)
             edges = {e.message for e in v.events}
             rest = '; '.join(m for m in v.message.split('; ') if m and m not in edges)
             if rest and not a.notice:
@@ -457,7 +457,7 @@ class HeatingController(Node):
     def _log_events(self):
         """The loop's events, each once, never throttled; through
         :func:`skintrace_infra.event_log.log_here` (this runs in the callback that answers
-        the sample: rclpy's own logger call costs about 1 ms in finding its caller)."""
+        the sample: rclpy's own logger call costs 1-2 ms in finding its caller)."""
         log = self.get_logger()
         for ev in self.loop.take_events():
             level = ev.level if ev.level in ('error', 'warn') else 'info'
