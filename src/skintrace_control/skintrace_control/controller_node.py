@@ -446,7 +446,7 @@ class HeatingController(Node):
             v = a.verdict
             if v.use_measurement:
                 self._retrigger_stale_timer()
-            self._publish(a)   # the answer first: the log lines below cost 1-2 ms each (bench_log_cost.py)
+            self._publish(a)   # the answer first: each log line below costs 1-2 ms
             edges = {e.message for e in v.events}
             rest = '; '.join(m for m in v.message.split('; ') if m and m not in edges)
             if rest and not a.notice:
