@@ -14,7 +14,7 @@ ENV := set +u; source $(TOP)/scripts/env.sh; set -u;
 # of the test ROS domains, tests/rosgraph.py); PYTEST_ARGS= runs it in one process.
 # Three workers on two cores: many graph tests wait (sim time paced in real time, node
 # start-ups, discovery) and the third fills those waits (measured on this 2-core machine,
-# same commit, back to back: pytest phase 178 s with -n 3, 219 s with -n 2; BENCHMARKS.md).
+# same commit, back to back: pytest phase 178 s with -n 3, 219 s with -n 2; bench/bench_suite.py).
 # --dist loadfile: a worker takes the next test file when it is nearly idle, a file's
 # tests stay together (a module-scoped start-up happens once); --no-loadscope-reorder:
 # the files in the order conftest.py sorts them (longest first, by the measured seconds
@@ -28,7 +28,7 @@ PYTEST_ARGS ?= -n 3 --dist loadfile --no-loadscope-reorder
 UPSTREAM_ROS ?=
 UPSTREAM_ENV := $(if $(UPSTREAM_ROS),$(TOP)/scripts/upstream-ros.sh $(abspath $(UPSTREAM_ROS)) >/dev/null && set +u && source $(TOP)/build/upstream-ros/env.sh && set -u &&,)
 
-.PHONY: bootstrap build test unit-test integration-test demo bench clean lock doctor
+.PHONY: bootstrap build test unit-test integration-test demo bench bench-container bench-faults bench-suite bench-soak bench-commission bench-field clean lock doctor
 
 bootstrap:
 	@$(TOP)/scripts/bootstrap.sh
@@ -41,14 +41,47 @@ build: bootstrap
 UPSTREAM_BG := $(if $(UPSTREAM_ROS),mkdir -p $(TOP)/build && { SKINTRACE_NO_OVERLAY=1 $(TOP)/scripts/upstream-ros.sh $(abspath $(UPSTREAM_ROS)) > $(TOP)/build/upstream-ros.log 2>&1 & up_pid=$$!; } &&,)
 UPSTREAM_WAIT := $(if $(UPSTREAM_ROS),{ wait $$up_pid || { tail -40 $(TOP)/build/upstream-ros.log >&2; echo "upstream-ros: install failed (build/upstream-ros.log)" >&2; exit 1; }; } &&,)
 
+# test-only system tools (mbpoll: scripts/test-tools.sh installs it as root, else says so)
 test: bootstrap
+	@$(TOP)/scripts/test-tools.sh
 	@$(UPSTREAM_BG) $(TOP)/scripts/build.sh && $(UPSTREAM_WAIT) $(ENV) $(UPSTREAM_ENV) cd $(TOP) && SKINTRACE_REQUIRE_ROS=$${SKINTRACE_REQUIRE_ROS:-1} python -m pytest $(PYTEST_ARGS)
 
 demo: build
 	@$(ENV) cd $(TOP) && ./skintrace demo
 
+# the default benchmark set (bench/benchlib.py SETS: under 20 minutes by the scripts'
+# stored wall times), then BENCHMARKS.md rendered from every stored results file
+# (bench/results/*.json); exit 1 when a script failed or missed a stated target
 bench: build
-	@$(ENV) cd $(TOP) && python bench/run_all.py
+	@$(ENV) cd $(TOP) && python bench/run_all.py default
+
+# the long runs, one set each (each rewrites its results files and BENCHMARKS.md)
+# many circuits in one process: memory, throughput, 1x latency of 50 circuits
+bench-container: build
+	@$(ENV) cd $(TOP) && python bench/run_all.py container
+
+# the fault campaign at its full counts in every time mode, and the compound-fault sweep
+bench-faults: build
+	@$(ENV) cd $(TOP) && python bench/run_all.py faults
+
+# the wall time of make test, phase by phase
+bench-suite: build
+	@$(ENV) cd $(TOP) && python bench/run_all.py suite
+
+# the 7-day lockstep soak (hours)
+bench-soak: build
+	@$(ENV) cd $(TOP) && python bench/run_all.py soak
+
+# commissioning through the graph on the bench plants, then measurement quality (noise
+# 0 .. 0.5 K, a 0.1 K transmitter) against commissioned controllers: every bench plant
+# and 20 generated ones, in-process (about 20 s a plant; bench/commission_sweep.json)
+bench-commission: build
+	@$(ENV) cd $(TOP) && python bench/run_all.py commission
+
+# the field loop over Modbus TCP on loopback: sample-to-write latency against a bare
+# pymodbus round trip in the same run (1000 samples at a real-time factor of 20: ~9 min)
+bench-field: build
+	@$(ENV) cd $(TOP) && python bench/run_all.py field
 
 doctor: build
 	@cd $(TOP) && ./skintrace doctor

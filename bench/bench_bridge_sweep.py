@@ -21,63 +21,13 @@ seed, and how many seeds exceed setpoint + 2 K (the campaign's target).
 """
 
 import json
-import math
 import sys
 
 import numpy as np
 
-H_NS = 10 ** 10
-SETPOINT_C = 80.0
+from skintrace_control.compound_faults import SETPOINT_C, compound_fault_peak_c as scenario
+
 FLOWS_M_S = (0.5, 0.3, 0.8)
-
-
-def scenario(seed, n=700, flow_velocity_m_s=0.5, start=300, gap_share=0.04,
-             kill_share=0.02):
-    """Peak true temperature [degC] from sample ``start`` on, for one seed."""
-    from skintrace_control.closed_loop import build
-    from skintrace_control.supervised_loop import SupervisedLoop
-    from skintrace_control.supervision import SupervisionConfig, Supervisor
-    from skintrace_plant.simulator import PlantConfig, PlantSimulator
-    rng = np.random.default_rng(seed)
-    sim = PlantSimulator(PlantConfig(disturbance='input', flow_velocity_m_s=flow_velocity_m_s))
-
-    def new_loop():
-        ctl, com = build('ladrc', 'robust', PlantConfig(disturbance='input'))
-        return (SupervisedLoop(ctl, Supervisor(SupervisionConfig()), setpoint_c=SETPOINT_C,
-                               applied_power_timeout_s=0.0, sample_period_s=10.0), ctl, com)
-
-    loop, ctl, com = new_loop()
-    ctl.reset(sim.measurement(), 0.0)
-    com.reset(0.0)
-    reports, restarts = [], set()
-    dead_until, peak, k = -1, -math.inf, 0
-    while k < n:
-        if k > start and dead_until < k and rng.random() < kill_share:
-            dead_until = k + int(rng.integers(2, 7))
-        if k <= dead_until:                      # no controller: the converter at 0 Hz
-            rec = sim.step(0.0)
-            reports.append((k * H_NS, rec.power_w))
-            if k == dead_until:                  # a new controller from the history
-                loop, ctl, com = new_loop()
-                for stamp, p in reports[-40:]:
-                    loop.note_applied(stamp, p)
-                loop.initialise((k + 1) * H_NS, sim.measurement(), reports[-1][1])
-                com.reset(reports[-1][1])
-        else:
-            if k in restarts:
-                loop.request_restart("the converter's own watchdog acted")
-            (ans,) = loop.on_sample(k * H_NS, sim.measurement())
-            c = com.command(ans.power_w)
-            gap = k > start and rng.random() < gap_share
-            rec = sim.step(0.0 if gap else c.frequency_hz)
-            loop.on_applied(k * H_NS, rec.power_w, source='converter')
-            reports.append((k * H_NS, rec.power_w))
-            if gap:
-                restarts.add(k + 1 + int(rng.integers(0, 3)))
-        k += 1
-        if k > start:
-            peak = max(peak, sim.true_temperature_c())
-    return peak
 
 
 def main(argv):
@@ -93,9 +43,24 @@ def main(argv):
         print(f"flow {v} m/s: {seeds} seeds, peak max {r['max_peak_c']:.3f} C (seed "
               f"{r['worst_seed']}), median {r['median_peak_c']:.3f} C, above "
               f"{SETPOINT_C + 2.0:g} C: {r['above_setpoint_plus_2k']}", flush=True)
+    print(f'\n## Compound faults in-process (bench/bench_bridge_sweep.py)\n\n'
+          'No ROS: the supervised loop with the robust LADRC on the paper plant (D(z) at the '
+          'input), the converter reporting what it applied. From sample 300 of 700, seeded at '
+          'random: each interval at 0 Hz with 4 % chance (a late answer), its watchdog report '
+          'asking for a restart 1-3 samples later; each sample a 2 % chance that the controller '
+          'dies for 2-6 samples and a new one starts from the converter\'s history. Far denser '
+          'than the fault campaign (one fault at a time from a settled loop), at three flows '
+          'against the design\'s 0.5 m/s. Peak true temperature from sample 300 on; target: '
+          f'no seed above setpoint + 2 K ({SETPOINT_C + 2.0:g} C). Deterministic (CPU only).\n')
+    print('| flow [m/s] | seeds | peak max [C] (seed) | peak median [C] | seeds above target |')
+    print('| --- | --- | --- | --- | --- |')
+    for v, r in out.items():
+        print(f"| {v} | {r['seeds']} | {r['max_peak_c']:.3f} ({r['worst_seed']}) | "
+              f"{r['median_peak_c']:.3f} | {r['above_setpoint_plus_2k']} |")
     print(json.dumps(out))
     return 0 if all(r['above_setpoint_plus_2k'] == 0 for r in out.values()) else 1
 
 
 if __name__ == '__main__':
-    sys.exit(main(sys.argv[1:]))
+    import benchlib
+    sys.exit(benchlib.run(main, sys.argv[1:]))

@@ -1,4 +1,4 @@
-"""Commissioning benchmark (issue 11): `skintrace commission` through the graph on
+"""Commissioning benchmark: `skintrace commission` through the graph on
 generated plants, checked against each plant's truth (which only the bench
 knows; the command sees the plant only through the recorded topics).
 
@@ -29,21 +29,17 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PAPER_GAIN = 0.67 * 0.0023 / (1 - 0.2308)   # K/Hz^2, the paper's static gain
 
-#: (name, d, a1, static gain x paper, disturbance, noise K, setpoint C, preset or None, v)
-PLANTS = [
-    ('paper', 6, -0.2308, 1.0, 'none', 0.2, 80.0, None, None),
-    ('d2-fast-low', 2, -0.02, 0.4, 'none', 0.1, 60.0, None, None),
-    ('d10-slow-high', 10, -0.9, 2.5, 'input', 0.5, 80.0, None, None),
-    ('d4-mid', 4, -0.5, 1.5, 'input', 0.3, 80.0, None, None),
-    ('d8-slow', 8, -0.7, 0.7, 'none', 0.4, 80.0, None, None),
-    ('d3-fast-high', 3, -0.1, 2.0, 'input', 0.2, 80.0, None, None),
-    ('d5-slow', 5, -0.8, 1.2, 'none', 0.5, 80.0, None, None),
-    ('d9-input', 9, -0.3, 0.8, 'input', 0.1, 80.0, None, None),
-    ('d7-high', 7, -0.6, 2.5, 'none', 0.3, 80.0, None, None),
-    ('physical-0.3', 6, None, None, 'none', 0.3, 80.0, 'physical', 0.3),
-    ('physical-0.5', 6, None, None, 'none', 0.3, 80.0, 'physical', 0.5),
-    ('physical-0.8', 6, None, None, 'none', 0.3, 80.0, 'physical', 0.8),
-]
+#: (name, d, a1, static gain x paper, disturbance, noise K, setpoint C, preset or None, v):
+#: the plants of skintrace_bringup.commission_sweep.BENCH_PLANTS (one list for the bench,
+#: the measurement sweep and its CI gate)
+def _plants():
+    from skintrace_bringup.commission_sweep import BENCH_PLANTS
+    return [(p.name, p.d, None if p.preset else p.a1, None if p.preset else p.gain_x,
+             p.disturbance, p.noise_c, p.setpoint_c, p.preset, p.velocity_m_s)
+            for p in BENCH_PLANTS]
+
+
+PLANTS = _plants()
 
 
 def env():
@@ -252,10 +248,11 @@ def main(argv=None):
     with open(os.path.join(ROOT, 'bench', 'commission_results.json'), 'w') as fh:
         json.dump(report, fh, indent=1, default=float)
     print(markdown(report))
-    # last line: the measurements as JSON (bench/run_all.py reads it)
+    # last line: the measurements as JSON (bench/benchlib.py keeps it in the results file)
     print(json.dumps({'plants': len(rows), 'failed': failed, 'targets': TARGETS},
                      default=float))
-    return 1 if failed else 0
+    # a failed plant or a missed target decides the exit code
+    return 1 if failed or not all(t['met'] for t in TARGETS.values()) else 0
 
 
 TARGETS = {}
@@ -267,7 +264,7 @@ def _fmt(x, f='{:.2f}'):
 
 def markdown(rep):
     rows = [r for r in rep['rows'] if 'error' not in r]
-    lines = ['## Commissioning (`bench/bench_commission.py`, issue 11)', '',
+    lines = ['## Commissioning (`bench/bench_commission.py`)', '',
              f"{len(rep['rows'])} plants, {len(rows)} commissioned; machine load average "
              f"{rep['load_average'][0]:.1f} on 2 cores during the run.", '',
              '| plant | d id/true | gain err % | curve | exp. samples | exp. max / limit C | '
@@ -361,4 +358,5 @@ def markdown(rep):
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    import benchlib
+    sys.exit(benchlib.run(main))

@@ -23,10 +23,11 @@ Measured in one run:
 - link events (bench_link_events.py): matched events against a 20 Hz count poll for a
   peer that exits and one that is SIGKILLed.
 
-Targets (issue 13): <= 30 MB per added circuit; p99 <= 50 ms for every circuit.
-Exit code 1 when a target is missed. ``--update`` replaces this script's section
-of BENCHMARKS.md. ``--realtime-only [N]``: only the 1x latency runs (plain and
-SCHED_FIFO, interleaved, N rounds), one JSON line, no BENCHMARKS.md update.
+Targets: <= 30 MB per added circuit; p99 <= 50 ms for every circuit.
+Exit code 1 when a target is missed. The results go to
+``bench/results/bench_container.json`` (``--update`` also renders BENCHMARKS.md).
+``--realtime-only [N]``: only the 1x latency runs (plain and SCHED_FIFO, interleaved,
+N rounds), one JSON line, no results file.
 """
 
 import json
@@ -40,26 +41,7 @@ import time
 
 TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SKINTRACE = os.path.join(TOP, 'skintrace')
-sys.path.insert(0, os.path.join(TOP, 'tests'))
 ROUNDS = int(os.environ.get('SKINTRACE_BENCH_ROUNDS', '2'))   # lockstep 10-circuit rounds
-#: measured at main 916b13a (before issue 14's change) with this script's idle_cost and
-#: realtime_latency at the same settings, on the same day (2026-12-16), two runs
-BEFORE = '''Before (main 916b13a: every controller polled on a 20 Hz wall timer, the applied-power
-timeout, the wall-clock stale check and the link's matched counts; /diagnostics republished
-at 1 Hz by every node; a circuit's executor woke every 0.1 s), two runs of the idle cost and
-the 1x run, 10:19 and 10:48 UTC: 1104 and 1097 executor wake-ups per second idle
-(_check_timeout 1000/s, _republish 150/s, _realtime_tick 5/s), 58 and 55 % of one CPU; 1x
-worst circuit's p99 1331.9 and 549.7 ms, p99 over all 757.9 and 338.7 ms, p50 8.06 and
-5.84 ms (1-minute load 1.8-11.3 and 8.6-13.9), container RSS 348 MB. Interleaved with the
-change (quick runs of idle_cost and realtime_latency, 11:10-11:21 UTC, load 3-12), worst
-circuit's p99 after / before: 250.7 / 317.9 ms, 135.8 / 859.7 ms (earlier single runs
-after: 203.6 ms at load 2.4-2.8, 77.4 ms at 4.7-8.3); idle 52 / 1101 wake-ups per second,
-6 / 57 % of one CPU. Where a sample's time goes (where_time_goes, below), paired at load
-3.2-7.3, 11:24-11:27 UTC, after / before: wall p50 2.59 / 3.87 ms, p99 13.81 / 54.92 ms,
-max 28.58 / 155.19 ms; the slowest 1 % 20.67 / 111.27 ms, of which blocked (waiting for the
-GIL) 0.11 / **76.69 ms**, run queue 16.87 / 21.00 ms, CPU 3.69 / 13.58 ms; the container
-used 6 / 48 % of one CPU. Before, a slow sample waited for the GIL behind the other
-circuits' 20 Hz polls; now it waits only for the CPU.'''
 HEADING = '## Many circuits in one process (bench/bench_container.py)'
 
 
@@ -345,16 +327,6 @@ os._exit(0)
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def update_benchmarks(section):
-    from bench_startup import update_benchmarks as upd   # same splice, other heading
-    import bench_startup
-    bench_startup.HEADING, old = HEADING, bench_startup.HEADING
-    try:
-        upd(section)
-    finally:
-        bench_startup.HEADING = old
-
-
 def realtime_only(lo, repeats):
     """``--realtime-only [N]``: the 1x latency of 50 container circuits alone, N times
     (default 1), plain and with SCHED_FIFO interleaved; prints one JSON line."""
@@ -394,7 +366,7 @@ def realtime_only(lo, repeats):
 
 def main(argv):
     import numpy as np
-    from rosgraph import domain_range
+    from skintrace_infra.ros_domains import domain_range
     lo, n = domain_range()
     subprocess.run([SKINTRACE, '--help'], capture_output=True, cwd=TOP, check=True)
     if '--realtime-only' in argv:
@@ -435,6 +407,7 @@ def main(argv):
     load.append(os.getloadavg()[0])
     goes = where_time_goes(rt_circuits, rt_wall, lo + 9)
     load.append(os.getloadavg()[0])
+    sys.path.insert(0, os.path.join(TOP, 'bench', 'investigations'))
     import bench_link_events
     links = [bench_link_events.measure('sigint', lo + 5),
              bench_link_events.measure('sigkill', lo + 5)]
@@ -492,7 +465,7 @@ sample to that of the frequency command answering it): p50 {float(np.median(allv
 p99 over all {float(np.percentile(allv, 99)):.2f} ms, worst circuit's p99 **{worst:.2f} ms**
 (target <= 50 ms for every circuit: {"met" if targets["p99 <= 50 ms for every circuit at 1x"] else "MISSED"};
 {len(p99)} of {rt_circuits} circuits answered), container RSS {rt["rss"]:.0f} MB. Each circuit has
-its own executor and thread in the container (one executor for all circuits, before,
+its own executor and thread in the container (one executor for all circuits
 gave a worst p99 of 9934 ms in this benchmark at load 12-30: every wake-up re-added the
 entities of all 150 nodes to its wait set). The same with `--arg rt_priority:=10`
 (SCHED_FIFO for every thread of the container; {all_fifo.size} samples): p50
@@ -509,8 +482,6 @@ matched events and arms one wall timer for its nearest deadline (the applied-pow
 of a waiting sample, the wall-clock stale check), /diagnostics is republished only while it
 has a subscriber; the plant's tick (its sample clock; while paused it also retries a start
 that waits for subscribers) stays.
-
-{BEFORE}
 
 Where a sample's time goes ({goes["n"]} samples of {rt_circuits} circuits at 1x in-process,
 after the start-up burst; from the plant's tick to the commander's answer, per circuit
@@ -534,11 +505,9 @@ participant's lease, Fast DDS's default 20 s): event {ev("sigkill", "event"):.3f
 {ev("sigkill", "poll"):.3f} s. The events came in every case, no later than the poll: no fallback
 poll is kept.
 
-Reproduce: `python bench/bench_container.py --update` (this section; `SKINTRACE_TEST_DOMAINS`
-sets its ROS domains), `python bench/bench_link_events.py` (the link events alone).'''
+Reproduce: `make bench-container` (this section; `SKINTRACE_TEST_DOMAINS`
+sets its ROS domains), `python bench/investigations/bench_link_events.py` (the link events alone).'''
     print(section)
-    if '--update' in argv:
-        update_benchmarks(section)
     print(json.dumps({'rss_mb': mem, 'rss_per_added_circuit_mb': per_added,
                       'rss_one_circuit_processes_mb': rss_proc1,
                       'lockstep_10_steps_per_s': thr, 'latency_p99_ms_per_circuit': p99,
@@ -552,4 +521,5 @@ sets its ROS domains), `python bench/bench_link_events.py` (the link events alon
 
 if __name__ == '__main__':
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    sys.exit(main(sys.argv[1:]))
+    import benchlib
+    sys.exit(benchlib.run(main, sys.argv[1:], record='--realtime-only' not in sys.argv))

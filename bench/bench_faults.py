@@ -17,7 +17,16 @@ faults run one after the other, each from a settled loop:
   time; in lockstep sim time stands still while the loop waits, so for 3 s of
   wall time), then continued: no command reaches the converter meanwhile;
 - ``sensor_failure``: the plant sends NaN for 3 samples (its
-  ``sensor_nan_samples`` parameter), the controller goes to safe_hold and back.
+  ``sensor_nan_samples`` parameter), the controller goes to safe_hold and back;
+- the faults the independent temperature limiter answers: ``kill_limiter``
+  (SIGKILL: its enable lease expires, the converter goes to 0 W; started
+  again it arms at its first reading), ``ground_fault``, ``limiter_sensor_open``
+  (the plant's fault switches: the limiter trips; the switch is cleared and
+  the limiter reset with its credential) and ``current_while_off`` (the
+  heater-health alarm, then cleared). Per fault: the sample periods from the
+  first faulty interval (the dead limiter's last beat) to the enable off (the
+  alarm), target 3 for the lease, 1 for a ground fault and for current while
+  off, 0 for an open sensor.
 
 Per fault the script reports the largest true temperature above the setpoint
 (from the fault until back in band), trips, whether the converter was at 0 Hz
@@ -51,14 +60,14 @@ import math
 import os
 import shutil
 import signal
-import subprocess
 import sys
 import tempfile
 import threading
 import time
 
+from skintrace_bringup.fault_campaign import Hog, SharedHog, split_counts  # noqa: F401
+
 TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(TOP, 'tests'))
 
 SETPOINT_C = 80.0
 BAND = 0.02 * SETPOINT_C
@@ -67,70 +76,21 @@ H_NS = 10_000_000_000
 TRIP_C = 110.0
 MODES = {'lockstep': ('lockstep', 1.0), 'rt1': ('realtime', 1.0), 'rt20': ('realtime', 20.0),
          'rt50': ('realtime', 50.0)}
-FAULTS = ('kill_controller', 'kill_commander', 'kill_plant', 'link_cut', 'sensor_failure')
-
-
-class Hog:
-    """One busy-looping process per core (started and stopped by the campaign)."""
-
-    def __init__(self, n=None):
-        self.n = n or os.cpu_count() or 2
-        self.procs = []
-
-    def __enter__(self):
-        self.procs = []
-        for _ in range(self.n):
-            self.procs.append(subprocess.Popen([sys.executable, '-c', 'while True: pass'],
-                                               start_new_session=True))
-        return self
-
-    def __exit__(self, *exc):
-        for p in self.procs:
-            p.kill()
-        for p in self.procs:
-            p.wait(10)
+#: Faults the independent temperature limiter answers (it trips, or its lease expires, or it
+#: alarms), each then cleared and the limiter reset with the credential of config/limiter.yaml.
+LIMITER_FAULTS = ('kill_limiter', 'ground_fault', 'limiter_sensor_open', 'current_while_off')
+FAULTS = ('kill_controller', 'kill_commander', 'kill_plant', 'link_cut',
+          'sensor_failure') + LIMITER_FAULTS
+#: Sample periods from the first faulty interval (or the dead limiter's last beat) to the
+#: limiter's action: the enable off (trips, lease) or the alarm (current while off).
+LIMITER_TARGET_PERIODS = {'kill_limiter': 3, 'ground_fault': 1, 'limiter_sensor_open': 0,
+                          'current_while_off': 1}
+LIMITER_CREDENTIAL = 'change-me'
 
 
 #: Set when the campaign is told to stop (SIGINT/SIGTERM) while circuits run side by
 #: side in threads: every circuit's waits end, and each stops its nodes (run_mode).
 STOP = threading.Event()
-
-
-class SharedHog:
-    """One :class:`Hog` for circuits run side by side (``--circuits``): it starts once
-    every circuit still running has settled (each calls ``__enter__`` then, and waits
-    for it), and stops when the last circuit is done (``__exit__``; a circuit that
-    failed before it settled leaves without waiting)."""
-
-    def __init__(self, hog, parties):
-        self.hog, self.n = hog, hog.n
-        self.total = parties               # circuits in all
-        self.parties, self.arrived, self.exited, self.started = parties, 0, 0, False
-        self.entered = set()
-        self.cv = threading.Condition()
-
-    def _start_if_all_in(self):
-        if not self.started and self.arrived >= self.parties:
-            self.hog.__enter__()
-            self.started = True
-            self.cv.notify_all()
-
-    def __enter__(self):
-        with self.cv:
-            self.entered.add(threading.get_ident())
-            self.arrived += 1
-            self._start_if_all_in()
-            self.cv.wait_for(lambda: self.started)
-        return self
-
-    def __exit__(self, *exc):
-        with self.cv:
-            self.exited += 1
-            if threading.get_ident() not in self.entered:
-                self.parties -= 1          # never settled: the others do not wait for it
-                self._start_if_all_in()
-            if self.exited == self.total and self.started:
-                self.hog.__exit__(None, None, None)
 
 
 def steady_power_w():
@@ -143,91 +103,67 @@ def steady_power_w():
 
 
 class Circuit:
-    """The paper graph as processes we can kill and start again."""
+    """The paper graph in a graph session, its processes killed and started again."""
 
-    def __init__(self, mode, rtf, env, workdir):
+    def __init__(self, mode, rtf, env, workdir, domain, cancelled=None):
+        from skintrace_bringup.graph_session import GraphSession
         from skintrace_bringup.launch_file import load, resolve_launch_path
-        self.env = env
         self.workdir = workdir
         self.bag = os.path.join(workdir, 'bag')
         specs, _ = load(resolve_launch_path('paper.launch.yaml'),
                         {'duration_s': '0.0', 'mode': mode, 'real_time_factor': str(rtf),
                          'start_paused': 'true', 'record': 'true', 'record_dir': self.bag})
-        self.specs = {s.executable: s for s in specs}
-        plant = self.specs['pipe_plant']
+        by_exe = {s.executable: s for s in specs}
+        plant = by_exe['pipe_plant']
         # typed values: the launch layer renders them with their ROS types (a '0'
         # string for the integer resume_step made the plant exit with a type error)
         plant.params.update({'resume_step': 0, 'resume_temperature_c': float(SETPOINT_C),
                              'resume_power_w': float(steady_power_w())})
-        self.specs['ladrc_controller'].params['converter_feedback'] = 'converter'
-        self.procs = {}
-        self.starts = {}
+        by_exe['ladrc_controller'].params['converter_feedback'] = 'converter'
+        self.session = GraphSession(specs, [{'namespace': '', 'recording': True}], workdir,
+                                    env=env, domain_id=domain, cancelled=cancelled)
+
+    @property
+    def procs(self):
+        """{executable: its current Popen}."""
+        return {p.spec.executable: p.popen for p in self.session.group.procs}
+
+    def log_path(self, exe):
+        return self.session.group.find(exe).log_path
 
     def start(self, exe, extra=None):
-        from skintrace_bringup.runner import node_executable
-        spec = self.specs[exe]
-        saved = dict(spec.params)
-        spec.params.update(extra or {})
-        cmd = spec.command(node_executable(spec.package, spec.executable))
-        spec.params.clear()
-        spec.params.update(saved)
-        n = self.starts.get(exe, 0)
-        self.starts[exe] = n + 1
-        log = open(os.path.join(self.workdir, f'{exe}.{n}.log'), 'wb')
-        self.procs[exe] = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
-                                           stdin=subprocess.DEVNULL, start_new_session=True)
-        log.close()
-
-    def start_all(self):
-        for exe in ('bag_recorder', 'pipe_plant', 'ladrc_controller', 'frequency_commander'):
-            self.start(exe)
+        """Start ``exe`` again (after a kill), ``extra`` parameters for this start."""
+        group = self.session.group
+        group.restart(group.find(exe), extra)
 
     def kill(self, exe):
-        p = self.procs[exe]
-        p.send_signal(signal.SIGKILL)
-        p.wait(10)
+        group = self.session.group
+        group.kill(group.find(exe))
 
     def stop_all(self):
-        """SIGINT every node (the recorder last); seconds each took to exit."""
+        """SIGINT every node (the recorder last): {executable: (seconds it took to exit,
+        inf when it needed SIGTERM/SIGKILL; exit code)}."""
+        group = self.session.group
+        codes = self.session.stop()
         out = {}
-        order = [e for e in self.procs if e != 'bag_recorder'] + ['bag_recorder']
-        for group in (order[:-1], order[-1:]):
-            t0 = time.monotonic()
-            for exe in group:
-                if self.procs[exe].poll() is None:
-                    self.procs[exe].send_signal(signal.SIGINT)
-            for exe in group:
-                p = self.procs[exe]
-                try:
-                    p.wait(max(0.0, 10.0 - (time.monotonic() - t0)))
-                    out[exe] = (time.monotonic() - t0, p.returncode)
-                except subprocess.TimeoutExpired:
-                    p.send_signal(signal.SIGUSR1)
-                    time.sleep(0.5)
-                    p.kill()
-                    p.wait(5)
-                    out[exe] = (math.inf, p.returncode)
+        for p in group.procs:
+            label = p.spec.label
+            t = group.stop_times.get(label, 0.0)
+            out[p.spec.executable] = (math.inf if t is None else t, codes.get(label))
         return out
 
 
 class Observer:
-    """In-process rclpy node that records what the graph publishes."""
+    """What the graph publishes, recorded on the graph session's own node."""
 
-    def __init__(self, domain):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
+    def __init__(self, session):
         from diagnostic_msgs.msg import DiagnosticArray
         from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS  # every sample
         from skintrace_infra.stamps import time_to_ns
         from skintrace_msgs.msg import (AppliedHeating, ControllerState, FrequencyCommand,
                                         HeatingPower, PlantState)
-        self.rclpy = rclpy
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx, domain_id=domain)
-        # one per circuit in a process (--circuits): a name of its own (rosout's logger)
-        self.node = rclpy.create_node(f'fault_campaign_{domain}', context=self.ctx)
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(self.node)
+        self.node = session.monitor.node
+        self.ex = session.monitor.ex
         self.states, self.powers, self.ctl_states, self.freqs, self.diags = {}, {}, {}, [], []
         self.kills = []   # (executable, sample reached) of every SIGKILL
         t = time_to_ns
@@ -241,6 +177,16 @@ class Observer:
                               STATE_QOS)
         n.create_subscription(FrequencyCommand, '/heating/frequency', self.freqs.append, STATE_QOS)
         n.create_subscription(DiagnosticArray, '/diagnostics', self.diags.append, 10)
+        from skintrace_msgs.msg import HeatingEnable, LimiterInputs, LimiterState
+        from skintrace_msgs.srv import ResetLimiter
+        self.lim_states, self.beats, self.lim_inputs = [], [], {}
+        n.create_subscription(LimiterState, '/limiter/state', self.lim_states.append, STATE_QOS)
+        n.create_subscription(HeatingEnable, '/heating/enable', self.beats.append, STATE_QOS)
+        n.create_subscription(LimiterInputs, '/limiter/inputs',
+                              lambda m: self.lim_inputs.setdefault(t(m.header.stamp) // H_NS, m),
+                              STATE_QOS)
+        self.reset_client = n.create_client(ResetLimiter, '/temperature_limiter/reset')
+        self._reset_type = ResetLimiter
         self.applied = {}
         n.create_subscription(AppliedHeating, '/heating/applied',
                               lambda m: self.applied.__setitem__(m.step, m)
@@ -264,6 +210,33 @@ class Observer:
     def newest(self):
         return max(self.states) if self.states else -1
 
+    def reset_limiter(self, timeout_s=60.0):
+        """Reset the limiter with the credential (retried until accepted: a reset needs a
+        healthy reading after the fault was cleared); returns the accepted answer's text."""
+        deadline = time.monotonic() + timeout_s
+        why = 'no answer'
+        while time.monotonic() < deadline:
+            self.wait(self.reset_client.service_is_ready, 30.0, 'the limiter reset service')
+            fut = self.reset_client.call_async(self._reset_type.Request(
+                credential=LIMITER_CREDENTIAL, reason='fault campaign'))
+            self.wait(fut.done, 30.0, 'the limiter reset answer')
+            res = fut.result()
+            if res.success:
+                return res.message
+            why = res.message
+            t_end = time.monotonic() + 0.2
+            while time.monotonic() < t_end:
+                self.spin()
+        raise TimeoutError(f'the limiter reset was refused until the deadline: {why}')
+
+    def limiter_after(self, k0, pred, timeout_s, what):
+        """The first LimiterState stamped after sample k0 for which ``pred`` holds."""
+        def find():
+            return next((m for m in self.lim_states
+                         if _ns(m.header.stamp) > k0 * H_NS and pred(m)), None)
+        self.wait(lambda: find() is not None, timeout_s, what)
+        return find()
+
     def in_band(self, n=3):
         """The last n samples are within the 2 % band."""
         if len(self.states) < n:
@@ -273,10 +246,6 @@ class Observer:
                    abs(self.states[k - i].true_temperature_c - SETPOINT_C) <= BAND
                    for i in range(n))
 
-    def close(self):
-        self.ex.shutdown()
-        self.node.destroy_node()
-        self.rclpy.try_shutdown(context=self.ctx)
 
 
 def set_param(obs, node_name, values):
@@ -313,7 +282,7 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
     last_cmd_ns = None
     not_back = False
     t_fault = time.monotonic()
-    if kind.startswith('kill_'):
+    if kind.startswith('kill_') and kind not in LIMITER_FAULTS:
         exe = {'kill_controller': 'ladrc_controller', 'kill_commander': 'frequency_commander',
                'kill_plant': 'pipe_plant'}[kind]
         obs.kills.append((exe, obs.newest()))   # the sample reached when it was killed
@@ -402,6 +371,10 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
         set_param(obs, '/pipe_plant', {'sensor_nan_samples': 3})
         obs.wait(lambda: obs.newest() >= k0 + 4, 60 + 10 * wall_per_sample, 'the NaN samples')
         k_end = obs.newest()
+    elif kind in LIMITER_FAULTS:
+        limiter_periods = limiter_fault(kind, circ, obs, k0, 60 + 20 * wall_per_sample,
+                                        respawn_delay_s)
+        k_end = obs.newest()
     else:
         raise ValueError(kind)
     # back: 3 consecutive samples in band, at most 400 s of sim time (+ margin) later
@@ -431,9 +404,60 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
            'not_back': not_back,
            'trip': bool(trip), 'zero_hz_after_periods': zero_in, 'recover_s': recover_s,
            'wall_s': time.monotonic() - t_fault}
-    if kind.startswith('kill_'):
+    if kind.startswith('kill_') and kind != 'kill_limiter':
         row['restart_wall_s'] = t_back - t_fault
+    if kind in LIMITER_FAULTS:
+        row['limiter_periods'] = limiter_periods
     return row
+
+
+def limiter_fault(kind, circ, obs, k0, timeout_s, respawn_delay_s):
+    """One fault the limiter answers, cleared again (the limiter reset); returns the sample
+    periods from the first faulty interval to the limiter's action (None: not seen)."""
+    def disabled_after(k):
+        obs.wait(lambda: any(not obs.applied[j].enabled for j in obs.applied if j > k),
+                 timeout_s, f'{kind}: the converter without the enable')
+        return min(j for j in obs.applied if j > k and not obs.applied[j].enabled)
+    if kind == 'kill_limiter':
+        circ.kill('temperature_limiter')
+        k_off = disabled_after(k0)
+        last_beat = max((_ns(b.header.stamp) // H_NS for b in obs.beats), default=k0)
+        t_restart = time.monotonic() + respawn_delay_s
+        while time.monotonic() < t_restart:
+            obs.spin()
+        circ.start('temperature_limiter')
+        # no state file in the campaign's launch: the restarted limiter arms at its first
+        # valid reading
+        k_back = obs.newest()
+        obs.wait(lambda: any(obs.applied[j].enabled for j in obs.applied if j > k_back),
+                 180.0, f'{kind}: the restarted limiter enabling the converter')
+        return k_off - last_beat
+    switch = {'ground_fault': 'ground_fault', 'limiter_sensor_open': 'limiter_sensor_open',
+              'current_while_off': 'current_while_off'}[kind]
+    set_param(obs, '/pipe_plant', {switch: True})
+    if kind == 'current_while_off':
+        st = obs.limiter_after(k0, lambda m: 'current_while_off' in m.alarms, timeout_s,
+                               f'{kind}: the alarm')
+        first = min((j for j in obs.applied if j >= k0 and not obs.applied[j].output_on
+                     and obs.applied[j].current_a > 0.5), default=None)
+        set_param(obs, '/pipe_plant', {switch: False})
+        k_off = _ns(st.header.stamp) // H_NS
+        obs.limiter_after(k_off, lambda m: 'current_while_off' not in m.alarms, timeout_s,
+                          f'{kind}: the alarm gone')
+        return None if first is None else k_off - first
+    st = obs.limiter_after(k0, lambda m: m.mode == 'tripped', timeout_s, f'{kind}: the trip')
+    k_off = disabled_after(k0)
+    if kind == 'ground_fault':
+        first = min((j for j in obs.applied if j >= k0 and obs.applied[j].leakage_ma >= 30.0),
+                    default=None)
+    else:
+        first = min((j for j, m in obs.lim_inputs.items() if j >= k0
+                     and m.temperature_c >= 850.0), default=None)
+    set_param(obs, '/pipe_plant', {switch: False})
+    obs.limiter_after(_ns(st.header.stamp) // H_NS, lambda m: True, timeout_s,
+                      f'{kind}: a reading after the fault')
+    obs.reset_limiter()
+    return None if first is None else k_off - first
 
 
 def _ns(stamp):
@@ -475,27 +499,27 @@ def _lost(bag, obs):
 
 
 def run_mode(name, counts, domain, respawn_delay_s, keep, hog, label=None):
-    from rosgraph import ros_env
+    from skintrace_infra.ros_domains import ros_env
     mode, rtf = MODES[name]
     tag = label or name
     env = ros_env(domain)
     work = tempfile.mkdtemp(prefix=f'skintrace-faults-{name}-')
-    circ = Circuit(mode, rtf, env, work)
-    obs = Observer(domain)
+    circ = Circuit(mode, rtf, env, work, domain, cancelled=STOP.is_set)
+    session = circ.session
+    obs = None
     rows, stops, lost, error = [], {}, {}, ''
     wall_per_sample = H_S / rtf if mode == 'realtime' else 0.002
     settle_timeout = 120.0 + 80 * wall_per_sample
     try:
-        circ.start_all()
-        from skintrace_bringup.graph import circuit_expectations, graph_ready, missing_endpoints
-        expect = circuit_expectations(recording=True)
-        expect = {t: (p, s + 1) for t, (p, s) in expect.items() if t != 'pipe/temperature'}
-        try:
-            obs.wait(lambda: graph_ready(obs.node, expect), 180.0, 'graph discovery')
-        except TimeoutError as e:
-            raise TimeoutError(f'{e}: {"; ".join(missing_endpoints(obs.node, expect))}') from None
-        set_param(obs, '/pipe_plant', {'min_temperature_subscribers': 2})
-        set_param(obs, '/pipe_plant', {'paused': False})
+        session.start()
+        obs = Observer(session)
+        from skintrace_bringup.graph import circuit_expectations
+        # the observer's readers: one more subscriber of every topic it takes
+        expect = {t: (p, s + 1) for t, (p, s) in circuit_expectations(recording=True).items()
+                  if t != 'pipe/temperature'}
+        session.base_expectations = expect
+        session.wait_ready(180.0)
+        session.release(temperature_subscribers=2)
         # the graph starts unloaded; every fault and the final stop run under the hog
         obs.wait(lambda: obs.in_band(3) and obs.newest() > 20, settle_timeout, 'a settled loop')
         if hog is not None:
@@ -519,21 +543,20 @@ def run_mode(name, counts, domain, respawn_delay_s, keep, hog, label=None):
                 p.send_signal(signal.SIGUSR1)
     finally:
         t_end = time.monotonic() + 2.0
-        while time.monotonic() < t_end:
+        while obs is not None and time.monotonic() < t_end:
             obs.spin()
         stops = circ.stop_all()
         if hog is not None:
             hog.__exit__(None, None, None)
         try:
-            lost = _lost(circ.bag, obs)
+            lost = _lost(circ.bag, obs) if obs is not None else {'error': 'no observer'}
         except Exception as exc:   # noqa: BLE001
             lost = {'error': f'{type(exc).__name__}: {exc}'}
-        obs.close()
+        session.close()
         bad_stop = {exe: rc for exe, (t, rc) in stops.items() if rc != 0 or t > 2.0}
         for exe in bad_stop:   # a node that did not stop cleanly: say why, from its log
-            n = circ.starts.get(exe, 1) - 1
             try:
-                with open(os.path.join(work, f'{exe}.{n}.log'), errors='replace') as fh:
+                with open(circ.log_path(exe), errors='replace') as fh:
                     tail = fh.read()[-1500:]
             except OSError:
                 tail = '(no log)'
@@ -547,12 +570,6 @@ def run_mode(name, counts, domain, respawn_delay_s, keep, hog, label=None):
             print(f'  {tag}: logs and bag kept in {work}', file=sys.stderr, flush=True)
     return {'mode': name, 'rows': rows, 'stops': stops, 'lost': lost, 'error': error,
             'workdir': work if keep else None}
-
-
-def split_counts(counts, circuits):
-    """``counts`` (fault -> cycles) shared out over ``circuits`` as evenly as can be."""
-    return [{f: n // circuits + (1 if i < n % circuits else 0) for f, n in counts.items()}
-            for i in range(circuits)]
 
 
 def run_mode_parallel(name, counts, domain, respawn_delay_s, keep, hog, circuits):
@@ -619,6 +636,11 @@ def verdicts(res):
     v['stop_within_2s'] = bool(res['stops']) and all(t <= 2.0 and rc == 0
                                                      for t, rc in res['stops'].values())
     v['every_restart_back'] = not any(r.get('not_back') for r in rows)
+    lim = [r for r in rows if r['fault'] in LIMITER_FAULTS]
+    if lim:
+        v['limiter_acts_in_time'] = all(
+            r['limiter_periods'] is not None
+            and r['limiter_periods'] <= LIMITER_TARGET_PERIODS[r['fault']] for r in lim)
     v['ran'] = not res['error'] and bool(rows)
     return v
 
@@ -642,6 +664,9 @@ def main(argv=None):
     ap.add_argument('--kills', type=int, default=20, help='kill cycles per process')
     ap.add_argument('--cuts', type=int, default=10)
     ap.add_argument('--sensor-failures', type=int, default=10)
+    ap.add_argument('--limiter-faults', type=int, default=5,
+                    help='cycles of each fault the limiter answers (' + ', '.join(LIMITER_FAULTS)
+                         + ')')
     ap.add_argument('--respawn-delay-s', type=float, default=0.5)
     ap.add_argument('--rt1-cycles', type=int, default=20,
                     help='at most this many cycles of each fault at 1x real time (a cycle takes '
@@ -660,13 +685,16 @@ def main(argv=None):
     if args.quick:
         modes = (args.modes or 'rt50').split(',')
         counts = dict.fromkeys(FAULTS, 1)
-        # the slowest restarts; the full campaign covers them
+        # the slowest restarts; the full campaign covers them; the limiter's faults run in
+        # their own quick run (--quick --faults kill_limiter,...: tests/test_bench_faults_limiter.py)
         counts['kill_plant'] = counts['kill_commander'] = 0
+        counts.update(dict.fromkeys(LIMITER_FAULTS, 0))
     else:
         modes = (args.modes or ','.join(MODES)).split(',')
         counts = {'kill_controller': args.kills, 'kill_commander': args.kills,
                   'kill_plant': args.kills, 'link_cut': args.cuts,
-                  'sensor_failure': args.sensor_failures}
+                  'sensor_failure': args.sensor_failures,
+                  **dict.fromkeys(LIMITER_FAULTS, args.limiter_faults)}
     if args.faults:
         chosen = args.faults.split(',')
         bad = [f for f in chosen if f not in FAULTS]
@@ -733,6 +761,11 @@ def main(argv=None):
                                                  'max_recover_s': rec_max, 'not_recovered': bad,
                                                  'not_back': sum(bool(r.get('not_back'))
                                                                  for r in rs)}
+            if f in LIMITER_FAULTS:
+                lp = [r['limiter_periods'] for r in rs]
+                summary[res['mode']]['faults'][f]['limiter_periods'] = lp
+                lines.append(f'|   | {f}: limiter acted after {lp} sample periods (target '
+                             f'<= {LIMITER_TARGET_PERIODS[f]}) | | | | | | |')
     lines += ['', 'Samples lost from the bag: per topic, of processes that stayed alive; '
               "'at_kills' = samples of a killed publisher within 3 samples before (1 after) "
               'its SIGKILL, which may die with it (not counted against the target).',
@@ -754,4 +787,6 @@ def main(argv=None):
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    import benchlib
+    # the quick version is a test (tests/test_bench_faults.py): it records no results
+    sys.exit(benchlib.run(main, record='--quick' not in sys.argv))

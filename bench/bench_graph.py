@@ -26,7 +26,6 @@ import tempfile
 import time
 
 TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(TOP, 'tests'))
 
 
 def up(args, domain, extra_env=None):
@@ -53,14 +52,12 @@ def in_process_steps_per_s(steps):
 
 def realtime_latency(samples=300, rtf=100.0, domain=81, extra_env=None, rt_priority=0):
     import numpy as np
-    import rclpy
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import Temperature
+    from skintrace_bringup.graph import circuit_expectations
+    from skintrace_bringup.graph_session import GraphSession
     from skintrace_bringup.launch_file import load, resolve_launch_path
-    from skintrace_bringup.runner import ProcessGroup
-    from skintrace_bringup.graph import ParamClient, circuit_expectations, graph_ready
     from skintrace_msgs.msg import FrequencyCommand
-    from skintrace_infra.executor import SampleExecutor
     from skintrace_infra.qos import COMMAND_QOS
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
     env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
@@ -69,39 +66,31 @@ def realtime_latency(samples=300, rtf=100.0, domain=81, extra_env=None, rt_prior
                     {'duration_s': repr(samples * 10.0 + 10.0), 'mode': 'realtime',
                      'real_time_factor': repr(rtf), 'start_paused': 'true',
                      'rt_priority': str(rt_priority)})
+    exp = circuit_expectations(recording=False)
+    exp['heating/frequency'] = (1, 3)
+    exp['pipe/temperature'] = (1, 2)
+    t_temp, t_cmd = {}, {}
+    key = lambda s: s.sec * 1_000_000_000 + s.nanosec  # noqa: E731
     with tempfile.TemporaryDirectory() as tmp:
-        group = ProcessGroup(specs, env, tmp).start()
-        ctx = rclpy.Context()
-        rclpy.init(context=ctx, domain_id=domain)
-        node = rclpy.create_node('latency_probe', context=ctx)
-        ex = SampleExecutor(context=ctx)   # the observer: the leanest executor
-        ex.add_node(node)
-        t_temp, t_cmd = {}, {}
-        key = lambda s: s.sec * 1_000_000_000 + s.nanosec  # noqa: E731
-        node.create_subscription(Temperature, '/pipe/temperature',
-                                 lambda m: t_temp.setdefault(key(m.header.stamp), time.perf_counter_ns()),
-                                 qos_profile_sensor_data)
-        node.create_subscription(FrequencyCommand, '/heating/frequency',
-                                 lambda m: t_cmd.setdefault(key(m.header.stamp), time.perf_counter_ns()),
-                                 COMMAND_QOS)
-        try:
-            deadline = time.monotonic() + 60
-            exp = circuit_expectations(recording=False)
-            exp['heating/frequency'] = (1, 3)
-            exp['pipe/temperature'] = (1, 2)
-            while not graph_ready(node, exp):
-                if time.monotonic() > deadline:
-                    raise RuntimeError('graph not discovered')
-                ex.spin_once(0.05)
-            ParamClient(node, ex, '/pipe_plant').set({'paused': False})
+        # the observer: the session's bare node (no readers but the two probes) on the
+        # leanest executor
+        session = GraphSession(specs, [{'namespace': '', 'recording': False}], tmp, env=env,
+                               domain_id=domain, expectations=exp, watch=False)
+        with session:
+            node, ex = session.monitor.node, session.monitor.ex
+            node.create_subscription(Temperature, '/pipe/temperature',
+                                     lambda m: t_temp.setdefault(key(m.header.stamp),
+                                                                 time.perf_counter_ns()),
+                                     qos_profile_sensor_data)
+            node.create_subscription(FrequencyCommand, '/heating/frequency',
+                                     lambda m: t_cmd.setdefault(key(m.header.stamp),
+                                                                time.perf_counter_ns()),
+                                     COMMAND_QOS)
+            session.wait_ready(60.0)
+            session.release()
             deadline = time.monotonic() + samples * 10.0 / rtf + 30
             while len(t_cmd) < samples and time.monotonic() < deadline:
                 ex.spin_once(0.01)
-        finally:
-            group.stop()
-            ex.shutdown()
-            node.destroy_node()
-            rclpy.try_shutdown(context=ctx)
     lat = np.array([(t_cmd[k] - t_temp[k]) * 1e-6 for k in t_cmd if k in t_temp])
     return {'samples': int(lat.size), 'p50_ms': float(np.percentile(lat, 50)),
             'p99_ms': float(np.percentile(lat, 99)), 'max_ms': float(lat.max())}
@@ -227,4 +216,5 @@ machine (two wake-ups, controller and commander, sit on the measured path).''')
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    import benchlib
+    sys.exit(benchlib.run(main))

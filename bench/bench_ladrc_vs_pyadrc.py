@@ -117,4 +117,5 @@ def main(argv=None):
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    import benchlib
+    sys.exit(benchlib.run(main))

@@ -21,9 +21,10 @@ items see the same machine load), medians:
   scenario (2000 samples, supervised as the node is), no ROS: the computation
   alone.
 
-Target (issue 13): ``up`` >= 1000 steps/s; the ratio to the ping-pong floor is
-reported. Exit code 1 when the target is missed. ``--update`` replaces this
-script's section of BENCHMARKS.md with what it printed. ``--repeats N``.
+Target: ``up`` >= 1000 steps/s; the ratio to the ping-pong floor is
+reported. Exit code 1 when the target is missed. The results go to
+``bench/results/bench_lockstep.json`` (``--update`` also renders BENCHMARKS.md).
+``--repeats N``.
 ``up --container`` (the nodes in one process) is measured beside it.
 """
 
@@ -211,20 +212,13 @@ def in_process():
     return STEPS / dt
 
 
-def update_benchmarks(section):
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    from benchmarks_md import update_section
-    update_section(HEADING, section)
-
-
 def main(argv):
     if '-h' in argv or '--help' in argv:
         print(__doc__)
         return 0
     repeats = int(argv[argv.index('--repeats') + 1]) if '--repeats' in argv else REPEATS
     subprocess.run([SKINTRACE, '--help'], capture_output=True, cwd=TOP, check=True)
-    sys.path.insert(0, os.path.join(TOP, 'tests'))
-    from rosgraph import domain_range   # SKINTRACE_TEST_DOMAINS, as the tests
+    from skintrace_infra.ros_domains import domain_range   # SKINTRACE_TEST_DOMAINS, as the tests
     lo, n = domain_range()
     if n < 3:
         raise SystemExit('bench_lockstep needs 3 domains (SKINTRACE_TEST_DOMAINS)')
@@ -266,8 +260,6 @@ commander, /pipe/state and ~/state (read by the runner's monitor, a fourth proce
 for the summary), the frequency echo to the controller, the applied report to the
 commander, the supervision and the controller's computation.'''
     print(section)
-    if '--update' in argv:
-        update_benchmarks(section)
     print(json.dumps({'median_steps_per_s': m, 'runs_steps_per_s': items,
                       'ratio_up_to_pingpong': m['up'] / floor,
                       'load_average_1min': load, 'targets_met': {'up >= 1000 steps/s': target}}))
@@ -275,4 +267,5 @@ commander, the supervision and the controller's computation.'''
 
 
 if __name__ == '__main__':
-    sys.exit(main(sys.argv[1:]))
+    import benchlib
+    sys.exit(benchlib.run(main, sys.argv[1:]))

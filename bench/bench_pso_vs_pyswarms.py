@@ -210,4 +210,5 @@ def main(argv=None):
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    import benchlib
+    sys.exit(benchlib.run(main))

@@ -54,4 +54,5 @@ def main(argv):
 
 
 if __name__ == '__main__':
-    sys.exit(main(sys.argv))
+    import benchlib
+    sys.exit(benchlib.run(main, sys.argv))

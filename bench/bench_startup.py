@@ -17,9 +17,9 @@ once, so all items see the same machine load), medians:
   the venv's Python starts once) and `python -c pass` as a bare venv Python
   starts (ros_wheels_bootstrapper.pth re-executes it once more).
 
-Targets (issue 13): up <= 4x the floor, simulate <= 0.8 s, --help <= 0.3 s.
-Exit code 1 when a target is missed. ``--update`` also replaces this script's
-section of BENCHMARKS.md with what it printed.
+Targets: up <= 4x the floor, simulate <= 0.8 s, --help <= 0.3 s.
+Exit code 1 when a target is missed. The results go to
+``bench/results/bench_startup.json`` (``--update`` also renders BENCHMARKS.md).
 """
 
 import json
@@ -105,17 +105,10 @@ def med(xs):
     return statistics.median(xs)
 
 
-def update_benchmarks(section):
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    from benchmarks_md import update_section
-    update_section(HEADING, section)
-
-
 def main(argv):
     # build/bootstrap once, outside the timings (every ./skintrace call checks them)
     subprocess.run([SKINTRACE, '--help'], capture_output=True, cwd=TOP, check=True)
-    sys.path.insert(0, os.path.join(TOP, 'tests'))
-    from rosgraph import domain_range   # SKINTRACE_TEST_DOMAINS, as the tests
+    from skintrace_infra.ros_domains import domain_range   # SKINTRACE_TEST_DOMAINS, as the tests
     lo, n = domain_range()
     if n < 9:
         raise SystemExit('bench_startup needs 9 domains (SKINTRACE_TEST_DOMAINS)')
@@ -184,8 +177,6 @@ wrapper (bootstrap and build checks, environment) and the CLI's imports.
 | --- | --- |
 {phase_rows}'''
     print(section)
-    if '--update' in argv:
-        update_benchmarks(section)
     print(json.dumps({'median_s': m, 'runs_s': items, 'ratio_up_to_floor': ratio_up,
                       'ratio_up_container_to_floor': ratio_upc,
                       'phases_median_s': {k: med(v) for k, v in phases.items()},
@@ -194,4 +185,5 @@ wrapper (bootstrap and build checks, environment) and the CLI's imports.
 
 
 if __name__ == '__main__':
-    sys.exit(main(sys.argv[1:]))
+    import benchlib
+    sys.exit(benchlib.run(main, sys.argv[1:]))

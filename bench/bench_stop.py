@@ -1,7 +1,7 @@
 """How long every node takes to stop after SIGINT, and where a slow stop waits.
 
-Issue 14: "every node stops within 2 s of SIGINT ... the cause of the
-destroy_node hang is found and written down". This benchmark starts the paper
+Target: every node stops within 2 s of SIGINT, and a slow stop shows where it
+waits. This benchmark starts the paper
 circuit (recorder, plant, controller, commander: separate processes, as
 ``paper.launch.yaml`` describes them), lets the loop run for a while, sends
 SIGINT to every node at once (what ``ros2 launch`` does at Ctrl-C), and measures
@@ -40,7 +40,6 @@ import time
 
 TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(TOP, 'bench'))
-sys.path.insert(0, os.path.join(TOP, 'tests'))
 
 ORDER = ('bag_recorder', 'pipe_plant', 'ladrc_controller', 'frequency_commander')
 
@@ -123,7 +122,7 @@ def main(argv=None):
     ap.add_argument('--out', default=None, help='folder for the logs of slow or failed stops')
     args = ap.parse_args(argv)
     from bench_faults import Hog
-    from rosgraph import ros_env
+    from skintrace_infra.ros_domains import ros_env
     env = ros_env(args.domain)
     out_dir = args.out or tempfile.mkdtemp(prefix='bench_stop_')
     os.makedirs(out_dir, exist_ok=True)
@@ -153,10 +152,28 @@ def main(argv=None):
                'slowest_stop_s': {e: round(worst[e], 3) for e in ORDER},
                'exit_codes': {e: dict(codes[e]) for e in ORDER},
                'probes': dict(n_probes), 'kept': kept}
+    ok = all(worst[e] <= 2.0 for e in ORDER) and all(set(codes[e]) <= {0} for e in ORDER)
+    total = sum(sum(codes[e].values()) for e in ORDER)
+    zeros = sum(codes[e][0] for e in ORDER)
+    other = ', '.join(f'{n} x {c} ({e})' for e in ORDER for c, n in codes[e].items() if c != 0)
+    print(f'''
+## Stop after SIGINT (bench/bench_stop.py)
+
+The paper circuit (recorder, plant, controller, commander as separate processes, {args.mode}
+{f"at {args.rtf:g}x" if args.mode == "realtime" else ""}) is started, runs for {args.run_s:g} wall seconds, and every node gets
+SIGINT at once; per node the time to exit and the exit code, {args.cycles} cycles
+{"under a CPU hog" if args.hog else "without a hog"}. Target: every node stopped within 2 s, exit code 0.
+
+| node | slowest stop [s] | exit codes |
+| --- | --- | --- |''')
+    for e in ORDER:
+        print(f'| {e} | {worst[e]:.2f} | {dict(codes[e])} |')
+    print(f'\n{zeros} of {total} exits 0{"; other exits: " + other if other else ""}; '
+          f'target {"met" if ok else "MISSED"}.')
     print(json.dumps(summary))
-    return 0 if all(worst[e] <= 2.0 for e in ORDER) and all(
-        set(codes[e]) <= {0} for e in ORDER) else 1
+    return 0 if ok else 1
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    import benchlib
+    raise SystemExit(benchlib.run(main))

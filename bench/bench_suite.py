@@ -28,6 +28,8 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TOP = os.path.dirname(HERE)
+#: the pytest phase of ``make test`` in a fresh clone [s] (exit 1 when a --clone run misses it)
+PYTEST_TARGET_S = 210.0
 PYTEST_ARGS = '-n 3 --dist loadfile --no-loadscope-reorder -q -p no:randomly'
 
 
@@ -125,6 +127,16 @@ def main(argv):
     per_file, per_test, busy, idle_end, cpu_file = analyse(rows)
     total = sum(s for s, _, _ in phases.values())
     print('## Test suite (`make test`, bench/bench_suite.py)\n')
+    # the target holds for what a new machine runs: the pytest phase of a fresh clone
+    pytest_s = phases.get('pytest', (None,))[0]
+    target_met = None
+    if args.clone and pytest_s is not None:
+        target_met = pytest_s <= PYTEST_TARGET_S
+        print(f'Target: the pytest phase of `make test` in a fresh clone <= '
+              f'{PYTEST_TARGET_S:g} s: {pytest_s:.1f} s, {"met" if target_met else "MISSED"}.\n')
+    else:
+        print(f'Target (a fresh clone, `--clone`): the pytest phase <= {PYTEST_TARGET_S:g} s; '
+              'this run is not a fresh clone, so the target is not judged.\n')
     print('| phase | ' + ' | '.join(runs) + ' | load (1 min) before |')
     print('| --- |' + ' --- |' * len(runs) + ' --- |')
     for name in phases:
@@ -158,9 +170,11 @@ def main(argv):
                       'per_file_s': dict(per_file.most_common(30)),
                       'cpu_s': round(sum(cpu_file.values()), 1),
                       'per_file_cpu_s': {f: round(cpu_file[f], 1) for f, _ in
-                                         per_file.most_common(30)}}))
-    return 0 if all(v[2] == 0 for v in phases.values()) else 1
+                                         per_file.most_common(30)},
+                      'pytest_target_s': PYTEST_TARGET_S, 'target_met': target_met}))
+    return 0 if all(v[2] == 0 for v in phases.values()) and target_met is not False else 1
 
 
 if __name__ == '__main__':
-    sys.exit(main(sys.argv))
+    import benchlib
+    sys.exit(benchlib.run(main, sys.argv))

@@ -12,20 +12,19 @@
   The ROS QoS of every endpoint (reliability, durability, depth) still comes from
   the node (RMW_FASTRTPS_USE_QOS_FROM_XML is not set).
 
-  Transports: UDPv4 only, the built-in transports (shared memory among them)
-  off. (No interface allowlist: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST keeps
-  discovery on loopback, and tests/test_distributed.py runs nodes in separate
-  network namespaces, which an allowlist of 127.0.0.1 cut off.) A process killed with SIGKILL (the fault
-  campaign's restarts, a crash) leaves its shared-memory segments and port locks
-  in /dev/shm; a participant started later then logged "RTPS_TRANSPORT_SHM Error:
-  Failed init_port fastrtps_port7031: open_and_lock_file failed" and, once in
-  about a hundred restarts of the 20x campaign, was never discovered (the
-  restarted controller waited 180 s for its link). FASTDDS_BUILTIN_TRANSPORTS=UDPv4
-  (scripts/env.sh) did not turn shared memory off with the wheels' Fast DDS: two
-  nodes still opened /dev/shm/fastrtps_* segments; with this profile they open
-  none (measured 2026-12-16). The cost: lockstep `./skintrace up --duration-s
-  20000` ran 244-280 steps/s against 289-298 with shared memory (same run, two
-  each, a loaded machine).
+  Transports: UDPv4 only is asked for, the built-in transports off. This does not
+  keep shared memory out: under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (every
+  skintrace process) the Jazzy rmw_fastrtps loads this profile and then sets
+  use_builtin_transports false itself and adds a shared-memory transport and a UDPv4
+  one (rmw_fastrtps_shared_cpp/src/participant.cpp), so every participant opens
+  /dev/shm/fastrtps_* files (tests/test_shm_segments.py). A process killed with
+  SIGKILL leaves them behind with their locks free; a participant started later then
+  logged "RTPS_TRANSPORT_SHM Error: Failed init_port fastrtps_portNNNN:
+  open_and_lock_file failed". Every run's start removes those files
+  (skintrace_bringup/shm.py: the ones whose lock no process holds). (No interface
+  allowlist: LOCALHOST discovery keeps discovery on loopback, and
+  tests/test_distributed.py runs nodes in separate network namespaces, which an
+  allowlist of 127.0.0.1 cut off.)
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>

@@ -2,12 +2,10 @@
 # Usage: source scripts/env.sh   (bash)
 _st_top="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-# Fast DDS: asks for loopback UDP only, no shared-memory transport (SHM segments
-# left in /dev/shm by a killed or hung process broke later participants here:
-# "Failed init_port ... open_and_lock_file failed"). Measured 2026-12-16: under
-# ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST the wheels' participants still open
-# /dev/shm/fastrtps_* segments, so SHM is not really off (README, Transports);
-# config/fastdds.xml (below) turns it off: UDPv4 only.
+# Fast DDS: asks for UDPv4 only. Under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST the
+# Jazzy rmw_fastrtps adds its own shared-memory transport after loading the profile,
+# so the participants do open /dev/shm/fastrtps_* files; the files a killed process
+# left are removed when a run starts (skintrace_bringup/shm.py; docs/setup.md, Transports).
 export FASTDDS_BUILTIN_TRANSPORTS="${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4}"
 # Fast DDS profile (config/fastdds.xml): a 50 ms heartbeat, so that a node's wait for
 # its last samples to be acknowledged before exit ends in a round trip, not in 0-3 s.
@@ -47,8 +45,8 @@ _st_overlay_cached() {
   key="# overlay-env 1 $build_stamp $venv_stamp"
   if ! { [ -f "$cache" ] && read -r first < "$cache" && [ "$first" = "$key" ]; }; then
     { echo "$key" && env -i HOME="${HOME:-/}" PATH="$PATH" bash "$_st_top/scripts/overlay-env.sh" \
-        "$_st_top"; } > "$cache.$$" 2>/dev/null && mv -f "$cache.$$" "$cache" \
-      || { rm -f "$cache.$$"; return 1; }
+        "$_st_top"; } > "$cache.${BASHPID:-$$}" 2>/dev/null && mv -f "$cache.${BASHPID:-$$}" "$cache" \
+      || { rm -f "$cache.${BASHPID:-$$}"; return 1; }
   fi
   # shellcheck disable=SC1090
   source "$cache"

@@ -1,6 +1,4 @@
 import os
-import sys
 
-sys.path.insert(0, os.path.dirname(__file__))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')   # as scripts/env.sh

@@ -3,10 +3,14 @@ in-process rclpy context on the test's own ROS_DOMAIN_ID, and waits with
 deadlines (never fixed sleeps)."""
 
 import itertools
+import json
 import os
 import signal
 import subprocess
 import time
+
+from skintrace_infra.ros_domains import (domain_range, ros_env, worker_domain_range,  # noqa: F401
+                                         xdist_worker)
 
 _counter = itertools.count()
 
@@ -52,6 +56,26 @@ def logging_into(folder):
     return out
 
 
+def node_pid(executable, marker, arg=None):
+    """The pid of a running node of this test's run, or None: a word of its command line
+    ends in ``/executable``, its environment holds ``marker`` (``NAME=VALUE``, a variable
+    the test gave the run to tell its processes from other runs') and, when ``arg`` is
+    given, a word of its command line is ``arg`` (e.g. ``__ns:=/circuit_2``)."""
+    tail, mark = f'/{executable}'.encode(), marker.encode()
+    for pid in filter(str.isdigit, os.listdir('/proc')):
+        try:
+            with open(f'/proc/{pid}/cmdline', 'rb') as fh:
+                cmd = fh.read().split(b'\0')
+            with open(f'/proc/{pid}/environ', 'rb') as fh:
+                env = fh.read().split(b'\0')
+        except OSError:
+            continue
+        if any(c.endswith(tail) for c in cmd) and mark in env and \
+                (arg is None or arg.encode() in cmd):
+            return int(pid)
+    return None
+
+
 def kill_logging_into(folder):
     """SIGKILL every process :func:`logging_into` finds (a test's cleanup)."""
     for pid in logging_into(folder):
@@ -61,66 +85,12 @@ def kill_logging_into(folder):
             pass
 
 
-def domain_range():
-    """(first, count) of the ROS_DOMAIN_IDs the tests may use: 1..100 unless
-    ``SKINTRACE_TEST_DOMAINS=FIRST-LAST`` (inclusive) narrows it, so that two
-    checkouts testing on one machine never share a graph.
-
-    1..100: the range ROS 2's own test tooling draws from (domain_coordinator);
-    the ROS 2 docs call 0..101 the safe domain IDs on Linux: above 101 a domain's
-    DDS ports (7400 + 250 x domain + ...) fall into the kernel's ephemeral port
-    range (32768-60999 here), where a port a participant needs may already be
-    taken by an outgoing socket. (The default was 100..199 before.)"""
-    spec = os.environ.get('SKINTRACE_TEST_DOMAINS', '').strip()
-    if not spec:
-        return 1, 100
-    lo, _, hi = spec.partition('-')
-    lo, hi = int(lo), int(hi or lo)
-    if not 0 <= lo <= hi <= 232:
-        raise ValueError(f'SKINTRACE_TEST_DOMAINS={spec!r}: want FIRST-LAST within 0..232')
-    return lo, hi - lo + 1
-
-
-def xdist_worker():
-    """(index, count) of this pytest-xdist worker (``PYTEST_XDIST_WORKER=gw<i>``), or
-    (0, 1) when the tests run in one process."""
-    name = os.environ.get('PYTEST_XDIST_WORKER', '')
-    count = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1') or 1)
-    if not name.startswith('gw') or count < 2:
-        return 0, 1
-    return int(name[2:]), count
-
-
-def worker_domain_range():
-    """(first, count) of the domains this process may use: with pytest-xdist, worker
-    i of n gets the i-th of n equal slices of :func:`domain_range`, so graphs of
-    tests running at the same time on different workers never share a domain."""
-    lo, n = domain_range()
-    index, workers = xdist_worker()
-    if workers == 1:
-        return lo, n
-    per = n // workers
-    if per < 1:
-        raise ValueError(f'{n} test domains cannot be shared by {workers} pytest-xdist '
-                         f'workers; widen SKINTRACE_TEST_DOMAINS or use fewer workers')
-    return lo + index * per, per
-
-
 def fresh_domain_id():
     """A ROS_DOMAIN_ID for one test graph, distinct per process and call (within
     :func:`worker_domain_range`: the whole :func:`domain_range`, or this xdist
     worker's slice of it)."""
     lo, n = worker_domain_range()
     return lo + (os.getpid() * 7 + next(_counter)) % n
-
-
-def ros_env(domain_id, **extra):
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['PYTHONUNBUFFERED'] = '1'
-    env.update({k: str(v) for k, v in extra.items()})
-    return env
 
 
 def executable(package, name):
@@ -199,24 +169,79 @@ class NodeProcess:
             return fh.read().decode(errors='replace')
 
 
-def wait_for(predicate, timeout_s, spin=None, what='condition'):
-    """Call ``spin()`` (e.g. one executor step) until ``predicate()`` is true.
+def wait_for(predicate, timeout_s=10.0, spin=None, what='condition'):
+    """Call ``spin()`` (e.g. one executor step; an executor: its ``spin_once``) until
+    ``predicate()`` is true; returns what it returned.
 
     Raises AssertionError naming ``what`` (a string, or a callable giving one at the
     deadline) at the deadline.
     """
+    if spin is not None and hasattr(spin, 'spin_once'):
+        executor = spin
+        spin = lambda: executor.spin_once(timeout_sec=0.02)  # noqa: E731
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        if predicate():
-            return True
+        got = predicate()
+        if got:
+            return got
         if spin is not None:
             spin()
         else:
             time.sleep(0.01)
-    if predicate():
-        return True
+    got = predicate()
+    if got:
+        return got
     what = what() if callable(what) else what
     raise AssertionError(f'timed out after {timeout_s:g} s waiting for {what}')
+
+
+def spin_until(executor, predicate, timeout_s=10.0, others=()):
+    """Spin ``executor`` (and, without waiting, each of ``others``) until
+    ``predicate()`` is true; AssertionError at the deadline."""
+    def spin():
+        executor.spin_once(timeout_sec=0.01)
+        for o in others:
+            o.spin_once(timeout_sec=0.0)
+    return wait_for(predicate, timeout_s, spin=spin, what='the condition (spin_until)')
+
+
+def free_port():
+    """A TCP port on 127.0.0.1 that was free a moment ago (bound to port 0, closed)."""
+    import socket
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def install_node_client(src_dir, dest_dir, package_dir, unavailable):
+    """A Node test client installed into ``dest_dir`` (under build/): its package.json,
+    package-lock.json and client.cjs copied from ``src_dir``, ``npm ci`` run when the lock
+    files changed or ``node_modules/<package_dir>`` is missing; the node binary.
+
+    ``unavailable(reason)`` is called (it skips loudly or fails the test) when node or npm
+    is not on PATH or ``npm ci`` fails.
+    """
+    import hashlib
+    import shutil
+    from pathlib import Path
+    src_dir, dest_dir = Path(src_dir), Path(dest_dir)
+    node, npm = shutil.which('node'), shutil.which('npm')
+    if not node or not npm:
+        unavailable('node and npm are needed (Node >= 18); not found on PATH')
+    dest_dir.mkdir(parents=True, exist_ok=True)
+    files = ('package.json', 'package-lock.json', 'client.cjs')
+    for name in files:
+        shutil.copyfile(src_dir / name, dest_dir / name)
+    digest = hashlib.sha256(b''.join((src_dir / n).read_bytes() for n in files[:2])).hexdigest()
+    stamp = dest_dir / '.installed'
+    if not (stamp.exists() and stamp.read_text() == digest
+            and (dest_dir / 'node_modules' / package_dir).is_dir()):
+        res = subprocess.run([npm, 'ci', '--no-audit', '--no-fund', '--loglevel=error'],
+                             cwd=dest_dir, capture_output=True, text=True, timeout=600)
+        if res.returncode != 0:
+            unavailable(f'npm ci failed (registry unreachable?): {res.stderr.strip()[-500:]}')
+        stamp.write_text(digest)
+    return node
 
 
 class Listener:
@@ -273,3 +298,32 @@ def mcap_stamps(bag):
             st = decoded.clock if channel.topic == '/clock' else decoded.header.stamp
             out.setdefault(channel.topic, []).append(st.sec * 10**9 + st.nanosec)
     return out
+
+
+class FieldUp:
+    """``./skintrace up --launch field.launch.yaml`` in the background, on its own domain and
+    a free port (the field graph tests)."""
+
+    def __init__(self, tmp_path, duration_s, r=20.0, device_args='', args=()):
+        self.port = free_port()
+        self.domain = fresh_domain_id()
+        self.env = ros_env(self.domain)
+        cmd = [SKINTRACE, 'up', '--launch', 'field.launch.yaml', '--real-time-factor', str(r),
+               '--duration-s', str(duration_s), '--json', '--log-dir', str(tmp_path / 'logs'),
+               '--arg', f'port:={self.port}', '--timeout-s', str(duration_s / r + 120)]
+        if device_args:
+            cmd += ['--arg', f'device_args:={device_args}']
+        self.proc = subprocess.Popen(cmd + list(args), env=self.env, cwd=TOP,
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                     start_new_session=True)
+
+    def finish(self, timeout_s=300):
+        try:
+            out, err = self.proc.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.proc.pid, signal.SIGINT)
+            out, err = self.proc.communicate(timeout=30)
+        lines = out.strip().splitlines()
+        summary = json.loads(lines[-1]) if lines else None
+        assert summary is not None, out + err
+        return summary, out + err

@@ -1,11 +1,19 @@
 """The package layout, checked from the source text (pure: ast only, no imports run).
 
 - Imports between the project's Python packages run one way only:
-  bringup -> control -> plant -> infra (skintrace_msgs, interfaces only, may be
-  imported by any of them). Every import counts, also one inside a function.
+  bringup -> control -> plant -> infra, and control -> protection -> infra
+  (skintrace_msgs, interfaces only, may be imported by any of them): the
+  protection (the independent limiter) never imports the controller or the
+  plant; the field I/O package beside the plant: bringup -> field -> infra (it
+  never imports the plant model: it talks to a real or a simulated device over
+  Modbus TCP), and protection -> field (the limiter's own Modbus connection goes
+  through the field package's one client, codec and profiles; field never
+  imports protection). Every import counts, also one inside a function.
 - No package has an import cycle among its own modules.
 - Every third-party or ROS module a package imports is declared in its
   package.xml (<depend> or <exec_depend>).
+- No function or method under src/ is over 100 lines (docstring included): a longer one
+  is split into named steps.
 """
 
 import ast
@@ -20,9 +28,12 @@ SRC = os.path.join(TOP, 'src')
 
 #: What each package may import of the project (besides itself).
 ALLOWED = {
-    'skintrace_bringup': {'skintrace_control', 'skintrace_plant', 'skintrace_infra',
+    'skintrace_bringup': {'skintrace_control', 'skintrace_plant', 'skintrace_field',
+                          'skintrace_protection', 'skintrace_infra', 'skintrace_msgs'},
+    'skintrace_field': {'skintrace_infra', 'skintrace_msgs'},
+    'skintrace_control': {'skintrace_plant', 'skintrace_protection', 'skintrace_infra',
                           'skintrace_msgs'},
-    'skintrace_control': {'skintrace_plant', 'skintrace_infra', 'skintrace_msgs'},
+    'skintrace_protection': {'skintrace_field', 'skintrace_infra', 'skintrace_msgs'},
     'skintrace_plant': {'skintrace_infra', 'skintrace_msgs'},
     'skintrace_infra': {'skintrace_msgs'},
 }
@@ -33,6 +44,8 @@ DEPENDENCY_KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'mcap': 'python3-mcap', 'rosbags': 'python3-rosbags',
     'foxglove': 'python3-foxglove-sdk', 'websockets': 'python3-websockets',
+    'asyncua': 'python3-asyncua', 'cryptography': 'python3-cryptography',
+    'pymodbus': 'pymodbus',
 }
 
 
@@ -93,7 +106,8 @@ def test_layers_import_one_way():
                 top = name.split('.')[0]
                 if top in PROJECT and top != pkg and top not in allowed:
                     bad.append(f'{os.path.relpath(path, TOP)}:{line} imports {name}')
-    assert not bad, ('imports against the layering bringup -> control -> plant -> infra:\n'
+    assert not bad, ("imports against the layering bringup -> control -> plant -> infra "
+                     "(bringup -> field -> infra):\n"
                      + '\n'.join(sorted(set(bad))))
 
 
@@ -211,3 +225,66 @@ def test_the_repository_cites_only_itself():
                 if pattern.search(line):
                     bad.append(f'{rel}:{i}: {line.strip()[:100]}')
     assert not bad, 'files citing outside the repository:\n' + '\n'.join(bad)
+
+
+#: The longest function (or method) body allowed under src/, in lines from ``def`` to its
+#: last line.
+MAX_FUNCTION_LINES = 100
+
+#: Folders under src/ the function-length check skips (none: every function is checked).
+FUNCTION_LENGTH_PENDING = frozenset()
+
+
+def long_functions(root, limit=MAX_FUNCTION_LINES, skip=()):
+    """['path:line name (N lines)'] of every function under ``root`` longer than ``limit``."""
+    out = []
+    for dirpath, dirnames, filenames in os.walk(root):
+        dirnames[:] = [d for d in dirnames if d != '__pycache__']
+        rel_dir = os.path.relpath(dirpath, TOP)
+        if any(rel_dir == s or rel_dir.startswith(s + os.sep) for s in skip):
+            dirnames[:] = []
+            continue
+        for name in sorted(filenames):
+            if not name.endswith('.py'):
+                continue
+            path = os.path.join(dirpath, name)
+            with open(path, encoding='utf-8') as fh:
+                tree = ast.parse(fh.read(), path)
+            for node in ast.walk(tree):
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    lines = node.end_lineno - node.lineno + 1
+                    if lines > limit:
+                        out.append(f'{os.path.relpath(path, TOP)}:{node.lineno} {node.name} '
+                                   f'({lines} lines)')
+    return out
+
+
+def test_no_function_in_src_is_over_100_lines():
+    long = long_functions(SRC, skip=FUNCTION_LENGTH_PENDING)
+    assert not long, f'functions over {MAX_FUNCTION_LINES} lines (split them into named ' \
+        'steps):\n' + '\n'.join(long)
+
+
+def test_the_function_length_check_finds_a_long_function(tmp_path):
+    body = '\n'.join(f'    x{i} = {i}' for i in range(MAX_FUNCTION_LINES))
+    (tmp_path / 'm.py').write_text(f'def short():\n    pass\n\n\ndef long():\n{body}\n')
+    found = long_functions(str(tmp_path))
+    assert len(found) == 1 and found[0].endswith(f'long ({MAX_FUNCTION_LINES + 1} lines)')
+
+
+def test_bench_scripts_do_not_import_the_test_harness():
+    """The bench scripts take what they share with the tests from package code
+    (``skintrace_infra.ros_domains``), never from tests/ through ``sys.path``."""
+    pattern = re.compile(r"""sys\.path\.\w+\(.*['"]tests['"]|\bimport rosgraph\b|"""
+                         r"""\bfrom rosgraph import""")
+    bad = []
+    for dirpath, dirnames, filenames in os.walk(os.path.join(TOP, 'bench')):
+        dirnames[:] = [d for d in dirnames if d != '__pycache__']
+        for name in sorted(filenames):
+            if name.endswith('.py'):
+                path = os.path.join(dirpath, name)
+                with open(path, encoding='utf-8') as fh:
+                    for i, line in enumerate(fh, 1):
+                        if pattern.search(line):
+                            bad.append(f'{os.path.relpath(path, TOP)}:{i}: {line.strip()}')
+    assert not bad, 'bench scripts reaching into tests/:\n' + '\n'.join(bad)

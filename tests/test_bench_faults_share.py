@@ -1,25 +1,20 @@
-"""The fault campaign's side-by-side circuits (bench/bench_faults.py --circuits):
+"""The fault campaign's side-by-side circuits (bench/bench_faults.py --circuits;
+:mod:`skintrace_bringup.fault_campaign`):
 the faults are shared out without losing or adding one, and the one CPU hog
 starts only once every circuit still running has settled, does not wait for a
 circuit that failed before, and stops when the last circuit is done. Pure (a
 stand-in hog, threads), no ROS."""
 
-import importlib.util
-import os
 import threading
 
-TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-_spec = importlib.util.spec_from_file_location('bench_faults',
-                                               os.path.join(TOP, 'bench', 'bench_faults.py'))
-bench_faults = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(bench_faults)
+from skintrace_bringup import fault_campaign
 
 
 def test_split_counts_keeps_every_fault():
     counts = {'kill_controller': 20, 'kill_commander': 20, 'kill_plant': 20, 'link_cut': 10,
               'sensor_failure': 10}
     for n in (1, 3, 8, 10, 25):
-        shares = bench_faults.split_counts(counts, n)
+        shares = fault_campaign.split_counts(counts, n)
         assert len(shares) == n
         for f, total in counts.items():
             assert sum(s[f] for s in shares) == total
@@ -42,7 +37,7 @@ class FakeHog:
 
 def test_shared_hog_waits_for_every_settled_circuit_and_not_for_a_failed_one():
     fake = FakeHog()
-    shared = bench_faults.SharedHog(fake, 3)
+    shared = fault_campaign.SharedHog(fake, 3)
     entered = []
     released = threading.Event()
 

@@ -1,4 +1,4 @@
-"""`skintrace commission` through the graph on two generated plants (issue 11).
+"""`skintrace commission` through the graph on two generated plants.
 
 Each run is the whole chain: the experiment graph (plant + exciter + recorder),
 identification from its bag, the tuning, the verification graph (plant +
@@ -27,6 +27,7 @@ def _plant(tmp_path, name, a1, d, gain_x):
     return path, b1 / (1 + a1)
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize('name,a1,d,gain_x,dist,experiment,baselines', [
     ('slow-d3', -0.6, 3, 1.6, 'none', 'open_loop', True),
     # --no-baselines: the same chain without the PID search beside the LADRC's (half the
@@ -55,7 +56,7 @@ def test_commission_chain_through_the_graph(tmp_path, name, a1, d, gain_x, dist,
     m = summary['model']
     for key in ('k0_w_per_hz2', 'a1', 'b1', 'd', 'product_k0_b1', 'sample_period_s'):
         assert key in m
-    for part in ('verification', 'predicted'):
+    for part in ('verification', 'verification_clean', 'predicted'):
         for key in ('settling_time_s', 'overshoot_pct', 'iae', 'final_temperature_c',
                     'undershoot_pct'):
             assert key in summary[part]
@@ -68,11 +69,23 @@ def test_commission_chain_through_the_graph(tmp_path, name, a1, d, gain_x, dist,
     assert v['settling_time_s'] is not None and v['settling_time_s'] <= 6 * floor
     assert v['overshoot_pct'] <= 10.0
     assert abs(v['final_temperature_c'] - 80.0) < 1.6
-    # the parameter file is the ROS 2 layout and names the identified model
+    # the same file in-process on a clean measurement, same keys, same targets
+    vc = summary['verification_clean']
+    assert set(v) <= set(vc) and vc['on'].startswith('true plant') and vc['noise_c'] == 0.0
+    vi = summary['verification_inprocess']
+    assert set(v) <= set(vi) and vi['noise_c'] == 0.3
+    assert vc['settling_time_s'] is not None and vc['settling_time_s'] <= 6 * floor
+    assert vc['overshoot_pct'] <= 10.0 and vc['modes'] == ['run']
+    # the parameter file is the ROS 2 layout and embeds the identified model (the one of
+    # model.yaml beside it), without a named tuning
+    from skintrace_plant.presets import get_preset
     with open(summary['params_file']) as fh:
         doc = yaml.safe_load(fh)
     p = doc['/**/ladrc_controller']['ros__parameters']
-    assert p['delay_samples'] == d and os.path.exists(p['plant_preset'])
+    assert p['delay_samples'] == d and 'tuning' not in p
+    assert get_preset(p['plant_preset']).to_dict() == get_preset(summary['model_file']).to_dict()
+    assert (doc['/**/frequency_commander']['ros__parameters']['plant_preset']
+            == p['plant_preset'])
     # the commissioned structure: the LADRC behind the model reference with its check
     assert p['reference_tau1_s'] > 0 and p['reference_check_samples'] == 2
     assert p['reference_peak_ratio'] == 2.0
@@ -92,7 +105,7 @@ def test_commissioned_parameter_file_builds_the_model_reference(tmp_path):
     model reference included, and it runs the same samples as the searched config."""
     import argparse
     from dataclasses import replace
-    from skintrace_bringup.cli.commission import params_doc
+    from skintrace_bringup.commission_io import params_doc
     from skintrace_bringup.cli.simulate import controller_from_params
     from skintrace_control import commission_tuning as ct
     from skintrace_plant.presets import PAPER
@@ -137,7 +150,7 @@ def test_identification_refuses_an_experiment_bag_with_missing_commands(tmp_path
     import numpy as np
     from skintrace_bringup.bag.samples import write_bag
     from skintrace_bringup.cli import CliError
-    from skintrace_bringup.cli.commission import identification_samples
+    from skintrace_bringup.commission_io import identification_samples
     t = np.arange(60) * 10.0
     f = np.where(t >= 20.0, 75.0, 0.0)
     y = 20.0 + np.cumsum(f) * 1e-3

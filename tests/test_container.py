@@ -148,7 +148,8 @@ def test_up_container_two_circuits_record_complete_bags(tmp_path):
     assert summary['container'] and summary['ok'] and summary['steps'] == 2 * steps
     assert set(summary['exit_codes']) == {'node_container'} | {
         f'circuit_{i}/{n}' for i in (1, 2)
-        for n in ('pipe_plant', 'ladrc_controller', 'frequency_commander', 'bag_recorder')}
+        for n in ('pipe_plant', 'ladrc_controller', 'frequency_commander', 'temperature_limiter',
+                  'bag_recorder')}
     assert set(summary['exit_codes'].values()) == {0}
     ref = load_scenario(summary['config']).simulate(steps * 10.0)
     for i in (1, 2):

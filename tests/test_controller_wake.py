@@ -1,4 +1,4 @@
-"""The controller wakes only when something happens (issue 14: no 20 Hz wall poll).
+"""The controller wakes only when something happens (no 20 Hz wall poll).
 
 One ``ladrc_controller`` node in-process (its own domain) beside a peer node that plays
 the commander (takes heating/power, echoes heating/frequency) and the sensor; both spun
@@ -146,7 +146,7 @@ def test_wall_deadlines_armed_per_need(graph):
     wait_for(lambda: 0 in g.powers, 30.0, spin=g.spin, what='the answer to sample 0')
     # no echo of sample 0: sample 1 waits for it, at most applied_power_timeout_s
     t1 = sample(g, 1, 41.0)
-    wait_for(lambda: g.ctl.loop.buffered == 1, 30.0, spin=g.spin, what='sample 1 buffered')
+    wait_for(lambda: g.ctl.core.loop.buffered == 1, 30.0, spin=g.spin, what='sample 1 buffered')
     assert not g.ctl.timer.is_canceled()
     wait_for(lambda: H_NS in g.powers, 30.0, spin=g.spin, what='the answer to sample 1')
     answered = g.powers[H_NS][0]

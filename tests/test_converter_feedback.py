@@ -106,6 +106,12 @@ def test_wait_link_then_controller_restart_from_converter_power(tmp_path):
         restarted = NodeProcess('skintrace_control', 'ladrc_controller', env, tmp_path,
                                 params=ctl_params, name='ladrc_controller',
                                 log_name='ladrc_controller_restart')
+        # the new process itself has run (its start line in its own log): the states
+        # judged below are then its own
+        wait_for(lambda: 'mode init -> run' in restarted.output() or restarted.poll() is not None,
+                 120.0, spin=spin, what=lambda: 'the restarted controller to run (its log: '
+                 f'{restarted.output()[-500:]!r})')
+        assert restarted.poll() is None, restarted.output()[-3000:]
         wait_for(lambda: max(states) >= k_kill + 40, 180.0, spin=spin,
                  what='40 samples after the restart')
         # the new controller's state reaches this reader only once discovery has matched

@@ -153,11 +153,11 @@ def test_cut_link_safe_both_sides_then_recover(netns, tmp_path):
         wait(lambda: read(plant_obs)[-1]['k'] > k_back + 20 and near(read(plant_obs)), 120.0,
              'the loop to recover and settle at 80 C again')
         assert read(ctl_obs)[-1]['mode'] == 'run'
-        # issue 14: the restart knows the gap from the converter's reports (before: 132 C
+        # the restart knows the gap from the converter's reports (without them: 132 C
         # and a trip; restarted at once with that history: +2.5 K, the ESO half-answered
         # the dip) and bridges it with the power before it until the dip has shown
-        # (test_supervised_loop::test_restart_expects_a_heater_gap...: +0.0 K in-process).
-        # The issue's target: never above the setpoint + 2 K
+        # (test_supervised_loop::test_R4_restart_expects_a_heater_gap...: +0.0 K in-process).
+        # The target: never above the setpoint + 2 K
         peak = max(r['t'] for r in read(plant_obs) if r['k'] > k_cut)
         print(f'link cut: peak {peak:.3f} C')
         assert peak <= 82.0, peak

@@ -75,3 +75,25 @@ def test_one_interpreter_start_with_the_wheels_libraries():
         capture_output=True, text=True, timeout=60, check=True).stdout.strip()
     have = set(env['LD_LIBRARY_PATH'].split(':'))
     assert {p for p in hook.split(':') if p} <= have
+
+
+def test_subshells_of_one_shell_write_the_cache_together_without_a_word():
+    """``( source scripts/env.sh; ... ) &`` several times from one shell: the subshells
+    share ``$$``; each writes the cache through its own temporary file and says nothing."""
+    cache = os.path.join(TOP, 'install', '.skintrace-env.bash')
+    script = (f'for i in 1 2 3 4 5 6; do ( rm -f {cache}; source {ENV_SH}; '
+              '[ -n "$AMENT_PREFIX_PATH" ] || echo "no overlay" >&2 ) & done; wait')
+    for _ in range(3):
+        res = subprocess.run(['bash', '-c', script],
+                             env={'HOME': os.environ.get('HOME', '/'),
+                                  'PATH': '/usr/local/bin:/usr/bin:/bin'},
+                             capture_output=True, text=True, timeout=120)
+        assert res.returncode == 0 and res.stderr == '', res.stderr
+    # a temporary file whose writer still runs is another ./skintrace's, in flight (the
+    # suite's other workers source env.sh all the time, and this test keeps removing the
+    # cache they then rewrite); one whose writer has exited is a leftover
+    leftovers = [n for n in os.listdir(os.path.join(TOP, 'install'))
+                 if n.startswith('.skintrace-env.bash.')
+                 and not os.path.exists(f'/proc/{n.rsplit(".", 1)[1]}')]
+    assert leftovers == []
+    sourced_env()   # the cache is there again for what runs next

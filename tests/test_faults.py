@@ -20,7 +20,7 @@ from skintrace_infra.qos import COMMAND_QOS  # noqa: E402
 from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS  # noqa: E402  (every sample)
 from skintrace_infra.stamps import ns_to_time, time_to_ns  # noqa: E402
 
-from rosgraph import NodeProcess, fresh_domain_id, ros_env, wait_for  # noqa: E402
+from rosgraph import NodeProcess, fresh_domain_id, ros_env, run_cli, wait_for  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
 H_NS = 10_000_000_000
@@ -165,6 +165,53 @@ def test_over_temperature_trip_latches_until_reset(harness):
     assert st.power_w == pytest.approx(0.0, abs=1e-6)
     later = [harness.sample(75.0)[1].frequency_hz for _ in range(4)]
     assert later[-1] > 0.0, later
+
+
+def test_R10_a_flatlined_reading_puts_the_node_in_safe_mode_until_it_moves(tmp_path):
+    """expected_noise_c 0.2 K, a continuous reading: three equal readings in a row are a
+    stuck sensor (safe_hold, sensor failure), a moving one ends it."""
+    h = Harness(tmp_path, controller_params={'expected_noise_c': 0.2})
+    try:
+        rng = np.random.default_rng(1)
+        for y in 70.0 + rng.normal(0.0, 0.2, 5):
+            _, _, st = h.sample(float(y))
+            assert st.mode == 'run'
+        modes = [h.sample(70.25)[2] for _ in range(3)]
+        assert [m.mode for m in modes[:2]] == ['run', 'run']
+        assert modes[2].mode == 'safe_hold' and modes[2].alarm_sensor_failure
+        assert 'stuck' in modes[2].mode_reason
+        _, _, st = h.sample(70.1)
+        assert st.mode == 'run' and not st.alarm_sensor_failure
+    finally:
+        codes = h.close()
+    assert codes == (0, 0)
+
+
+def test_reset_trip_verb_is_refused_while_hot_then_clears(harness):
+    env = ros_env(harness.did)
+    for _ in range(3):
+        harness.sample(70.0)
+    _, f, st = harness.sample(115.0)                # above trip_c = 110 C
+    assert st.mode == 'tripped' and f.frequency_hz == 0.0
+    _, _, st = harness.sample(112.0)                # still hot
+    res, _ = run_cli(['reset-trip', '--reason', 'operator on site', '--timeout-s', '30'],
+                     env, timeout_s=90)
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert 'Traceback' not in res.stderr
+    # the node's own reason: 112 C is not below 110 - 1 = 109 C
+    assert 'reset refused: temperature 112 degC is not below 109 degC' in res.stderr, res.stderr
+    _, f, st = harness.sample(80.0)                 # cooled: still latched until reset
+    assert st.mode == 'tripped' and f.frequency_hz == 0.0
+    res, out = run_cli(['reset-trip', '/ladrc_controller', '--reason', 'operator on site',
+                        '--json', '--timeout-s', '30'], env, timeout_s=90)
+    assert res.returncode == 0 and out['success'], res.stdout + res.stderr
+    _, _, st = harness.sample(75.0)
+    assert st.mode == 'run' and not st.trip_over_temperature
+    # no such controller: one line, exit 2
+    res, _ = run_cli(['reset-trip', '/circuit_9/ladrc_controller', '--timeout-s', '1'], env,
+                     timeout_s=60)
+    assert res.returncode == 2 and 'no service /circuit_9/ladrc_controller/reset_trip' in \
+        res.stderr and 'Traceback' not in res.stderr, res.stderr
 
 
 def test_commander_watchdog_zeroes_frequency_when_requests_stop(tmp_path):

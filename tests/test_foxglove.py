@@ -18,7 +18,7 @@ import time
 
 import pytest
 
-from rosgraph import NodeProcess, fresh_domain_id, ros_env, run_cli, wait_for
+from rosgraph import NodeProcess, free_port, fresh_domain_id, ros_env, run_cli, wait_for
 
 ws_client = pytest.importorskip('websockets.sync.client',
                                 reason='websockets is not installed: no Foxglove bridge')
@@ -31,12 +31,6 @@ from rclpy.serialization import deserialize_message  # noqa: E402
 from sensor_msgs.msg import Temperature  # noqa: E402
 
 SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def test_bridge_serves_cdr_with_ros_schemas_and_closes_cleanly(tmp_path):
@@ -151,7 +145,8 @@ def test_foxglove_port_out_of_range_is_a_clear_error(tmp_path):
     res, _ = run_cli(['up', '--foxglove', '70000', '--json',
                       '--log-dir', str(tmp_path / 'logs')], env)
     assert res.returncode != 0
-    assert '--foxglove takes a port 1..65535' in res.stderr + res.stdout
+    assert '--foxglove must lie in [1, 65535], got 70000' in res.stderr + res.stdout
+    assert 'Traceback' not in res.stderr
 
 
 def test_busy_port_is_one_line_and_exit_2(tmp_path):
@@ -224,6 +219,25 @@ def test_parameters_through_the_nodes_services_without_npm(tmp_path):
                     if op.get('op') == 'parameterValues' and op.get('id') == request_id:
                         return {p['name']: p.get('value') for p in op['parameters']}, statuses
 
+            # before any read: an integral JSON number for a double parameter is set as a
+            # double (the bridge reads the type first; asked again until the bridge has
+            # discovered the node's parameter services)
+            deadline = time.monotonic() + 30.0
+            k = 0
+            while True:
+                ws.send(json.dumps({'op': 'setParameters', 'id': f'first{k}', 'parameters': [
+                    {'name': '/fox_tuned.gain', 'value': 3}]}))
+                values, statuses = reply(f'first{k}')
+                if '/fox_tuned.gain' in values:
+                    break
+                assert time.monotonic() < deadline, f'no /fox_tuned.gain in {statuses}'
+                k += 1
+                time.sleep(0.3)
+            assert values == {'/fox_tuned.gain': 3.0}, (values, statuses)
+            assert not statuses, statuses
+            assert node.get_parameter('gain').value == 3.0
+            assert node.get_parameter('gain').type_ == Parameter.Type.DOUBLE
+            node.set_parameters([Parameter('gain', value=2.0)])
             # the bridge finds the node once its parameter services are discovered
             deadline = time.monotonic() + 30.0
             k = 0

@@ -19,11 +19,9 @@ into ``build/foxglove_client`` (never into the source tree). Without Node/npm
 instead.
 """
 
-import hashlib
 import json
 import os
 import queue
-import shutil
 import signal
 import socket
 import subprocess
@@ -33,7 +31,8 @@ from pathlib import Path
 
 import pytest
 
-from rosgraph import SKINTRACE, TOP, fresh_domain_id, kill_logging_into, ros_env, wait_for
+from rosgraph import (SKINTRACE, TOP, free_port, fresh_domain_id, install_node_client,
+                      kill_logging_into, ros_env, wait_for)
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -53,23 +52,7 @@ def _unavailable(reason):
 
 def install_client():
     """node_modules from the lock file into build/foxglove_client; the node binary."""
-    node, npm = shutil.which('node'), shutil.which('npm')
-    if not node or not npm:
-        _unavailable('node and npm are needed (Node >= 18); not found on PATH')
-    CLIENT_DIR.mkdir(parents=True, exist_ok=True)
-    files = ('package.json', 'package-lock.json', 'client.cjs')
-    for name in files:
-        shutil.copyfile(CLIENT_SRC / name, CLIENT_DIR / name)
-    digest = hashlib.sha256(b''.join((CLIENT_SRC / n).read_bytes() for n in files[:2])).hexdigest()
-    stamp = CLIENT_DIR / '.installed'
-    if not (stamp.exists() and stamp.read_text() == digest
-            and (CLIENT_DIR / 'node_modules' / '@foxglove' / 'ws-protocol').is_dir()):
-        res = subprocess.run([npm, 'ci', '--no-audit', '--no-fund', '--loglevel=error'],
-                             cwd=CLIENT_DIR, capture_output=True, text=True, timeout=600)
-        if res.returncode != 0:
-            _unavailable(f'npm ci failed (registry unreachable?): {res.stderr.strip()[-500:]}')
-        stamp.write_text(digest)
-    return node
+    return install_node_client(CLIENT_SRC, CLIENT_DIR, '@foxglove/ws-protocol', _unavailable)
 
 
 class Client:
@@ -114,12 +97,6 @@ class Client:
         self.proc.wait(5)
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
-
-
 def port_open(port):
     with socket.socket() as s:
         s.settimeout(0.2)
@@ -151,7 +128,7 @@ def set_setpoint_through_ros(domain, value):
         rclpy.try_shutdown(context=ctx)
 
 
-def check_report(rep, subprotocol, setpoint, external):
+def check_report(rep, subprotocol, setpoint, external, first):
     where = f'[{subprotocol}] '
     assert rep['negotiated'] == subprotocol, where + str(rep['negotiated'])
     assert {'parameters', 'parametersSubscribe', 'time', 'services'} <= set(rep['capabilities'])
@@ -180,6 +157,9 @@ def check_report(rep, subprotocol, setpoint, external):
     assert {'/ladrc_controller.setpoint_c', '/pipe_plant.real_time_factor',
             '/pipe_plant.flow_velocity_m_s', '/frequency_commander.f_max_hz'} <= names, where
     assert '/foxglove_bridge.port' not in names
+    # an integral JSON number for the double setpoint, before any read: set as a double
+    assert rep['firstSet']['statuses'] == [], where + str(rep['firstSet'])
+    assert rep['firstSet']['value'] == first == rep['setpointBefore'], where + str(rep['firstSet'])
     # reset-trip through the services capability
     assert rep['resetTrip'].get('success') is True, where + str(rep['resetTrip'])
     # rejected: the node's reason reaches the client, the old value stays
@@ -221,15 +201,19 @@ def test_official_client_watches_and_tunes_the_circuit(tmp_path):
         assert up.poll() is None, up.communicate()[0][-3000:]
         rates = []
         for subprotocol, (setpoint, external) in zip(SUBPROTOCOLS, SETPOINTS):
+            # one above the setpoint in force (80 from the config, then the first client's
+            # external one), as an integral JSON number before any read
+            first = (80.0 if not clients else SETPOINTS[len(clients) - 1][1]) + 1.0
             c = Client(node, {'url': f'ws://127.0.0.1:{port}', 'subprotocol': subprotocol,
                               'setpoint_c': setpoint, 'external_setpoint_c': external,
+                              'first_setpoint_c': first,
                               'timeout_s': 400, 'tolerance_c': 3.0})
             clients.append(c)
             assert c.next_event('open', 30.0)['subprotocol'] == subprotocol
             c.next_event('ready_for_external_set', 380.0)
             set_setpoint_through_ros(domain, external)
             rep = c.next_event('report', 30.0)
-            rates.append(check_report(rep, subprotocol, setpoint, external))
+            rates.append(check_report(rep, subprotocol, setpoint, external, first))
             followed = rep['controllerFollowed']['wall_s']
             print(f'{subprotocol}: controller followed in {followed:.2f} '
                   f's, plant in {rep["plantFollowed"]["sim_s"]:.0f} s sim; sim/wall '

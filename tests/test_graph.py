@@ -7,38 +7,28 @@ node in one ``node_container`` process (``skintrace up --container``)."""
 
 import csv
 import json
-import os
-import subprocess
 
 import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
 
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from skintrace_bringup.containerize import containerize  # noqa: E402
-from skintrace_bringup.graph import ParamClient, circuit_expectations, graph_ready  # noqa: E402
+from skintrace_bringup.graph import ParamClient, circuit_expectations  # noqa: E402
+from skintrace_bringup.graph_session import GraphSession  # noqa: E402
 from skintrace_bringup.launch_file import load, resolve_launch_path  # noqa: E402
-from skintrace_bringup.runner import ProcessGroup  # noqa: E402
 from skintrace_control.closed_loop import build, simulate  # noqa: E402
 from skintrace_msgs.msg import PlantState  # noqa: E402
 from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS  # noqa: E402  (every sample)
 from skintrace_bringup.scenario import load_scenario  # noqa: E402
 
-from rosgraph import fresh_domain_id, ros_env, wait_for  # noqa: E402
+from rosgraph import fresh_domain_id, ros_env, run_cli, wait_for  # noqa: E402
 
-TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..'))
-SKINTRACE = os.path.join(TOP, 'skintrace')
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
 #: how the nodes run: one process each (the reference), or all in the node container
 MODES = ['processes', 'container']
-
-
-def run_cli(args, env, timeout_s=120):
-    return subprocess.run([SKINTRACE] + args, env=env, capture_output=True, text=True,
-                          timeout=timeout_s, cwd=TOP)
 
 
 @pytest.mark.parametrize('mode', MODES)
@@ -48,7 +38,7 @@ def test_lockstep_up_reproduces_simulate(tmp_path, mode):
     LADRC robust, 80 C, 2000 s)."""
     env = ros_env(fresh_domain_id())
     out_csv = tmp_path / 'up.csv'
-    res = run_cli(['up', '--duration-s', '2000', '--json', '--csv', str(out_csv),
+    res, _ = run_cli(['up', '--duration-s', '2000', '--json', '--csv', str(out_csv),
                    '--log-dir', str(tmp_path / 'logs')]
                   + (['--container'] if mode == 'container' else []), env)
     assert res.returncode == 0, res.stdout + res.stderr
@@ -88,34 +78,24 @@ def running_graph(tmp_path, request):
     specs, _ = load(resolve_launch_path('paper.launch.yaml'),
                     {'duration_s': '0.0', 'start_paused': 'true', 'mode': 'realtime',
                      'real_time_factor': '20.0'})
+    container = None
     if request.param == 'container':
-        specs, _plan = containerize(specs, str(tmp_path / 'logs'))
-    group = ProcessGroup(specs, env, str(tmp_path / 'logs')).start()
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=did)
-    node = rclpy.create_node('graph_tester', context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
+        specs, container = containerize(specs, str(tmp_path / 'logs'))
+    expect = circuit_expectations(recording=False)
+    expect['pipe/state'] = (1, 1)      # this test's reader (the session counts its own)
+    session = GraphSession(specs, [{'namespace': '', 'recording': False}],
+                           str(tmp_path / 'logs'), env=env, domain_id=did, container=container,
+                           expectations=expect, respawn_ok=False)
     states = {}
-    node.create_subscription(PlantState, '/pipe/state',
-                             lambda m: states.__setitem__(m.step, m), STATE_QOS)
-    try:
-        expect = circuit_expectations(recording=False)
-        expect['pipe/state'] = (1, 1)
-        def ready():
-            dead = group.poll()
-            assert not dead, [(p.spec.label, p.returncode, group.tail(p)) for p in dead]
-            return graph_ready(node, expect)
-        wait_for(ready, 60.0, spin=lambda: ex.spin_once(0.05),
-                 what='the paper graph to be discovered')
-        yield node, ex, states, group, env
-    finally:
-        codes = group.stop()
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
-    # post-shutdown: every process exited cleanly on SIGINT
-    assert set(codes.values()) == {0}, (codes, [group.tail(p) for p in group.procs])
+    with session:
+        node, ex = session.monitor.node, session.monitor.ex
+        node.create_subscription(PlantState, '/pipe/state',
+                                 lambda m: states.__setitem__(m.step, m), STATE_QOS)
+        session.wait_ready(60.0)        # any node that dies meanwhile fails the fixture
+        yield node, ex, states, session.group, env
+    # post-shutdown: every process (every node in the container) exited cleanly on SIGINT
+    codes = session.codes
+    assert set(codes.values()) == {0}, (codes, [session.group.tail(p) for p in session.group.procs])
 
 
 def test_parameters_set_and_reject_while_running(running_graph):
@@ -135,12 +115,12 @@ def test_parameters_set_and_reject_while_running(running_graph):
         assert any(w.lower() in reason.lower() for w in (words, 'range', 'read')), (change, reason)
     assert ctl.get(list(before)) == before
     # the CLI client talks to the same services
-    res = run_cli(['param', 'set', '/ladrc_controller', 'omega_c', '-3'], env, 60)
+    res, _ = run_cli(['param', 'set', '/ladrc_controller', 'omega_c', '-3'], env, 60)
     assert res.returncode == 1 and 'failed' in res.stdout.lower(), res.stdout + res.stderr
-    res = run_cli(['param', 'get', '/ladrc_controller', 'setpoint_c', '--json'], env, 60)
+    res, _ = run_cli(['param', 'get', '/ladrc_controller', 'setpoint_c', '--json'], env, 60)
     assert res.returncode == 0 and json.loads(res.stdout)['value'] == 80.0, res.stderr
     # a valid change takes effect at the next sample: the loop follows 60 C
-    res = run_cli(['param', 'set', '/ladrc_controller', 'setpoint_c', '60'], env, 60)
+    res, _ = run_cli(['param', 'set', '/ladrc_controller', 'setpoint_c', '60'], env, 60)
     assert res.returncode == 0, res.stdout + res.stderr
     wait_for(lambda: abs(states[max(states)].true_temperature_c - 60.0) <= 0.02 * 60.0, 60.0,
              spin=spin, what='the loop to settle within 2 % of the new setpoint 60 C')

@@ -3,6 +3,7 @@
 recording, tuning with the real `ros2` CLI. Runs wherever launch_testing is installed
 (an apt Jazzy; `make test UPSTREAM_ROS=DIR`); elsewhere one skip line says why."""
 
+import os
 import pathlib
 import time
 
@@ -25,6 +26,9 @@ if missing():
 def test_launch_file(path, tmp_path, request):
     env = tool_env(ros_env(fresh_domain_id()), tmp_path)
     env['SKINTRACE_LT_DIR'] = str(tmp_path)
+    # the launch files import the tests' helpers (realtools, rosgraph) from tests/
+    env['PYTHONPATH'] = os.pathsep.join([os.path.dirname(os.path.abspath(__file__))]
+                                        + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
     t0 = time.monotonic()
     rc, out = run_tool(['launch_test', str(path)], env, tmp_path / 'launch_test.log', 600,
                        cwd=str(tmp_path))
@@ -35,7 +39,7 @@ def test_launch_file(path, tmp_path, request):
     assert out.count('\nOK') >= 2 or out.count('OK\n') >= 2, out[-3000:]
     # every node stopped on launch's SIGINT: its escalation (SIGTERM after
     # sigterm_timeout, then SIGKILL) was never needed; a SIGTERM'd skintrace node
-    # still exits 0, so the exit codes alone would not show it (issue 14)
+    # still exits 0, so the exit codes alone would not show it
     escalated = [ln for ln in out.splitlines()
                  if "sending signal 'SIGTERM'" in ln or "sending signal 'SIGKILL'" in ln]
     assert not escalated, '\n'.join(escalated) + '\n' + out[-3000:]

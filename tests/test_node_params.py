@@ -27,6 +27,13 @@ CASES = [
      ['bag_recorder: error:', 'chunk_size_bytes', 'Min: 64']),
     ('skintrace_bringup', 'bag_player', {'input_dir': '/nonexistent', 'rate': 0.0},
      ['bag_player: error:', 'rate']),
+    # the field bridges: a profile that does not exist, a drive scaled below f_max, a typo
+    ('skintrace_field', 'converter_bridge', {'profile': 'nope'},
+     ["converter_bridge: error: unknown profile 'nope'"]),
+    ('skintrace_field', 'converter_bridge', {'profile': 'abb_drives', 'f_max_hz': 400.0},
+     ['converter_bridge: error:', 'scaling_hz 300 Hz is below f_max_hz 400 Hz']),
+    ('skintrace_field', 'temperature_bridge', {'voting': 'mean'},
+     ['temperature_bridge: error: parameter voting: must be one of median, 2oo3']),
 ]
 
 
@@ -58,8 +65,11 @@ def test_descriptors_and_a_rejected_set_keep_the_old_value():
             assert d.read_only and d.type == ParameterType.PARAMETER_STRING
             assert d.additional_constraints == 'one of: lockstep, realtime'
             r = node.describe_parameter('flow_velocity_m_s').floating_point_range[0]
-            assert (r.from_value, r.to_value) == (0.05, 5.0)
-            for value, words in ((float('nan'), 'out of range'), (9.0, 'out of range')):
+            assert (r.from_value, r.to_value) == (0.0, 5.0)
+            # the paper plant cannot model zero flow: the plant refuses it, saying why
+            for value, words in ((float('nan'), 'out of range'), (9.0, 'out of range'),
+                                 (0.0, 'does not hold at zero flow'),
+                                 (0.01, 'must be >= 0.05 m/s')):
                 res = node.set_parameters([Parameter('flow_velocity_m_s', value=value)])[0]
                 assert not res.successful and words in res.reason.lower(), res.reason
                 assert node.get_parameter('flow_velocity_m_s').value == 0.5
@@ -67,6 +77,31 @@ def test_descriptors_and_a_rejected_set_keep_the_old_value():
             assert res.successful and node.get_parameter('flow_velocity_m_s').value == 1.0
             res = node.set_parameters([Parameter('mode', value='realtime')])[0]
             assert not res.successful and 'read-only' in res.reason
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def test_a_plant_that_holds_at_zero_flow_takes_a_live_zero_flow():
+    """flow_velocity_m_s := 0 on the 'pipeline' plant: accepted, and its simulator
+    runs on at zero flow (the flow meter reads 0); the flow comes back the same way."""
+    from rclpy.parameter import Parameter
+    from skintrace_plant.plant_node import PipePlant
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=fresh_domain_id())
+    try:
+        node = PipePlant(context=ctx, parameter_overrides=[
+            Parameter('paused', value=True), Parameter('preset', value='pipeline')])
+        try:
+            res = node.set_parameters([Parameter('flow_velocity_m_s', value=0.0)])[0]
+            assert res.successful, res.reason
+            assert node.get_parameter('flow_velocity_m_s').value == 0.0
+            assert node.sim.flow_reading()['velocity_m_s'] == 0.0
+            res = node.set_parameters([Parameter('flow_velocity_m_s', value=-0.1)])[0]
+            assert not res.successful and node.get_parameter('flow_velocity_m_s').value == 0.0
+            res = node.set_parameters([Parameter('flow_velocity_m_s', value=0.5)])[0]
+            assert res.successful and node.sim.flow_reading()['velocity_m_s'] == 0.5
         finally:
             node.destroy_node()
     finally:

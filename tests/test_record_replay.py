@@ -30,6 +30,7 @@ STEPS = 30   # 300 s of sim time: past the 60 s dead time, the tunings answer di
 GRAPH_TOPICS = {
     '/pipe/temperature': 'sensor_msgs/msg/Temperature',
     '/pipe/state': 'skintrace_msgs/msg/PlantState',
+    '/pipe/flow': 'skintrace_msgs/msg/FlowMeasurement',
     '/heating/power': 'skintrace_msgs/msg/HeatingPower',
     '/heating/frequency': 'skintrace_msgs/msg/FrequencyCommand',
     '/ladrc_controller/state': 'skintrace_msgs/msg/ControllerState',
@@ -98,8 +99,8 @@ def test_recorded_bag_has_every_topic_type_and_count(recorded):
     for topic, type_name in GRAPH_TOPICS.items():
         assert types.get(topic) == type_name, topic
     want = [k * 10 * 10**9 for k in range(STEPS)]
-    for topic in ('/pipe/temperature', '/pipe/state', '/heating/power', '/heating/frequency',
-                  '/ladrc_controller/state'):
+    for topic in ('/pipe/temperature', '/pipe/state', '/pipe/flow', '/heating/power',
+                  '/heating/frequency', '/ladrc_controller/state'):
         # every sample time once, and a repeat (see first_per_stamp) only as an exact
         # copy (the controller's state of a repeat may carry newer converter feedback)
         assert sorted({t for t, _ in stamps[topic]}) == want, (topic, counts)
@@ -130,6 +131,13 @@ def test_recorded_bag_has_every_topic_type_and_count(recorded):
             '/pipe/state'} <= set(lag)
     assert all(d['min_s'] <= d['max_s'] for d in lag.values())
     assert '/clock' not in lag   # rosgraph_msgs/Clock has no header
+    # the bag layer aligns the flow meter's /pipe/flow with the samples: the same flow
+    # as /pipe/state's ground truth at every sample
+    from skintrace_bringup.bag.samples import read_bag
+    data = read_bag(str(bag))
+    assert data.flow_measured_m_s is not None
+    assert np.array_equal(data.flow_measured_m_s, data.flow_velocity_m_s)
+    assert np.all(data.flow_measured_m_s > 0)
     assert os.path.exists(bag / 'metadata.yaml')
 
 
@@ -153,6 +161,7 @@ def test_bag_decodes_message_by_message_with_two_independent_readers(recorded):
     pick = {'/pipe/temperature': ('temperature',), '/heating/power': ('power_w', 'mode'),
             '/heating/frequency': ('frequency_hz', 'watchdog'),
             '/pipe/state': ('step', 'true_temperature_c', 'frequency_hz'),
+            '/pipe/flow': ('velocity_m_s',),
             '/ladrc_controller/state': ('setpoint_c', 'mode'), '/clock': (),
             '/heating/applied': ('frequency_hz', 'power_w')}
 

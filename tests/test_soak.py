@@ -2,12 +2,12 @@
 processes. No clock drift (every PlantState stamp is exactly k h, the last one
 (N - 1) h), no lost sample, and no memory leak in any node.
 
-The soak runs when ``SKINTRACE_SOAK_SAMPLES`` says how long: ``make bench`` runs the
+The soak runs when ``SKINTRACE_SOAK_SAMPLES`` says how long: ``make bench-soak`` runs the
 7 days of the original soak (60480 samples, ``bench/bench_soak.py``: this same test
 with ``SKINTRACE_SOAK_SAMPLES=60480``), ``SKINTRACE_SOAK_SAMPLES=8640 python -m pytest
 tests/test_soak.py`` 1 day (~30 s on a quiet 2-core machine). ``make test`` skips it,
 saying so: 1 day is ~60 CPU seconds, and the suite is CPU-bound on 2 cores (its
-pytest-phase target, issue 13: <= 210 s; BENCHMARKS.md "Test suite"). The check of the
+pytest-phase target: <= 210 s; BENCHMARKS.md "Test suite"). The check of the
 leak verdict itself (below) runs in ``make test``.
 The leak check is the same for both lengths: the resident memory of every node,
 read at every 5 % of the run from 10 % to 95 % (at least to 80 %: on a loaded
@@ -31,10 +31,9 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from skintrace_bringup.graph import ParamClient, circuit_expectations, graph_ready  # noqa: E402
+from skintrace_bringup.graph import circuit_expectations  # noqa: E402
+from skintrace_bringup.graph_session import GraphSession  # noqa: E402
 from skintrace_bringup.launch_file import load, resolve_launch_path  # noqa: E402
-from skintrace_bringup.runner import ProcessGroup  # noqa: E402
 from skintrace_msgs.msg import PlantState  # noqa: E402
 from skintrace_bringup.graph import STATE_READER_QOS as STATE_QOS  # noqa: E402  (every sample)
 from skintrace_infra.stamps import time_to_ns  # noqa: E402
@@ -77,17 +76,16 @@ def leak_verdict(steps, kib):
 def test_lockstep_soak_no_drift_no_leak(tmp_path):
     if not os.environ.get('SKINTRACE_SOAK_SAMPLES'):
         pytest.skip('the lockstep soak is not run by make test (1 day: ~60 CPU s, over the '
-                    "suite's time target): make bench runs it for 7 days (bench/bench_soak.py), "
+                    "suite's time target): make bench-soak runs it for 7 days (bench/bench_soak.py), "
                     'SKINTRACE_SOAK_SAMPLES=8640 python -m pytest tests/test_soak.py for 1 day')
     did = fresh_domain_id()
     specs, _ = load(resolve_launch_path('paper.launch.yaml'),
                     {'duration_s': repr(SAMPLES * 10.0), 'start_paused': 'true'})
-    group = ProcessGroup(specs, ros_env(did), str(tmp_path)).start()
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=did)
-    node = rclpy.create_node('soak_tester', context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
+    expect = circuit_expectations(recording=False)
+    expect['pipe/state'] = (1, 1)      # this test's reader
+    # a bare session node (watch=False): this test's reader is the only one it adds
+    session = GraphSession(specs, [{'namespace': '', 'recording': False}], str(tmp_path),
+                           env=ros_env(did), domain_id=did, expectations=expect, watch=False)
     count, bad_stamps = [0], []
     rss = {}          # label -> [(sample count, KiB)]
     last = {}
@@ -98,13 +96,13 @@ def test_lockstep_soak_no_drift_no_leak(tmp_path):
         count[0] += 1
         last['m'] = m
 
-    node.create_subscription(PlantState, '/pipe/state', on_state, STATE_QOS)
-    spin = lambda: ex.spin_once(0.05)  # noqa: E731
-    try:
-        expect = circuit_expectations(recording=False)
-        expect['pipe/state'] = (1, 1)
-        wait_for(lambda: graph_ready(node, expect), 60.0, spin=spin, what='graph discovery')
-        ParamClient(node, ex, '/pipe_plant', timeout_s=30).set({'paused': False})
+    with session:
+        node, ex = session.monitor.node, session.monitor.ex
+        group = session.group
+        node.create_subscription(PlantState, '/pipe/state', on_state, STATE_QOS)
+        spin = lambda: ex.spin_once(0.05)  # noqa: E731
+        session.wait_ready(60.0)
+        session.release()
         t0 = time.monotonic()
         # ~300 samples/s on a quiet machine; the deadline allows 10 per second
         plant = next(p for p in group.procs if p.spec.executable == 'pipe_plant')
@@ -126,11 +124,7 @@ def test_lockstep_soak_no_drift_no_leak(tmp_path):
         wait_for(lambda: 'm' in last and last['m'].step == SAMPLES - 1, 30.0, spin=spin,
                  what='the last PlantState')
         wall_s = time.monotonic() - t0
-    finally:
-        codes = group.stop()
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
+    codes = session.codes
     # the window: 10 % to at least 80 % of the run, for every node
     assert all(r[-1][0] >= SAMPLES * 80 // 100 for r in rss.values()), rss
     verdicts = {}

@@ -15,7 +15,10 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>skintrace_msgs</exec_depend>
   <exec_depend>skintrace_plant</exec_depend>
+  <exec_depend>skintrace_field</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>skintrace_control</exec_depend>
+  <exec_depend>skintrace_protection</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
@@ -25,6 +28,8 @@
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>
   <exec_depend>python3-websockets</exec_depend>
+  <exec_depend>python3-asyncua</exec_depend>
+  <exec_depend>python3-cryptography</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -32,6 +32,8 @@ setup(
             'foxglove_bridge = skintrace_bringup.entry:foxglove_bridge',
             'skintrace_cli = skintrace_bringup.cli:main',
             'node_container = skintrace_bringup.entry:node_container',
+            'opcua_gateway = skintrace_bringup.entry:opcua_gateway',
+            'field_device = skintrace_bringup.entry:field_device',
         ],
     },
 )

@@ -11,7 +11,12 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControllerState.msg"
   "msg/PlantState.msg"
   "msg/AppliedHeating.msg"
+  "msg/FlowMeasurement.msg"
+  "msg/HeatingEnable.msg"
+  "msg/LimiterInputs.msg"
+  "msg/LimiterState.msg"
   "srv/ResetTrip.srv"
+  "srv/ResetLimiter.srv"
   DEPENDENCIES std_msgs
 )
 

@@ -4,7 +4,7 @@
 // and @foxglove/rosmsg2-serialization (the CDR reader/writer those apps use).
 //
 // Usage: node client.cjs '<json options>'
-//   {url, subprotocol, setpoint_c, external_setpoint_c, timeout_s, tolerance_c}
+//   {url, subprotocol, setpoint_c, external_setpoint_c, first_setpoint_c, timeout_s, tolerance_c}
 // Prints one JSON object per line on stdout: {"event": ...}. The test reads them:
 //   "open"                   negotiated subprotocol
 //   "ready_for_external_set" the test now sets setpoint_c through ROS (not the viewer)
@@ -189,6 +189,23 @@ async function main() {
   report.schemaErrors = state.schemaErrors;
   report.decoded = Object.fromEntries(WANTED.map((t) => [t, state.latest.get(t).message]));
 
+  // before any read: the setpoint as an integral JSON number without a type (JSON has one
+  // number type: the bridge sets a double parameter as a double). Asked again until the
+  // bridge has discovered the controller's parameter services.
+  // (the statuses are those of the try that set it: an earlier try's "no such
+  // node.parameter" is the bridge not knowing the node yet)
+  let first = [];
+  let nFirst = state.statuses.length;
+  for (let i = 0; valueOf(first, SETPOINT) === undefined; i++) {
+    if (i > 0) await new Promise((r) => setTimeout(r, 1000));
+    if (i > 30) throw new Error(`no ${SETPOINT} in a setParameters reply after ${i} tries`);
+    nFirst = state.statuses.length;
+    first = await request("set", `first${i}`, [{ name: SETPOINT, value: Math.round(opts.first_setpoint_c) }]);
+  }
+  report.firstSet = { value: valueOf(first, SETPOINT),
+                      statuses: state.statuses.slice(nFirst).map((s) => s.message)
+                        .filter((m) => m.includes("setpoint_c")) };
+
   // parameters: all of them, then the setpoint alone
   // (a node whose parameter services are not discovered yet is left out: ask again, as the
   // Foxglove app and Lichtblick do periodically)
@@ -222,7 +239,8 @@ async function main() {
   report.rejectStatus = state.statuses.slice(nStatus).map((s) => ({ level: s.level, message: s.message }));
 
   // the viewer sets the setpoint: the controller follows, then the plant's temperature
-  const accepted = await request("set", "accept", [{ name: SETPOINT, value: setpoint, type: "float64" }]);
+  // (an integral JSON number without a type, after the read: a double all the same)
+  const accepted = await request("set", "accept", [{ name: SETPOINT, value: Math.round(setpoint) }]);
   report.acceptedValueAfter = valueOf(accepted, SETPOINT);
   report.temperatureAtSet = state.latest.get("/pipe/temperature").message.temperature;
   const setWall = Date.now();

@@ -11,14 +11,12 @@ ROS_DOMAIN_ID and SKINTRACE_LT_DIR (a scratch folder) from it.
 
 import os
 import pathlib
-import sys
 import unittest
 
 import launch_testing
 import launch_testing.asserts
 import pytest
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from realtools import paper_test_description  # noqa: E402  (the tests' helpers)
 from rosgraph import mcap_stamps  # noqa: E402  (the one test harness)
 

@@ -8,7 +8,6 @@ Post-shutdown: every process (the respawned controller included) exits 0 on SIGI
 
 import os
 import signal
-import sys
 import unittest
 
 import launch_testing
@@ -16,7 +15,6 @@ import launch_testing.asserts
 import psutil
 import pytest
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from realtools import paper_test_description  # noqa: E402  (the tests' helpers)
 from rosgraph import Listener  # noqa: E402  (the one test harness)
 

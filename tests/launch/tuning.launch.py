@@ -9,26 +9,24 @@ answers came later than the 0.3 s watchdog of the commander, the loop overshot t
 each with the real `ros2` verbs (--no-daemon, retried to a deadline while discovery
 completes):
 - `ros2 node list` shows the plant, the controller and the commander;
-- `ros2 param set /ladrc_controller setpoint_c 60` is refused (an integer into a
-  double parameter: the difference README.md writes next to its example) and
-  `... 60.0` is accepted; `ros2 param get` shows it; the loop settles at 60 C;
+- `ros2 param set /ladrc_controller setpoint_c 150.0` (above the 110 C trip) is
+  refused with the node's reason and nothing changes; `... 60` (an integer, which the
+  node takes as 60.0 for its double parameter, docs/running.md) is accepted;
+  `ros2 param get` shows 60.0; the loop settles at 60 C;
 - `ros2 topic echo --once` of /ladrc_controller/state and /clock prints the
   current value (the newest sample), not the oldest of a history.
 Post-shutdown: every exit code 0.
 """
 
-import os
 import re
 import subprocess
 import time
-import sys
 import unittest
 
 import launch_testing
 import launch_testing.asserts
 import pytest
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from realtools import paper_test_description  # noqa: E402  (the tests' helpers)
 from rosgraph import Listener  # noqa: E402  (the one test harness)
 
@@ -77,20 +75,21 @@ class TestTuning(unittest.TestCase):
                    lambda r: r.returncode == 0 and want <= set(r.stdout.split()), 90,
                    'the three nodes in ros2 node list')
 
-    def test_2_param_set_integer_refused_double_accepted(self):
+    def test_2_param_set_above_trip_refused_integer_widened(self):
         self.graph.spin_until(lambda: len(self.states) > 20, 120, '20 samples')
         get = ['param', 'get', '--no-daemon', '/ladrc_controller', 'setpoint_c']
         answered = lambda r: 'value is' in r.stdout  # noqa: E731 (a run that found the node)
-        res = ros2_until(['param', 'set', '--no-daemon', '/ladrc_controller', 'setpoint_c', '60'],
-                         lambda r: 'Set' in r.stdout + r.stderr, 60, 'set 60')
+        res = ros2_until(['param', 'set', '--no-daemon', '/ladrc_controller', 'setpoint_c',
+                          '150.0'], lambda r: 'Set' in r.stdout + r.stderr, 60, 'set 150.0')
         self.assertIn('Setting parameter failed', res.stdout + res.stderr)
+        self.assertIn('trip', res.stdout + res.stderr)
         res = ros2_until(get, answered, 60, 'get')
         # nothing changed: still the launch file's 80.0 (each ros2 call starts Python and
         # the CLI, ~2-4 s: no separate get before the set, which retries to a deadline)
         self.assertIn('Double value is: 80.0', res.stdout)
         res = ros2_until(['param', 'set', '--no-daemon', '/ladrc_controller', 'setpoint_c',
-                          '60.0'], lambda r: 'Set' in r.stdout + r.stderr, 60,
-                         'set 60.0')
+                          '60'], lambda r: 'Set' in r.stdout + r.stderr, 60,
+                         'set 60')
         self.assertIn('Set parameter successful', res.stdout + res.stderr)
         res = ros2_until(get, answered, 60, 'get')
         self.assertIn('Double value is: 60.0', res.stdout)

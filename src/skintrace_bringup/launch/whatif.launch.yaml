@@ -6,12 +6,20 @@
 #   ./skintrace up --launch whatif.launch.yaml --arg bag:=runs/demo-.../bag \
 #       --arg tuning:=fast --record runs/whatif
 #   ros2 launch skintrace_bringup whatif.launch.yaml bag:=runs/demo-.../bag record:=true
+# A multi-circuit run's bag: circuit:=circuit_2 replays that circuit's temperatures to a
+# what-if controller in the circuit's namespace (without it, the player's error names
+# the circuits the bag holds).
 launch:
 - arg: {name: bag, description: "bag directory to replay (required)"}
+- arg: {name: circuit, default: "", description: "circuit (namespace) of a multi-circuit bag, e.g. circuit_2"}
 - arg: {name: config, default: "$(find-pkg-share skintrace_bringup)/config/paper.yaml",
         description: "parameter file of the what-if controller and commander (node_name: ros__parameters: layout)"}
 - arg: {name: controller_type, default: "ladrc", description: "ladrc, ladrc-paper or pid"}
-- arg: {name: tuning, default: "fast", description: "LADRC tuning of the what-if controller"}
+# The default tuning is the demo's 'robust' (no plant model inside): a model-based tuning
+# such as 'fast' (a Smith predictor) compares the replayed measurement with its model's
+# response to its own power, which a replay never gives, and its requests swing between
+# 0 W and the limit; ask for one explicitly (tuning:=fast) to see that.
+- arg: {name: tuning, default: "robust", description: "LADRC tuning of the what-if controller (robust: the demo's; a model-based one answers a replay without its plant)"}
 - arg: {name: rate, default: "20.0", description: "replay speed factor"}
 - arg: {name: duration_s, default: "0.0", description: "unused here (kept for the runner)"}
 - arg: {name: mode, default: "lockstep", description: "unused here (kept for the runner)"}
@@ -38,6 +46,7 @@ launch:
     param:
     - {name: input_dir, value: "$(var bag)", type: str}
     - {name: topics, value: ['/pipe/temperature']}
+    - {name: circuit, value: "$(var circuit)", type: str}
     - {name: rate, value: "$(var rate)", type: float}
     # each sample at its own sample time: a lockstep recording logs samples at the
     # recorder's clock when it took them, which can be samples off at 500 steps/s
@@ -47,12 +56,13 @@ launch:
     - {name: wait_for_subscribers_s, value: 120.0}
     # best-effort temperatures: a reader may not yet accept data from a writer that
     # already counts it as matched; like `ros2 bag play --delay`, wait a moment
-    - {name: start_delay_s, value: 1.0}
+    - {name: start_delay_s, value: 3.0}
 
 - node:
     pkg: skintrace_control
     exec: ladrc_controller
     name: ladrc_controller
+    namespace: "$(var circuit)"
     output: log
     param:
     - {from: "$(var config)"}
@@ -64,6 +74,7 @@ launch:
     pkg: skintrace_control
     exec: frequency_commander
     name: frequency_commander
+    namespace: "$(var circuit)"
     output: log
     param:
     - {from: "$(var config)"}
@@ -72,6 +83,7 @@ launch:
     pkg: skintrace_bringup
     exec: bag_recorder
     name: bag_recorder
+    namespace: "$(var circuit)"
     if: "$(var record)"
     output: log
     param:

@@ -14,6 +14,7 @@ GRAPH_TOPICS = {
     '/clock': ('rosgraph_msgs/msg/Clock', None),
     'pipe/temperature': ('sensor_msgs/msg/Temperature', 'best_effort'),
     'pipe/state': ('skintrace_msgs/msg/PlantState', 'reliable'),
+    'pipe/flow': ('skintrace_msgs/msg/FlowMeasurement', 'reliable'),
     'heating/power': ('skintrace_msgs/msg/HeatingPower', 'reliable'),
     'heating/frequency': ('skintrace_msgs/msg/FrequencyCommand', 'reliable'),
     'heating/applied': ('skintrace_msgs/msg/AppliedHeating', 'reliable'),
@@ -73,6 +74,10 @@ BAG_PLAYER = NodeSchema('bag_player', 'bag_player', (
     ParamSpec('topics', 'str[]', None,
               'Topics to play (names as recorded); not set = every topic in the bag',
               read_only=True, default_doc='not set (every topic)'),
+    ParamSpec('circuit', 'str', '',
+              "The circuit (namespace, e.g. circuit_2) of a multi-circuit run's bag: every "
+              "entry of topics is played from under /<circuit> (the recorded names); '' = "
+              'the names as given', read_only=True),
     ParamSpec('loop', 'bool', False, 'Start again at the end of the bag', read_only=True),
     ParamSpec('publish_clock', 'bool', True,
               'Publish /clock from the bag log times (the player is the time source; a '

@@ -5,9 +5,10 @@ rclpy has no component container like rclcpp_components, but several
 participant). Each circuit (the nodes of one namespace) gets one executor
 (:class:`~skintrace_infra.executor.SampleExecutor`, as each node process has) and
 one thread to spin it: a wake-up re-adds only that circuit's entities to its wait
-set. (With one executor for all circuits, every wake-up re-added all of them, and the
-controllers' 20 Hz wall timers woke it about 1000 times per second at 50 circuits:
-that thread saturated, measured in bench/bench_container.py.) Callbacks of one
+set. (With one executor for all circuits, every wake-up would re-add the entities of
+every circuit, so the cost of a wake-up grows with the number of circuits and one
+thread serves all their wake-ups; bench/bench_container.py measures the container at
+many circuits.) Callbacks of one
 circuit never run concurrently, as in a single-threaded executor; callbacks of
 different circuits interleave under the GIL. This module builds every node of a list of
 launch specs (the same :class:`~skintrace_bringup.launch_file.NodeSpec` the
@@ -53,6 +54,8 @@ NODE_CLASSES = {
     ('skintrace_control', 'ladrc_controller'): 'skintrace_control.controller_node:HeatingController',
     ('skintrace_control', 'frequency_commander'):
         'skintrace_control.commander_node:FrequencyCommanderNode',
+    ('skintrace_protection', 'temperature_limiter'):
+        'skintrace_protection.limiter_node:TemperatureLimiterNode',
     ('skintrace_bringup', 'bag_recorder'): 'skintrace_bringup.recorder_node:BagRecorder',
     ('skintrace_bringup', 'foxglove_bridge'): 'skintrace_bringup.foxglove_node:FoxgloveBridge',
 }
@@ -60,8 +63,8 @@ NODE_CLASSES = {
 #: Longest time between two waits of a circuit's executor that include its QoS event
 #: handlers (incompatible QoS or type: a log line) [s]; 0.05 s in a node process. Every
 #: wait that includes them adds about 60 handlers per circuit to the wait set (and
-#: checks each after it) in Python; the controllers' 20 Hz wall timers (before issue 14)
-#: made nearly every wait one of those at 0.05 s. Matched events are not among them:
+#: checks each after it) in Python; at 0.05 s, with samples and timers waking a circuit
+#: often, nearly every wait would be one of those. Matched events are not among them:
 #: SampleExecutor serves those in every wait.
 EVENT_PERIOD_S = 1.0
 
@@ -198,10 +201,9 @@ class Circuit:
     executor, spun by their own thread.
 
     Every circuit has what its nodes have as processes: one executor, whose wait set
-    holds that circuit's entities only. (One executor for all circuits re-adds every
-    entity of every circuit to its wait set at each wake-up, and the controllers' 20 Hz
-    wall timers, before issue 14 removed them, woke it about 20 times per second per
-    circuit: at 50 circuits that one thread saturated and fell seconds behind.) A callback that raises, or a flush that
+    holds that circuit's entities only. (One executor for all circuits would re-add every
+    entity of every circuit to its wait set at each wake-up, and its one thread would
+    serve the wake-ups of all circuits.) A callback that raises, or a flush that
     waits for acknowledgements, holds up its own circuit only.
     """
 
@@ -283,7 +285,6 @@ class Container:
             self.circuits.setdefault(m.circuit, []).append(m)
         self.circuits = {name: Circuit(name, ms, self) for name, ms in self.circuits.items()}
         self.changed = threading.Event()   # a circuit lost its plants or ended
-        self._lock = threading.Lock()
 
     def circuit_of(self, m):
         return self.circuits[m.circuit]
@@ -295,13 +296,14 @@ class Container:
         """Construct every node (raises ValueError/ParameterException for a bad
         configuration, like a node process, after destroying what was built)."""
         from skintrace_infra.node_main import NODE_MAIN
-        from skintrace_infra.params import declare
+        from skintrace_infra.params import declare, restore_parameters
         executor_class = _guarded_executor_class()
         for c in self.circuits.values():
             c.executor = executor_class()
         for m in self.members:
             cls = node_class(m.package, m.executable)
             m.node = cls(cli_args=ros_args_of(m.argv), use_global_arguments=False)
+            restore_parameters(m.node)   # as run_node: the stored run-time parameters
             # the parameter every node process declares in run_node (here it applies
             # to the whole container)
             m.realtime_priority = int(declare(m.node, NODE_MAIN, 'realtime_priority') or 0)

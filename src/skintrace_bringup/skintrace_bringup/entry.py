@@ -23,3 +23,14 @@ def foxglove_bridge():
 def node_container():
     """``node_container``: :func:`skintrace_bringup.container.main`."""
     return main('skintrace_bringup.container')
+
+
+def opcua_gateway():
+    """``opcua_gateway``: :func:`skintrace_bringup.opcua_node.main`."""
+    return main('skintrace_bringup.opcua_node')
+
+
+def field_device():
+    """``field_device``: the simulated field device as a launch process
+    (:func:`skintrace_bringup.cli.field_sim.process_main`; no rclpy)."""
+    return main('skintrace_bringup.cli.field_sim', 'process_main')

@@ -38,7 +38,6 @@ every connection with a close frame (code 1000) and its thread stops within
 
 import concurrent.futures
 import os
-import queue
 import time
 
 from rcl_interfaces.msg import Parameter as ParameterMsg
@@ -50,11 +49,12 @@ from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_parameter_events)
 from rclpy.serialization import deserialize_message, serialize_message
 
+from skintrace_infra.thread_inbox import ThreadInbox
 from skintrace_infra.node_main import run_node
 from skintrace_infra.params import declare_all
 
 from .bag.decode import message_class
-from .foxglove_params import DEFAULT_SERVICES, DEFAULT_TOPICS, FOXGLOVE_BRIDGE  # noqa: F401
+from .foxglove_params import FOXGLOVE_BRIDGE
 from .foxglove_ws import protocol as fp
 from .foxglove_ws.schemas import SchemaNotFoundError, message_definition, service_definitions
 
@@ -160,8 +160,7 @@ class FoxgloveBridge(Node):
         self.logged = 0
         self.skipped = 0
         self._gathers = []
-        self._inbox = queue.SimpleQueue()
-        self._wake = self.create_guard_condition(self._drain)
+        self._inbox = ThreadInbox('bridge').attach(self)
         self._events = self.create_subscription(ParameterEvent, '/parameter_events',
                                                 self._on_parameter_event,
                                                 qos_profile_parameter_events)
@@ -278,28 +277,6 @@ class FoxgloveBridge(Node):
             self.server.publish_parameter_values(entries)
 
     # --- requests from the server thread (backend) -----------------------------------
-    def _post(self, fn, *args):
-        """Run ``fn(*args)`` on the executor thread; a future for its answer."""
-        future = concurrent.futures.Future()
-        self._inbox.put((fn, args, future))
-        try:
-            self._wake.trigger()
-        except Exception as exc:  # noqa: BLE001 - shutting down
-            future.set_exception(RuntimeError(f'bridge is stopping ({exc})'))
-        return future
-
-    def _drain(self):
-        while True:
-            try:
-                fn, args, future = self._inbox.get_nowait()
-            except queue.Empty:
-                return
-            try:
-                fn(future, *args)
-            except Exception as exc:  # noqa: BLE001 - reported to the client
-                if not future.done():
-                    future.set_exception(exc)
-
     def _expire(self):
         now = time.monotonic()
         alive = []
@@ -336,13 +313,13 @@ class FoxgloveBridge(Node):
         ros_future.add_done_callback(done)
 
     def get_parameters(self, names):
-        return self._post(self._get_parameters, list(names))
+        return self._inbox.post(self._get_parameters, list(names))
 
     def set_parameters(self, entries):
-        return self._post(self._set_parameters, list(entries))
+        return self._inbox.post(self._set_parameters, list(entries))
 
     def call_service(self, name, encoding, payload):
-        return self._post(self._call_service, name, encoding, bytes(payload))
+        return self._inbox.post(self._call_service, name, encoding, bytes(payload))
 
     def _fetch(self, g, node, names):
         """Ask ``node`` for ``names`` (None: all of them) into ``g.entries``."""
@@ -389,7 +366,43 @@ class FoxgloveBridge(Node):
                     self._fetch(g, node, None)
         g.end()
 
+    def _untyped(self, entries):
+        """Names of set entries whose JSON value leaves the ROS type open (an integral
+        number, a list of them, an empty list; no ``type`` hint) and whose parameter's
+        type the bridge does not know yet."""
+        out = []
+        for entry in entries:
+            if not isinstance(entry, dict) or entry.get('type') is not None:
+                continue
+            full, value = entry.get('name'), entry.get('value')
+            open_type = (isinstance(value, int) and not isinstance(value, bool)) or (
+                isinstance(value, list) and all(
+                    isinstance(v, int) and not isinstance(v, bool) for v in value))
+            split = (fp.split_parameter_name(full, self.param_nodes)
+                     if isinstance(full, str) and open_type else None)
+            if split is not None and split[1] not in self.param_nodes[split[0]].values:
+                out.append(full)
+        return out
+
     def _set_parameters(self, future, entries):
+        # JSON has one number type: 61 for a double parameter means 61.0, as in
+        # foxglove_bridge. Where the parameter's type is not known yet (no read and no
+        # event of it so far), it is read first, then the set goes out with that type.
+        untyped = self._untyped(entries)
+        if untyped:
+            types_known = concurrent.futures.Future()
+            def then(_f):
+                try:
+                    self._set_known(future, entries)
+                except Exception as exc:  # noqa: BLE001 - reported to the client
+                    if not future.done():
+                        future.set_exception(exc)
+            types_known.add_done_callback(then)
+            self._get_parameters(types_known, untyped)
+            return
+        self._set_known(future, entries)
+
+    def _set_known(self, future, entries):
         requested = {}      # fqn -> [(pname, full, ptype, value)]
 
         def finish(g):

@@ -294,6 +294,64 @@ def _group(ctx, children, ns_cell, out):
         _actions(ctx, rest, ns_cell[0], out)
 
 
+def _cmdline(ctx, value, what):
+    """A command line attribute as launch splits it: the literal text into words (as a
+    shell does), each substitution's result kept whole, with the text it touches, as
+    one argument (``--x=$(var v)`` is one argument, and an empty ``$(var v)`` alone an
+    empty one, however many words ``v`` holds)."""
+    raw = str(value) if isinstance(value, (int, float)) and not isinstance(value, bool) \
+        else value
+    if not isinstance(raw, str):
+        raise ctx.error(f'{what} must be text, got {value!r}')
+    out, arg = [], None          # arg: the argument being built (None: none open)
+
+    def close():
+        nonlocal arg
+        if arg is not None:
+            out.append(arg)
+        arg = None
+    pos = 0
+    for m in _substitutions(raw) + [None]:
+        text = raw[pos:m[0] if m else len(raw)]
+        if text:
+            words = shlex.split(text)
+            if not words:
+                close()
+            else:
+                if text[0].isspace():
+                    close()
+                arg = (arg or '') + words[0]
+                if len(words) > 1:
+                    close()
+                    out.extend(words[1:-1])
+                    arg = words[-1]
+                if text[-1].isspace():
+                    close()
+        if m is None:
+            break
+        arg = (arg or '') + ctx.subst(raw[m[0]:m[1]])
+        pos = m[1]
+    close()
+    return out
+
+
+def _substitutions(raw):
+    """[(start, end)] of the outermost ``$(...)`` in ``raw`` (nested ones inside)."""
+    spans, i = [], raw.find('$(')
+    while i >= 0:
+        depth, j = 0, i + 1
+        while j < len(raw):
+            depth += {'(': 1, ')': -1}.get(raw[j], 0)
+            if depth == 0:
+                break
+            j += 1
+        if depth:
+            break        # unbalanced: the rest is text (substitution reports it)
+        spans.append((i, j + 1))
+        i = raw.find('$(', j + 1)
+    return spans
+
+
 def _join_ns(a, b):
     if b.startswith('/'):
         return '/' + b.strip('/')
@@ -410,9 +468,9 @@ def _node(ctx, body, namespace):
         _check_keys(ctx, f'node {label} remap', r, {'from', 'to'})
         spec.remaps.append((ctx.text(r['from'], 'remap from'), ctx.text(r['to'], 'remap to')))
     if body.get('args'):
-        spec.args = shlex.split(ctx.text(body['args'], 'args'))
+        spec.args = _cmdline(ctx, body['args'], 'args')
     if body.get('ros_args'):
-        spec.extra_ros_args = shlex.split(ctx.text(body['ros_args'], 'ros_args'))
+        spec.extra_ros_args = _cmdline(ctx, body['ros_args'], 'ros_args')
     if 'exec_name' in body:
         spec.exec_name = ctx.text(body['exec_name'], 'exec_name')
     if 'output' in body:

@@ -37,10 +37,11 @@ from skintrace_infra.node_main import run_node
 from skintrace_infra.params import declare_all
 from skintrace_infra.stamps import ns_to_time
 
-from .bag_params import BAG_PLAYER, PACE_BY  # noqa: F401  (PACE_BY: the choices of pace_by)
+from .bag_params import BAG_PLAYER
 from .bag import qos as qos_mod
 from .bag.decode import has_header, header_stamp_ns, message_class
 from .bag.reader import BagError, open_bag
+from .bag.samples import circuit_topics
 
 CLOCK_TOPIC = '/clock'
 
@@ -62,11 +63,7 @@ class BagPlayer(Node):
         info = self.reader.info
         for problem in info.problems:
             self.get_logger().warning(f'{self.input_dir}: {problem}')
-        wanted = [t for t in topics if t]
-        unknown = [t for t in wanted if t not in info.topics]
-        if unknown:
-            raise ValueError(f'topic not in the bag: {unknown[0]} '
-                             f'(has: {", ".join(info.topics) or "none"})')
+        wanted = circuit_topics(topics, info.topics, v['circuit'], self.input_dir)
         self.publishers_ = {}
         for name, t in info.topics.items():
             if wanted and name not in wanted:

@@ -36,7 +36,7 @@ from .bag_params import BAG_RECORDER, GRAPH_TOPICS
 from .bag import qos as qos_mod
 from .bag import schema as schema_mod
 from .bag.decode import message_class
-from .bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
+from .bag.writer import BagWriter
 
 DEFAULT_TOPICS = list(GRAPH_TOPICS)
 #: Never recorded when ``topics`` is empty (= everything).

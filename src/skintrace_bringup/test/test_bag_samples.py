@@ -65,6 +65,24 @@ def test_bag_read_gives_the_plant_state_ground_truth(tmp_path):
     assert bag.true_temperature_c is None and bag.flow_velocity_m_s is None
 
 
+def test_bag_read_aligns_the_flow_meter(tmp_path):
+    """/pipe/flow's velocity_m_s on the sample grid (a shutdown to 0 included); absent
+    without the topic, and not read under another topic name."""
+    n = 131
+    flow = np.where(np.arange(n) < 60, 0.5, 0.0)
+    flow[50:60] = np.linspace(0.5, 0.0, 10)
+    path, _ = _bag(tmp_path, flow_m_s=flow)
+    bag = bagdata.read_bag(path)
+    assert bag.flow_measured_m_s.size == bag.n_samples
+    k0 = int(round((bag.start_stamp_ns * 1e-9 - 500.0) / 10.0))
+    assert np.array_equal(bag.flow_measured_m_s, flow[k0:k0 + bag.n_samples])
+    assert bag.flow_measured_m_s[-1] == 0.0
+    assert bag.topics['/pipe/flow'] == n
+    assert bagdata.read_bag(path, flow_topic=None).flow_measured_m_s is None
+    path, _ = _bag(tmp_path, 'noflow')
+    assert bagdata.read_bag(path).flow_measured_m_s is None
+
+
 def test_bag_written_by_the_project_writer(tmp_path):
     """A bag in the recorder's layout (skintrace_bringup.bag.BagWriter on the mcap library)."""
     ts = bagdata.typestore_for()

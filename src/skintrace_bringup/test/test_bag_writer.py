@@ -422,8 +422,7 @@ def test_every_cut_reads_exactly_the_complete_chunks(tmp_path, typestore):
 def test_a_real_sigkill_of_a_writing_process(tmp_path):
     """A child process writes, flushes, writes more and is SIGKILLed mid-chunk."""
     script = textwrap.dedent(f'''
-        import os, signal, sys
-        sys.path[:0] = {sys.path!r}
+        import os, signal
         from skintrace_bringup.bag.writer import BagWriter
         w = BagWriter({str(tmp_path / "killed")!r}, chunk_size=512,
                       share_dirs={SHARE!r})
@@ -434,7 +433,9 @@ def test_a_real_sigkill_of_a_writing_process(tmp_path):
             if i == 777:
                 os.kill(os.getpid(), signal.SIGKILL)
     ''')
-    proc = subprocess.run([sys.executable, '-c', script], timeout=60)
+    # the child imports what this process imports (its import path as PYTHONPATH)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    proc = subprocess.run([sys.executable, '-c', script], env=env, timeout=60)
     assert proc.returncode == -signal.SIGKILL
     info = read_info(tmp_path / 'killed')
     assert info.truncated

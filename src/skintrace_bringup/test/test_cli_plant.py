@@ -12,14 +12,11 @@ costs seconds on a loaded machine (em and design import scipy: ~1.2 CPU s).
 import json
 import os
 import subprocess
-import sys
 
 import pytest
 
 TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..', '..'))
 SKINTRACE = os.path.join(TOP, 'skintrace')
-for _pkg in ('skintrace_plant', 'skintrace_bringup'):
-    sys.path.insert(0, os.path.join(TOP, 'src', _pkg))
 
 from skintrace_bringup.cli import main  # noqa: E402
 from skintrace_plant import electromagnetics as em  # noqa: E402

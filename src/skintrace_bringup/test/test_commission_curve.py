@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from skintrace_bringup.cli import CliError
-from skintrace_bringup.cli.commission import fit_static_curve
+from skintrace_bringup.commissioning import fit_static_curve
 from skintrace_plant.presets import get_preset
 
 

@@ -20,6 +20,7 @@ def launch(tmp_path, body, args=None):
 NODE = """
 launch:
 - arg: {name: d, default: "0"}
+- arg: {name: p, default: "15"}
 - node:
     pkg: p
     exec: e
@@ -85,6 +86,19 @@ def test_process_attributes_are_honoured(tmp_path):
     assert spec.command('/bin/e')[:4] == ['nice', '-n', '5', '/bin/e']
 
 
+@pytest.mark.parametrize('d, want', [
+    ('', ['--port', '15', '', 'tail']),
+    ('--fault drop@1:2 --inputs 2', ['--port', '15', '--fault drop@1:2 --inputs 2', 'tail']),
+])
+def test_args_keep_a_substitution_whole_as_launch_does(tmp_path, d, want):
+    # launch (ExecuteProcess._parse_cmdline) splits the literal text into words and keeps
+    # each substitution's result, with the text it touches, as one argument
+    spec = node(tmp_path, 'args: "--port $(var p) $(var d) tail"', {'d': d})
+    assert spec.args == want
+    spec = node(tmp_path, 'args: "--x=$(var d) \'a b\'"', {'d': d})
+    assert spec.args == [f'--x={d}', 'a b']
+
+
 @pytest.mark.parametrize('extra, words', [
     ('shell: true', 'shell'),
     ('emulate_tty: true', 'emulate_tty'),
@@ -140,7 +154,7 @@ def test_push_ros_namespace_inside_a_group(tmp_path):
 
 def test_project_launch_files_under_the_reader(tmp_path):
     """Both launch files as the runner reads them: the plant ends the run, the
-    controller, commander and recorder respawn, values typed (duration_s:=0 a double)."""
+    controller, commander, limiter and recorder respawn, values typed (duration_s:=0 a double)."""
     import os
     here = os.path.join(os.path.dirname(__file__), '..', 'launch')
     cfg = tmp_path / 'c.yaml'
@@ -153,7 +167,7 @@ def test_project_launch_files_under_the_reader(tmp_path):
     assert isinstance(by['pipe_plant'].params['duration_s'], float)
     assert by['pipe_plant'].params['min_temperature_subscribers'] == 2
     assert {e for e, s in by.items() if s.respawn} == {'ladrc_controller', 'frequency_commander',
-                                                      'bag_recorder'}
+                                                      'temperature_limiter', 'bag_recorder'}
     assert all(s.respawn_delay_s > 0 for s in specs if s.respawn)
     specs, _ = load(os.path.join(here, 'paper.launch.yaml'), {'config': str(cfg)})
     assert {s.executable: s for s in specs}['pipe_plant'].params['min_temperature_subscribers'] == 1
@@ -164,3 +178,27 @@ def test_project_launch_files_under_the_reader(tmp_path):
     assert by['bag_player'].params['topics'] == ['/pipe/temperature']
     assert by['bag_player'].params['min_subscribers'] == 1
     assert by['ladrc_controller'].params['applied_power_timeout_s'] == 0.5
+
+
+def test_field_launch_file_runs_the_limiter_over_its_own_connection(tmp_path):
+    """field.launch.yaml: the limiter in io modbus mode on the device's host and port
+    (its own connection; the device enforces its lease), respawned; limiter:=false
+    leaves it out and the device does not enforce the lease."""
+    import os
+    here = os.path.join(os.path.dirname(__file__), '..', 'launch')
+    cfg = tmp_path / 'c.yaml'
+    cfg.write_text('{}')
+    base = {'config': str(cfg), 'limiter_config': str(cfg), 'port': '15999'}
+    specs, _ = load(os.path.join(here, 'field.launch.yaml'), base)
+    by = {s.executable: s for s in specs}
+    lim = by['temperature_limiter']
+    assert lim.params['io'] == 'modbus' and lim.params['port'] == 15999
+    assert lim.params['host'] == '127.0.0.1' and lim.params['profile'] == 'generic'
+    assert isinstance(lim.params['real_time_factor'], float)
+    assert lim.respawn and lim.respawn_delay_s > 0
+    dev = ' '.join(by['field_device'].args)
+    assert '--limiter-lease on' in dev
+    specs, _ = load(os.path.join(here, 'field.launch.yaml'), dict(base, limiter='false'))
+    by = {s.executable: s for s in specs}
+    assert 'temperature_limiter' not in by
+    assert '--limiter-lease off' in ' '.join(by['field_device'].args)

@@ -30,10 +30,15 @@ def test_docs_cover_every_parameter_of_every_node():
     # both control laws of the controller
     assert '### LADRC' in text and '### PID' in text and '| `kp` |' in text
     assert set(schemas()) == {'pipe_plant', 'ladrc_controller', 'frequency_commander',
-                              'exciter', 'bag_recorder', 'bag_player', 'foxglove_bridge'}
-    rows = text.count('\n| `')   # realtime_priority once, under "Every node"
-    assert rows == sum(len(set(s.names())) for s in schemas().values()) + 1
-    assert parameter_count() == rows - 1 + len(schemas())
+                              'temperature_limiter', 'exciter', 'bag_recorder', 'bag_player',
+                              'foxglove_bridge', 'opcua_gateway', 'converter_bridge',
+                              'temperature_bridge'}
+    # realtime_priority and parameter_store once, under "Every node"
+    from skintrace_infra.node_main import NODE_MAIN
+    shared = len(NODE_MAIN.specs)
+    rows = text.count('\n| `')
+    assert rows == sum(len(set(s.names())) for s in schemas().values()) + shared
+    assert parameter_count() == rows - shared + shared * len(schemas())
 
 
 @pytest.mark.parametrize('path', CONFIGS, ids=[p.name for p in CONFIGS])
@@ -117,7 +122,7 @@ def test_up_refuses_a_disagreeing_circuit_before_starting_nodes(tmp_path):
                                          'sample_period_s=20, ladrc_controller'):
         build_specs(launch, {'config': str(bad)}, 1, None)
     specs, _ = build_specs(launch, {'config': str(TOP / 'config' / 'paper.yaml')}, 2, None)
-    assert len(specs) == 6
+    assert len(specs) == 8      # plant, controller, commander, limiter per circuit
 
 
 def test_param_docs_and_check_verbs(tmp_path, capsys):
@@ -138,3 +143,18 @@ def test_param_docs_and_check_verbs(tmp_path, capsys):
                    "frequency_commander plant_preset='paper'"]
     assert main(['param', 'check']) == 2          # no FILE: one line, exit 2
     assert main(['param', 'get']) == 2            # the graph verbs still want a NODE
+
+
+def test_the_limiter_limit_must_lie_above_the_controller_trip(tmp_path):
+    from skintrace_bringup.parameters import protection_order
+    assert protection_order({'temperature_limiter': {}, 'ladrc_controller': {}}) is None
+    assert protection_order({'ladrc_controller': {'trip_c': 130.0}}) is None  # no limiter
+    line = protection_order({'temperature_limiter': {'limit_c': 110.0},
+                             'ladrc_controller': {'trip_c': 110.0}})
+    assert 'limit_c (110 degC) must lie above ladrc_controller trip_c (110 degC)' in line
+    cfg = tmp_path / 'low.yaml'
+    cfg.write_text(yaml.safe_dump({'temperature_limiter': {'ros__parameters': {'limit_c': 105.0}},
+                                   '/**/ladrc_controller': {'ros__parameters': {}}}))
+    with pytest.raises(ValueError, match='must lie above'):
+        check_specs([_spec('temperature_limiter', 'skintrace_protection', [str(cfg)]),
+                     _spec('ladrc_controller', 'skintrace_control', [str(cfg)])])

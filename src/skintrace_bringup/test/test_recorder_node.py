@@ -10,7 +10,6 @@ has its own ROS_DOMAIN_ID (tests/rosgraph.py's fresh_domain_id, the one allocato
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -30,8 +29,7 @@ from skintrace_msgs.msg import (AppliedHeating, ControllerState, FrequencyComman
 
 from skintrace_bringup.bag.reader import BagError, open_bag, read_info  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[3] / 'tests'))
-from rosgraph import fresh_domain_id  # noqa: E402  (the one graph-test harness)
+from rosgraph import fresh_domain_id, wait_for  # noqa: E402  (the one graph-test harness)
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph, pytest.mark.slow]
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -52,20 +50,6 @@ GRAPH = {  # topic -> (class, publisher QoS, expected recorded reliability)
 def domain_id():
     """The graph harness's one allocator (tests/rosgraph.py, SKINTRACE_TEST_DOMAINS)."""
     return fresh_domain_id()
-
-
-def wait_for(predicate, timeout_s, what, spin=None):
-    deadline = time.monotonic() + timeout_s
-    while True:
-        if predicate():
-            return
-        if time.monotonic() > deadline:
-            what = what() if callable(what) else what
-            raise AssertionError(f'timed out after {timeout_s} s waiting for {what}')
-        if spin is not None:
-            spin.spin_once(timeout_sec=0.02)
-        else:
-            time.sleep(0.02)
 
 
 def executable(name):
@@ -181,7 +165,7 @@ def graph_domain(graph):
 def wait_subscribed(graph, rec, topics, timeout_s=30.0):
     wait_for(lambda: rec.proc.poll() is not None or all(
         graph.node.count_subscribers(t) >= 1 for t in topics), timeout_s,
-        f'the recorder to subscribe to {topics}', graph.executor)
+        what=f'the recorder to subscribe to {topics}', spin=graph.executor)
     assert rec.proc.poll() is None, rec.log()
 
 
@@ -257,7 +241,7 @@ def test_records_the_graph_topics_and_sigint_completes_the_bag(graph, tmp_path):
             sent[t].append(m)
         graph.executor.spin_once(timeout_sec=0.004)
     wait_for(lambda: all(len(real(v)) >= n for v in live(bag, classes).values()), 60,
-             lambda: 'every sample on disk: ' + str(
+             what=lambda: 'every sample on disk: ' + str(
                  {t: len(real(v)) for t, v in live(bag, classes).items()}))
     assert rec.stop(signal.SIGINT) == 0, rec.log()
     assert 'closed' in rec.log()
@@ -314,8 +298,8 @@ def test_records_the_graph_topics_and_sigint_completes_the_bag(graph, tmp_path):
     player = Proc('bag_player', {'input_dir': str(bag), 'rate': 5.0,
                                  'wait_for_subscribers_s': 30.0},
                   graph_domain(graph), tmp_path / 'player.log')
-    wait_for(lambda: player.proc.poll() is not None, 60, 'the player to finish',
-             graph.executor)
+    wait_for(lambda: player.proc.poll() is not None, 60, what='the player to finish',
+             spin=graph.executor)
     assert player.proc.returncode == 0, player.log()
     player.stop()
     reliable = ('/heating/power', '/pipe/state', '/heating/frequency', '/ladrc_controller/state')
@@ -327,7 +311,7 @@ def test_records_the_graph_topics_and_sigint_completes_the_bag(graph, tmp_path):
     wait_for(lambda: all(len([m for m in received[t] if not is_warmup(m)]) >= len(sent[t])
                          for t in reliable) and len(received['/clock']) >= n
              and last_clock_ns() == info.end_ns, 10,
-             'the played messages and the last /clock to arrive', graph.executor)
+             what='the played messages and the last /clock to arrive', spin=graph.executor)
     for t in reliable:
         assert [m for m in received[t] if not is_warmup(m)] == sent[t], t
     assert len(received['/pipe/temperature']) >= n - 2  # best effort
@@ -345,8 +329,8 @@ def test_sim_time_log_times_come_from_clock(graph, tmp_path):
                               topics=['/clock', '/heating/power'])
     wait_subscribed(graph, rec, ['/heating/power'])
     # the recorder's TimeSource and its /clock recording subscription
-    wait_for(lambda: clock_pub.get_subscription_count() >= 2, 30, '/clock subscriptions',
-             graph.executor)
+    wait_for(lambda: clock_pub.get_subscription_count() >= 2, 30, what='/clock subscriptions',
+             spin=graph.executor)
     sim0 = 5_000 * 10**9
     # warm-up: the first sim time on /clock, and the power topic matched both ways
     c = Clock()
@@ -363,7 +347,7 @@ def test_sim_time_log_times_come_from_clock(graph, tmp_path):
         graph.executor.spin_once(timeout_sec=0.01)
     classes = {'/heating/power': HeatingPower}
     wait_for(lambda: len(real(live(bag, classes)['/heating/power'])) >= n, 60,
-             lambda: f"power samples on disk ({len(real(live(bag, classes)['/heating/power']))}"
+             what=lambda: f"power samples on disk ({len(real(live(bag, classes)['/heating/power']))}"
                      f' of {n})')
     assert rec.stop() == 0, rec.log()
     entries = real(live(bag, classes)['/heating/power'])
@@ -394,7 +378,7 @@ def test_sigkill_leaves_a_bag_readable_up_to_its_last_complete_chunk(graph, tmp_
     classes = {'/heating/power': HeatingPower}
     # wait until the recorder has written all but (at most) the chunk in progress
     wait_for(lambda: len(real(live(bag, classes)['/heating/power'])) >= n - max_lost, 60,
-             lambda: f"chunks on disk ({len(real(live(bag, classes)['/heating/power']))} "
+             what=lambda: f"chunks on disk ({len(real(live(bag, classes)['/heating/power']))} "
                      f'of {n} samples)')
     assert rec.stop(signal.SIGKILL) == -signal.SIGKILL
     flushed = flushed_count(bag)   # metadata.yaml as rewritten at the last chunk
@@ -472,10 +456,10 @@ def test_player_topic_selection_without_clock_and_a_cut_short_bag(graph, tmp_pat
                                  'topics': ['/heating/power', '/clock'],
                                  'wait_for_subscribers_s': 30.0},
                   graph_domain(graph), tmp_path / 'player.log')
-    wait_for(lambda: player.proc.poll() is not None, 60, 'the player to finish', graph.executor)
+    wait_for(lambda: player.proc.poll() is not None, 60, what='the player to finish', spin=graph.executor)
     assert player.stop() == 0, player.log()
     wait_for(lambda: len(got['/heating/power']) >= 40 and len(got['/clock']) >= 40, 10,
-             'the played messages to arrive', graph.executor)
+             what='the played messages to arrive', spin=graph.executor)
     assert got['/heating/power'] == [sample(HeatingPower, k) for k in range(40)]
     assert got['/heating/frequency'] == []
     # publish_clock false: the recorded /clock is replayed as it was
@@ -492,10 +476,10 @@ def test_player_topic_selection_without_clock_and_a_cut_short_bag(graph, tmp_pat
     player = Proc('bag_player', {'input_dir': str(cut), 'rate': 4.0,
                                  'topics': ['/heating/power'], 'wait_for_subscribers_s': 30.0},
                   graph_domain(graph), tmp_path / 'player_cut.log')
-    wait_for(lambda: player.proc.poll() is not None, 60, 'the player to finish', graph.executor)
+    wait_for(lambda: player.proc.poll() is not None, 60, what='the player to finish', spin=graph.executor)
     assert player.stop() == 0, player.log()
     wait_for(lambda: len(got['/heating/power']) >= readable, 10,
-             'the readable part to arrive', graph.executor)
+             what='the readable part to arrive', spin=graph.executor)
     assert got['/heating/power'] == [sample(HeatingPower, k) for k in range(readable)]
     assert 'cut short' in player.log()
     # not a bag: exit 2, one line

@@ -24,7 +24,6 @@ on ``/diagnostics`` (watchdog, limited commands).
 
 import math
 
-import rclpy
 from rclpy.node import Node
 from skintrace_msgs.msg import AppliedHeating, FrequencyCommand, HeatingPower
 from skintrace_plant.nonlinearity import QuadraticPower

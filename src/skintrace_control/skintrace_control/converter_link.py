@@ -44,6 +44,8 @@ Stamps in integer ns, power in W, frequency in Hz.
 from dataclasses import dataclass
 import math
 
+from skintrace_infra.numbers import finite_float
+
 SOURCES = ('auto', 'converter', 'commander')
 
 
@@ -59,14 +61,17 @@ class Report:
     command_received: bool = True
     limited: bool = False
     command_stamp_ns: int = None     # stamp of the command it applied (None: not said)
+    enabled: bool = True             # the limiter's enable allowed heating (False: 0 W by it)
 
 
-def _finite(x):
-    try:
-        v = float(x)
-    except (TypeError, ValueError, OverflowError):
-        return None
-    return v if math.isfinite(v) else None
+def followed_command(msg):
+    """False when an AppliedHeating report says the converter's output did not follow a
+    command it received: the temperature limiter's enable held it at 0 W, or its output
+    was off while a frequency above 0 Hz was commanded (a local stop). Converters that
+    report no enable (``enable_required`` False) are taken at their other fields."""
+    if not getattr(msg, 'enable_required', False):
+        return True
+    return bool(msg.enabled) and (bool(msg.output_on) or not msg.commanded_frequency_hz > 0.0)
 
 
 class ConverterLink:
@@ -77,12 +82,16 @@ class ConverterLink:
     source : {'auto', 'converter', 'commander'}
     history : int
         How many reports and echoes are kept (by stamp).
+    echo_fallback : bool
+        Whether 'auto' may fall back to the commander's echo without a converter (False
+        in real time: late answers make the echo say a heater gap was heating).
     """
 
-    def __init__(self, source='auto', history=64):
+    def __init__(self, source='auto', history=64, echo_fallback=True):
         if source not in SOURCES:
             raise ValueError(f'source must be one of {", ".join(SOURCES)}, got {source!r}')
         self.source = source
+        self.echo_fallback = bool(echo_fallback)
         self._history = int(history)
         self._reports = {}        # stamp_ns -> Report (intervals, sample_period_s > 0)
         self._echoes = {}         # stamp_ns -> expected power [W]
@@ -138,7 +147,7 @@ class ConverterLink:
         """True when applied powers come from the converter's reports."""
         if self.source == 'commander':
             return False
-        if self.source == 'converter':
+        if self.source == 'converter' or not self.echo_fallback:
             return True
         # auto: the converter as soon as one is matched or known on the graph
         return self.converter_publishers > 0 or self.converter_on_graph > 0
@@ -171,20 +180,26 @@ class ConverterLink:
 
     # --- reports ----------------------------------------------------------------
     def on_report(self, stamp_ns, power_w, frequency_hz=math.nan, sample_period_s=0.0,
-                  watchdog=False, command_received=True, limited=False, command_stamp_ns=None):
+                  watchdog=False, command_received=True, limited=False, command_stamp_ns=None,
+                  enabled=True):
         """A converter report; returns the :class:`Report` kept, or None when it
-        was rejected (power not a finite number >= 0, stamp not an int >= 0)."""
-        p = _finite(power_w)
+        was rejected (power not a finite number >= 0, stamp not an int >= 0).
+        ``enabled`` False: the converter's output did not follow the command (the
+        temperature limiter's enable held it at 0 W, or it was off:
+        :func:`followed_command`), not the command as asked, like its watchdog."""
+        p = finite_float(power_w)
         if p is None or p < 0.0 or not isinstance(stamp_ns, int) or stamp_ns < 0:
             return None
-        h = _finite(sample_period_s) or 0.0
-        rep = Report(int(stamp_ns), p, _finite(frequency_hz) if _finite(frequency_hz) is not None
-                     else math.nan, h, bool(watchdog), bool(command_received), bool(limited),
-                     command_stamp_ns if isinstance(command_stamp_ns, int) else None)
+        h = finite_float(sample_period_s) or 0.0
+        f = finite_float(frequency_hz)
+        rep = Report(int(stamp_ns), p, f if f is not None else math.nan, h, bool(watchdog),
+                     bool(command_received), bool(limited),
+                     command_stamp_ns if isinstance(command_stamp_ns, int) else None,
+                     bool(enabled))
         if h > 0.0:
             self._reports[rep.stamp_ns] = rep
             self._trim(self._reports)
-            if rep.watchdog or not rep.command_received:
+            if rep.watchdog or not rep.command_received or not rep.enabled:
                 # the converter did not apply what was asked
                 if self._restart_ns is None or rep.stamp_ns > self._restart_ns:
                     self._restart_ns = rep.stamp_ns
@@ -196,7 +211,7 @@ class ConverterLink:
 
     def on_echo(self, stamp_ns, expected_power_w):
         """The commander's echo (``FrequencyCommand``); False when rejected."""
-        p = _finite(expected_power_w)
+        p = finite_float(expected_power_w)
         if p is None or p < 0.0 or not isinstance(stamp_ns, int):
             return False
         self._echoes[int(stamp_ns)] = p
@@ -230,19 +245,19 @@ class ConverterLink:
     def observer_power_w(self, rep):
         """The power the controller's observer is told was applied over ``rep``'s
         interval [W]: the converter's metered power when it did not apply the
-        command as asked (its watchdog, no command received, its limit), else the
+        command as asked (its watchdog, no command received, its limit, the
+        limiter's enable off), else the
         commander's echo of that command (its design-model power) when known.
 
         A converter that applied the command as asked meters the *true* power of
         the commanded frequency; fed to the observer, a static-curve error of the
-        design model (a few per cent) looked like a power limit to the LADRC, and
-        the integral action it gets through its observer stopped short: the
-        commissioned physical pipe held 73.8 C against 80 C (request 24.1 kW,
-        meter 23.6 kW). Told the echo, the curve error is a gain error the
-        observer absorbs, as in the in-process loop (which is told the echo).
+        design model (a few per cent) looks like a power limit to the LADRC, and the
+        integral action it gets through its observer stops short of the setpoint.
+        Told the echo, the curve error is a gain error the observer absorbs, as in
+        the in-process loop (which is told the echo) (docs/safety.md, R14).
         A command for another sample (the previous one, held while the answer
         to this one was late) is not "as asked": the meter then."""
-        if rep.watchdog or not rep.command_received or rep.limited:
+        if rep.watchdog or not rep.command_received or rep.limited or not rep.enabled:
             return rep.power_w
         if rep.command_stamp_ns is not None and rep.command_stamp_ns != rep.stamp_ns:
             return rep.power_w
@@ -253,9 +268,8 @@ class ConverterLink:
         """True while the converter's interval reports are known to lag the sample at
         ``stamp_ns``: some have arrived, but not yet the one for the interval just
         before it. A restarted controller receives the converter's transient-local
-        history in a burst that can come after its first sample (seen under load: a
-        first start with reports up to 250 s for a sample at 740 s, every interval
-        between taken as 0 W, and the pipe cooled to 0 C); its first start waits for it.
+        history in a burst that can come after its first sample; started without it,
+        every interval between counts as 0 W (R4), so its first start waits (R2).
         False without converter reports (a cold start, or the commander's echo in use)."""
         newest = self.newest_interval_ns
         if not self.using_converter or newest is None:
@@ -353,4 +367,4 @@ class FirstStartGate:
         return self._held[0]
 
 
-__all__ = ['ConverterLink', 'FirstStartGate', 'Report', 'SOURCES']
+__all__ = ['followed_command', 'ConverterLink', 'FirstStartGate', 'Report', 'SOURCES']

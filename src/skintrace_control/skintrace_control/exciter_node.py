@@ -23,7 +23,7 @@ from rclpy.task import Future
 from sensor_msgs.msg import Temperature
 from skintrace_msgs.msg import FrequencyCommand
 from skintrace_infra.node_main import run_node
-from skintrace_infra.params import declare_all
+from skintrace_infra.params import check_envelope, declare_all
 from skintrace_infra.qos import COMMAND_PUB_QOS
 from skintrace_infra.stamps import time_to_ns
 
@@ -37,6 +37,7 @@ class Exciter(Node):
     def __init__(self, **kwargs):
         super().__init__('exciter', **kwargs)
         v = declare_all(self, EXCITER)
+        check_envelope(self, EXCITER)   # all read-only: judged once, at the start
         cfg = ExperimentConfig(kind=v['experiment'], sample_period_s=v['sample_period_s'],
                                f_max_hz=v['f_max_hz'], setpoint_c=v['setpoint_c'],
                                max_temperature_c=v['max_temperature_c'],

@@ -3,10 +3,24 @@
 Pure (no rclpy): the node declares from :data:`EXCITER`.
 """
 
-from skintrace_infra.params import NodeSchema, ParamSpec
+from skintrace_infra.params import Envelope, NodeSchema, ParamSpec, Rule
 from skintrace_plant.plant_params import F_MAX_HZ, SAMPLE_PERIOD_S
 
 from .experiment import EXPERIMENTS
+
+def _limit_above_setpoint(v):
+    sp, limit = float(v['setpoint_c']), float(v['max_temperature_c'])
+    if not limit > sp:
+        return (f'max_temperature_c ({limit:g} C) must lie above setpoint_c ({sp:g} C): the '
+                'experiment would abort at its operating temperature')
+    return None
+
+
+#: The exciter's safety envelope (see :class:`skintrace_infra.params.Envelope`).
+EXCITER_ENVELOPE = Envelope((
+    Rule('limit_above_setpoint', 'setpoint_c < max_temperature_c', _limit_above_setpoint,
+         ('setpoint_c', 'max_temperature_c')),
+))
 
 EXCITER = NodeSchema('exciter', 'exciter', (
     ParamSpec('experiment', 'str', 'open_loop',
@@ -26,4 +40,4 @@ EXCITER = NodeSchema('exciter', 'exciter', (
     ParamSpec('status_file', 'str', '', 'Where the status JSON is written at the end',
               read_only=True),
 ), summary='Commissioning experiment: /pipe/temperature in, /heating/frequency out, in the '
-           "controller's and commander's place.")
+           "controller's and commander's place.", envelope=EXCITER_ENVELOPE)

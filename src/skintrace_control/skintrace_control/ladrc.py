@@ -83,7 +83,6 @@ class Ladrc:
         self._apply(config)
         self._initialised = False
         self._u_applied = 0.0
-        self._last_unlimited = None
         self._last_setpoint = None
         # the dead-time strategy (its delay lines) is fixed for the controller's life:
         # retune() cannot change dead_time_handling, delay_samples or the model
@@ -152,7 +151,6 @@ class Ladrc:
         self._u_applied = u
         self._dead_time.reset(y, u, earlier)
         self._eso.initialise(*self._dead_time.eso_start(y, u))
-        self._last_unlimited = None
         self._last_setpoint = None
         self._initialised = True
         # the prefilter starts at the setpoint after a bumpless restart, at the
@@ -232,7 +230,6 @@ class Ladrc:
         if ramp is not None:
             u_last = self._u_applied
             lim = min(max(lim, u_last - ramp), u_last + ramp)
-        self._last_unlimited = u
         self._last_setpoint = r
         self._u_applied = lim     # until set_applied_power says otherwise
         self._u_off = u_ff

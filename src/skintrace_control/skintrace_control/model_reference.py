@@ -205,11 +205,6 @@ class ModelReference:
         """New converter limits [W] (the plan so far is kept)."""
         self._pmin, self._pmax = float(power_min_w), float(power_max_w)
 
-    @property
-    def feedforward_w(self):
-        """The feedforward power of the last :meth:`step` [W] (over the reset's power)."""
-        return self._last_ff
-
     # --- one sample ----------------------------------------------------------------------
     def step(self, measurement_c, setpoint_c, applied_power_w=None):
         """Sample k: returns ``(ym(k), u_ff(k))``, the planned rise [K] over ``level_c``

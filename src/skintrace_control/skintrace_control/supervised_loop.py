@@ -56,45 +56,26 @@ over the intervals before (:meth:`SupervisedLoop.earlier_power_w`, from every
 report it was given, :meth:`SupervisedLoop.note_applied` included), so that
 a dead-time compensator expects a heater gap that is still inside the dead
 time (the converter's 0 Hz while the controller was away or the link was
-cut) instead of answering it, d samples later, as a disturbance (seen: a
-bumpless restart after a 50 s link cut, then 132 C and a trip; with the
-history +2.5 K: an observer whose model is not the plant's still half-answers
-a dip it was told of).
+cut) instead of answering it, d samples later, as a disturbance (docs/safety.md,
+R4).
 
-Heater-gap bridge: when that history shows a gap (intervals below half the
-power before it) still inside the dead time of a controller that knows its
-dead time (``config.delay_samples``), after steady heating (the intervals before
-the gap within 20 % of their median) and with the pipe at the setpoint (2 %
-band) at the restart, the loop does not restart the controller yet: it holds the
-power before the gap (answers in mode 'run', ``output`` None; event 'bridge')
-until the gap has shown in the measurement and the pipe is back in the 2 % band
-(at the latest d + 1 samples later), then restarts it bumplessly from that
-power (:func:`heater_gap`). The dip the gap causes is then what it would be
-under a perfect feedforward, and no overshoot follows it (the 50 s link cut:
-+2.54 K -> +0.00 K in-process, 79.96 C peak through the graph). A sensor
-failure or a trip ends the bridge (the supervisor's own handling applies).
-The same bridge answers a gap in mid-run: a converter report for the sample
-just answered that is below half the power asked for
-(:data:`HEATER_GAP_DEFICIT`: the commander's watchdog sent 0 Hz before a late
-answer, in real time under load) begins one at the next sample, or extends the
-running one until that gap too has shown. So does a restart asked for while a
-bridge runs (:meth:`SupervisedLoop.request_restart`: the converter's reports of a
-gap, each with its watchdog flag, coming a sample late): restarting there, with
-the gap's dip in the measurement, left the LADRC to answer the dip (the rt20
-fault campaign: 73.5 C after it, then a converter restart out of the band and
-82.3 C). The pipe need not be in the band for a bridge when it is below it only
-because of an earlier gap that has shown in the last d + 1 samples (a controller
-killed while such a dip showed started at 78.0 C, unbridged, and 82.9 C followed
-in the rt20 campaign); above the band, or below it without such a gap (a load
-change, a cold pipe), the controller answers as before. The heating before a
-gap is estimated from the heated intervals only: after a long gap, or two, most
-of the newest intervals are 0 W, and their median had said "no steady heating".
-With the three changes an in-process sweep of compound faults (random gaps,
-late restart requests and controller kills, bench/bench_bridge_sweep.py) stays
-within 80.06 C; before, it peaked at 88.8-93.9 C. Answered by the LADRC instead (told
-the metered power), one such interval on the paper plant was followed by
-82.2 C, and 3 % of the intervals at random at 0.3 m/s by 90.4 C; bridged,
-80.0 C (``test_supervised_loop``).
+Heater-gap bridge (docs/safety.md, R5 and R6): when that history shows a gap
+(intervals below half the power before it) still inside the dead time of a
+controller that knows its dead time (``config.delay_samples``), after steady heating
+(the heated intervals before the gap within 20 % of their median) and with the pipe at
+the setpoint (2 % band) at the restart, or below the band only because of an earlier
+gap that has shown in the last d + 1 samples, the loop does not restart the controller
+yet: it holds the power before the gap (answers in mode 'run', ``output`` None,
+``Answer.bridging``; event 'bridge') until the gap has shown in the measurement and
+the pipe is back in the 2 % band (at the latest d + 1 samples later), then restarts it
+bumplessly from that power (:func:`heater_gap`). A sensor failure or a trip ends the
+bridge. The same bridge answers a gap in mid-run: a converter report for the sample
+just answered that is below half the power asked for (:data:`HEATER_GAP_DEFICIT`)
+begins one at the next sample, or extends the running one until that gap too has
+shown; so does a restart asked for while a bridge runs
+(:meth:`SupervisedLoop.request_restart`). Above the band, or below it without such a
+gap (a load change, a cold pipe), the controller answers as before.
+``bench/bench_bridge_sweep.py`` sweeps compound faults against it.
 
 Events (:attr:`SupervisedLoop.events`, emptied by :meth:`take_events`): every
 supervision edge (alarm set/cleared, sensor failure/recovery, trip latched and
@@ -107,10 +88,11 @@ Units: temperatures degC, power W, stamps and wall times integer ns.
 """
 
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 import math
 
-from skintrace_infra.stamps import TIME_BACK_STAMPS
+from skintrace_infra.numbers import finite_float, require_finite
+from skintrace_infra.stamps import TIME_BACK_STAMPS, StampOrder
 
 from .supervision import SupervisionConfig, Supervisor
 
@@ -241,11 +223,42 @@ class Answer:
     notice: bool = False
     restart_power_w: float = None
     repeated: bool = False
+    bridging: bool = False
     mode_reason: str = ''
     trip_value_c: float = math.nan
     trip_cause: str = ''
     low_alarm_limit_c: float = math.nan
     high_alarm_limit_c: float = math.nan
+
+
+@dataclass(frozen=True)
+class Bridge:
+    """A heater gap being bridged (R5, R6): ``power_w`` [W], the heating before the gap,
+    is held at least until the sample at ``end_ns`` (the gap has shown in the
+    measurement), then until the pipe is back in the band, at most until ``cap_ns``;
+    ``why`` says what began it."""
+
+    end_ns: int
+    cap_ns: int
+    power_w: float
+    why: str
+
+
+@dataclass(frozen=True)
+class RestartPlan:
+    """Where a start or restart begins (:meth:`SupervisedLoop.plan_restart`, R3-R5).
+
+    ``power_w``: the applied power the controller is re-initialised from [W];
+    ``earlier_w``: the powers over the intervals before, oldest first [W]; ``bridge``:
+    a heater gap inside the dead time to bridge first (None: none); ``reason``: why
+    this power; ``note``: a warning for the log ('' when none).
+    """
+
+    power_w: float
+    earlier_w: list
+    bridge: object
+    reason: str
+    note: str = ''
 
 
 @dataclass
@@ -278,6 +291,7 @@ class Unsupervised:
     trip_value_c = math.nan
     trip_cause = ''
     last_valid_stamp_ns = None
+    stale_after_ns = 0
 
     def __init__(self):
         from .supervision import Alarms
@@ -285,6 +299,9 @@ class Unsupervised:
         self._last = None
 
     def set_setpoint(self, setpoint_c):
+        pass
+
+    def set_alarm_limits(self, low_c=None, high_c=None):
         pass
 
     def check_sample(self, stamp_ns, temperature_c):
@@ -301,6 +318,12 @@ class Unsupervised:
 
     def mark_stale(self, cause, now_ns=None):
         return None
+
+    def restart_time(self, stamp_ns):
+        pass
+
+    def is_plausible(self, temperature_c):
+        return finite_float(temperature_c) is not None
 
     def take_events(self):
         return ()
@@ -326,12 +349,11 @@ class WallStaleWatch:
     retriggerable deadline: every sample moves it) and asks :meth:`check` when
     the timer fires.
 
-    The check is due ``grace_s`` after the data became stale: a node that polled
-    it every 50 ms (before) saw it 0-50 ms late, so a sample due at the very
+    The check is due ``grace_s`` after the data became stale: a sample due at the very
     moment the data turns stale (real time at 1x with h = ``stale_wall_s``, the
-    paper's 10 s) arrived first; a timer at the exact moment lost that race to
-    the sample about every third period (measured: 12 spurious safe_hold notices
-    in 5 circuits x 6 samples). The grace keeps the poll's latest answer.
+    paper's 10 s) must arrive first; a timer at the exact moment loses that race to
+    the sample about every third period (a spurious safe_hold notice each time). The
+    grace (as late as a 50 ms poll would be at most) lets the sample win.
 
     Parameters
     ----------
@@ -344,9 +366,7 @@ class WallStaleWatch:
 
     def __init__(self, stale_wall_s=0.0, grace_s=0.05):
         self.stale_wall_s = stale_wall_s
-        g = float(grace_s)
-        if not (math.isfinite(g) and g >= 0.0):
-            raise ValueError(f'grace_s must be >= 0, got {grace_s!r}')
+        g = require_finite('grace_s', grace_s, minimum=0.0)
         self._grace_ns = int(round(g * 1e9))
         #: wall time of the last sample [ns] (None before any)
         self.last_sample_wall_ns = None
@@ -359,9 +379,7 @@ class WallStaleWatch:
 
     @stale_wall_s.setter
     def stale_wall_s(self, value):
-        t = float(value)
-        if not (math.isfinite(t) and t >= 0.0):
-            raise ValueError(f'stale_wall_s must be >= 0, got {value!r}')
+        t = require_finite('stale_wall_s', value, minimum=0.0)
         self._period_ns = int(round(t * 1e9))
 
     def on_sample(self, wall_ns):
@@ -425,6 +443,11 @@ class SupervisedLoop:
         else:
             self.supervisor = Supervisor(supervision if supervision is not None
                                          else SupervisionConfig())
+        if isinstance(self.supervisor, Supervisor):
+            # the flatline check waits for the controller's dead time: a healthy sensor
+            # repeats its value for d samples after a step of the heating
+            self.supervisor.plant_delay_samples = max(self.supervisor.plant_delay_samples,
+                                                      self._delay())
         self._setpoint_c = None
         self.setpoint_c = setpoint_c
         self.applied_power_timeout_s = applied_power_timeout_s
@@ -432,9 +455,8 @@ class SupervisedLoop:
         self._applied = _Applied()
         self._awaiting = None           # stamp whose applied power is outstanding
         self._buffer = deque()          # _Waiting samples
-        self._last_stamp = None         # last answered sample
+        self._order = StampOrder(TIME_BACK_SAMPLES)   # the answered samples' stamps (R13)
         self._last_answer = None
-        self._behind = 0                # consecutive samples older than the last answered
         self._updated_last = False      # did the last answer update the controller?
         self._notice_stamp = None       # stamp of the last notice (its echo is accepted)
         self._stale_since = None        # stamp at which stale data was detected (restart policy)
@@ -446,11 +468,18 @@ class SupervisedLoop:
         self.events = []
         self._restart_requested = ''    # request_restart(): the reason, '' when none
         self._gap_seen = None           # a heater gap reported mid-run: (stamp, W, W asked)
-        #: a heater gap being bridged (:func:`heater_gap`): {'end_ns', 'cap_ns', 'power_w',
-        #: 'why'} or None
-        self._bridge = None
+        self._bridge = None             # the Bridge of a heater gap being bridged, or None
 
     # --- settings ------------------------------------------------------------
+    @property
+    def _last_stamp(self):
+        """The last answered sample's stamp [ns] (None before any)."""
+        return self._order.newest
+
+    @_last_stamp.setter
+    def _last_stamp(self, stamp_ns):
+        self._order.newest = None if stamp_ns is None else int(stamp_ns)
+
     @property
     def setpoint_c(self):
         """The setpoint [degC]; the relative alarm limits follow it."""
@@ -458,9 +487,7 @@ class SupervisedLoop:
 
     @setpoint_c.setter
     def setpoint_c(self, value):
-        r = float(value)
-        if not math.isfinite(r):
-            raise ValueError(f'setpoint_c must be finite, got {value!r}')
+        r = require_finite('setpoint_c', value)
         if r != self._setpoint_c:
             self._setpoint_c = r
             self.supervisor.set_setpoint(r)
@@ -471,9 +498,7 @@ class SupervisedLoop:
 
     @applied_power_timeout_s.setter
     def applied_power_timeout_s(self, value):
-        t = float(value)
-        if not (math.isfinite(t) and t >= 0.0):
-            raise ValueError(f'applied_power_timeout_s must be >= 0, got {value!r}')
+        t = require_finite('applied_power_timeout_s', value, minimum=0.0)
         self._timeout_s = t
 
     # --- read-outs -------------------------------------------------------------
@@ -496,9 +521,9 @@ class SupervisedLoop:
         return self._applied.source
 
     @property
-    def awaiting_applied_ns(self):
-        """Stamp whose applied power is outstanding, or None."""
-        return self._awaiting
+    def bridging(self):
+        """True while a heater gap is being bridged (the power before it held)."""
+        return self._bridge is not None
 
     @property
     def buffered(self):
@@ -562,19 +587,17 @@ class SupervisedLoop:
         setpoint_c : float, optional
             Set :attr:`setpoint_c` before this sample is processed (a schedule).
         """
-        if self._last_stamp is not None:
-            if stamp_ns == self._last_stamp:
-                self._behind = 0
-                return [self._repeat()]
-            if stamp_ns < self._last_stamp:
-                # an old sample (ignored); TIME_BACK_SAMPLES of them in a row (new ones, or
-                # one sample published again and again while its plant waits for the
-                # answer) say the plant's clock started over: it restarted behind us
-                self._behind += 1
-                if self._behind < TIME_BACK_SAMPLES:
-                    return []
-                self._time_went_back(stamp_ns)
-        self._behind = 0
+        # one stamp-order rule (R13, shared with the commander): the same stamp gets the
+        # cached answer, an older one is ignored; TIME_BACK_SAMPLES older ones in a row (new
+        # ones, or one sample published again and again while its plant waits for the
+        # answer) say the plant's clock started over: it restarted behind us
+        order = self._order.classify(stamp_ns)
+        if order == 'same':
+            return [self._repeat()]
+        if order == 'old':
+            return []
+        if order == 'back':
+            self._time_went_back(stamp_ns)
         if self._buffer and stamp_ns <= self._buffer[-1].stamp_ns:
             return []
         if self._awaiting is not None:
@@ -606,10 +629,8 @@ class SupervisedLoop:
         if a.stamp_ns is not None:
             self._applied = _Applied(stamp_ns - (self._h_ns or 1), a.power_w, a.source)
         self._bridge = None
-        self._behind = 0
         self._stale_since = None
-        if hasattr(self.supervisor, 'restart_time'):
-            self.supervisor.restart_time(stamp_ns)
+        self.supervisor.restart_time(stamp_ns)
         self.request_restart('the converter\'s time went back')
 
     def _repeat(self):
@@ -626,30 +647,30 @@ class SupervisedLoop:
                 # asked again while bridging (the converter's watchdog report for a gap
                 # interval came a sample late): the bridge goes on, over any new gap; its
                 # end is the bumpless restart. Restarting here, in the gap's dip (out of
-                # the band), would leave the LADRC to answer the dip (rt20 campaign: 82.3 C)
+                # the band), would leave the LADRC to answer the dip (R6)
                 self._extend_bridge(stamp, self._restart_requested)
                 self._restart_requested = ''
             if verdict.reinit or self._restart_requested:
                 self._bridge = None
                 self._gap_seen = None
-                restart, why = self._restart_power()
-                if self._restart_requested and not verdict.reinit:
-                    why = f'{self._restart_requested}; {why}'
+                plan = self.plan_restart(stamp, verdict.measurement_c,
+                                         asked='' if verdict.reinit else self._restart_requested)
                 self._restart_requested = ''
-                earlier = self.earlier_power_w(stamp)
-                if not self._start_bridge(stamp, verdict.measurement_c, earlier, restart, why):
-                    self._reset_controller(stamp, verdict.measurement_c, restart, why, earlier)
+                restart = plan.power_w
+                if not self._begin_bridge(plan.bridge, stamp):
+                    self._reset_controller(stamp, verdict.measurement_c, plan.power_w,
+                                           plan.reason, plan.earlier_w)
                 self._stale_since = None
             elif self._gap_seen is not None and self._gap_seen[0] < stamp:
                 self._bridge_gap(stamp, verdict.measurement_c)
             if self._bridge is not None and self._bridge_ends(stamp, verdict.measurement_c):
                 b, self._bridge = self._bridge, None
-                self._reset_controller(stamp, verdict.measurement_c, b['power_w'],
-                                       f"after bridging a heater gap; {b['why']}",
+                self._reset_controller(stamp, verdict.measurement_c, b.power_w,
+                                       f'after bridging a heater gap; {b.why}',
                                        self.earlier_power_w(stamp))
-                restart = b['power_w']
+                restart = b.power_w
             if self._bridge is not None:
-                requested = self._bridge['power_w']
+                requested = self._bridge.power_w
             else:
                 out = self.controller.update(verdict.measurement_c, self._setpoint_c)
                 requested = out.power_w
@@ -675,6 +696,7 @@ class SupervisedLoop:
                       verdict=verdict, setpoint_c=self._setpoint_c,
                       applied_power_w=self._applied.power_w, notice=notice,
                       restart_power_w=restart, mode_reason=self.mode_reason,
+                      bridging=self._bridge is not None and not notice,
                       trip_value_c=sup.trip_value_c, trip_cause=sup.trip_cause,
                       low_alarm_limit_c=low, high_alarm_limit_c=high)
 
@@ -715,7 +737,7 @@ class SupervisedLoop:
     def _bridge_gap(self, stamp, y):
         """A heater gap the converter reported in mid-run (``_gap_seen``), at the first
         sample after it: a bridge already running is extended until this gap too has
-        shown; else one begins if the gap qualifies (:meth:`_start_bridge`: steady
+        shown; else one begins if the gap qualifies (:meth:`_bridge_for`: steady
         heating before, the pipe at the setpoint); otherwise the controller goes on, told
         of the metered power like any other interval."""
         g, self._gap_seen = self._gap_seen, None
@@ -727,18 +749,19 @@ class SupervisedLoop:
                              f'heater gap at t = {gap_s:g} s while bridging ({why})',
                              'until it has shown')
             return
-        self._start_bridge(stamp, float(y), self.earlier_power_w(stamp), float(got_w), why)
+        self._begin_bridge(self._bridge_for(stamp, float(y), self.earlier_power_w(stamp),
+                                            float(got_w), why), stamp)
 
     def _hold_until(self, shows_ns, stamp, what, until):
         """Extend the running bridge to the sample ``shows_ns`` (and its cap d + 1
         samples later) if that is later than its end; one 'bridge' event when it is."""
         b = self._bridge
-        if shows_ns <= b['end_ns']:
+        if shows_ns <= b.end_ns:
             return
-        b['end_ns'] = shows_ns
-        b['cap_ns'] = max(b['cap_ns'], shows_ns + (self._delay() + 1) * self._h_ns)
-        self._event('bridge', 'info', f'{what}: {b["power_w"]:g} W held {until}', stamp,
-                    b['power_w'])
+        b = self._bridge = replace(b, end_ns=shows_ns, cap_ns=max(
+            b.cap_ns, shows_ns + (self._delay() + 1) * self._h_ns))
+        self._event('bridge', 'info', f'{what}: {b.power_w:g} W held {until}', stamp,
+                    b.power_w)
 
     def _extend_bridge(self, stamp, why):
         """A restart asked for while a bridge runs: the bridge is extended until a gap
@@ -754,10 +777,10 @@ class SupervisedLoop:
         """The bridge ends once the gap has shown in the measurement and the pipe is
         back within 2 % of the setpoint (at the latest d + 1 samples after that)."""
         b = self._bridge
-        if stamp < b['end_ns']:
+        if stamp < b.end_ns:
             return False
         band = max(0.02 * abs(self._setpoint_c), 0.5)
-        return abs(y - self._setpoint_c) <= band or stamp >= b['cap_ns']
+        return abs(y - self._setpoint_c) <= band or stamp >= b.cap_ns
 
     def request_restart(self, reason):
         """Re-initialise the controller bumplessly on the next valid sample in 'run', from
@@ -885,21 +908,41 @@ class SupervisedLoop:
         history has all arrived), it is taken as 0 W, as :meth:`earlier_power_w` takes
         every interval without a report: a converter that heated is then answered
         with less heating (the safe side). ``applied_power_w`` is used only without
-        such a history. (Seen in the fault campaign at 50x: a controller started
-        while the converter's reports had arrived up to 110 s before its first
-        sample was told the newest of them, 17.8 kW, while its watchdog had held
-        0 Hz since: the observer expected the heat to show, boosted to 25.8 kW when
-        it did not, and the pipe reached 104.7 C.)"""
-        earlier = self.earlier_power_w(stamp_ns)
-        applied_power_w, why = self._newest_interval_w(stamp_ns, applied_power_w)
-        if why:
-            self._event('restart', 'warn', f'first start at t = {stamp_ns * 1e-9:g} s: {why}',
-                        stamp_ns, applied_power_w)
-        self.controller.reset(measurement_c, applied_power_w, earlier_power_w=earlier)
+        such a history: the newest report may be long past, and the converter's
+        watchdog may have held 0 Hz since (docs/safety.md, R2 and R4)."""
+        plan = self.plan_restart(stamp_ns, measurement_c, first_start_w=applied_power_w)
+        if plan.note:
+            self._event('restart', 'warn', f'first start at t = {stamp_ns * 1e-9:g} s: '
+                        f'{plan.note}', stamp_ns, plan.power_w)
+        self.controller.reset(measurement_c, plan.power_w, earlier_power_w=plan.earlier_w)
         # a controller started beside a converter that held 0 Hz while no controller
         # ran (its watchdog): the same heater gap as at a restart, bridged the same way
-        self._start_bridge(stamp_ns, float(measurement_c), earlier, float(applied_power_w),
-                           f'first start beside the converter at {float(applied_power_w):g} W')
+        self._begin_bridge(plan.bridge, stamp_ns)
+
+    def plan_restart(self, stamp_ns, measurement_c, first_start_w=None, asked=''):
+        """The one restart planner: the :class:`RestartPlan` of a start or restart at the
+        sample ``stamp_ns`` measuring ``measurement_c`` [degC] (R3-R5).
+
+        A first start (``first_start_w``, the power the link reports [W]) begins from the
+        report for the interval just before the sample (0 W when the history has
+        reports, but not that one yet); a restart (``asked``: why it was requested, ''
+        for a return from a failure or a trip) from :meth:`_restart_power`. Either way
+        the history before is :meth:`earlier_power_w`, and a heater gap inside the dead
+        time of it (:func:`heater_gap`, with the pipe at the setpoint or in the dip of
+        an earlier gap) is the plan's bridge.
+        """
+        earlier = self.earlier_power_w(stamp_ns)
+        if first_start_w is not None:
+            power, note = self._newest_interval_w(stamp_ns, first_start_w)
+            power = float(power)
+            reason = f'first start beside the converter at {power:g} W'
+        else:
+            power, reason = self._restart_power()
+            note = ''
+            if asked:
+                reason = f'{asked}; {reason}'
+        bridge = self._bridge_for(stamp_ns, float(measurement_c), earlier, float(power), reason)
+        return RestartPlan(power, earlier, bridge, reason, note)
 
     def _newest_interval_w(self, stamp_ns, given_w):
         """(power over the interval before ``stamp_ns`` [W], why it is not ``given_w``
@@ -917,38 +960,42 @@ class SupervisedLoop:
                      f'(the newest is for t = {max(older) * 1e-9:g} s): taken as 0 W, '
                      f'not {float(given_w):g} W')
 
-    def _start_bridge(self, stamp, y, earlier, newest_w, why):
-        """Begin bridging a heater gap (:func:`heater_gap` of ``earlier`` + the newest
-        interval's ``newest_w``) if there is one and the pipe is at the setpoint (a
-        settled loop); True when it began."""
+    def _bridge_for(self, stamp, y, earlier, newest_w, why):
+        """The :class:`Bridge` of a heater gap in ``earlier`` + the newest interval's
+        ``newest_w`` (:func:`heater_gap`) when there is one and the pipe is at the
+        setpoint (a settled loop), or below it in the dip of an earlier gap; else None."""
         band = max(0.02 * abs(self._setpoint_c), 0.5)
         hist = earlier + [newest_w]
         if not earlier:
-            return False
+            return None
         gap = self._gap(hist)
         if gap is None:
-            return False
+            return None
         n, p_before = gap
         if abs(y - self._setpoint_c) > band and not (
                 y < self._setpoint_c and self._dip_of_a_gap(hist, p_before)):
+            return None
+        return Bridge(stamp + n * self._h_ns, stamp + (n + self._delay() + 1) * self._h_ns,
+                      p_before, why)
+
+    def _begin_bridge(self, bridge, stamp):
+        """Begin bridging (``bridge`` None: nothing); True when it began."""
+        if bridge is None:
             return False
-        self._bridge = {'end_ns': stamp + n * self._h_ns,
-                        'cap_ns': stamp + (n + self._delay() + 1) * self._h_ns,
-                        'power_w': p_before, 'why': why}
+        self._bridge = bridge
+        n = (bridge.end_ns - stamp) // self._h_ns
         self._event('bridge', 'info', (
-            f'heater gap inside the dead time at t = {stamp * 1e-9:g} s ({why}): '
-            f'{p_before:g} W, the power before the gap, held for at least {n} samples, '
-            'then a bumpless restart'), stamp, p_before)
+            f'heater gap inside the dead time at t = {stamp * 1e-9:g} s ({bridge.why}): '
+            f'{bridge.power_w:g} W, the power before the gap, held for at least {n} samples, '
+            'then a bumpless restart'), stamp, bridge.power_w)
         return True
 
     def _dip_of_a_gap(self, history_w, heating_w):
         """True when the pipe's dip below the band is that of an earlier heater gap: one
         of the intervals that have shown in the measurement over the last d + 1 samples
-        (this one included)
-        was below :data:`HEATER_GAP_DEFICIT` times ``heating_w``, the steady heating
-        before the gap (:func:`heater_gap`: the pipe was held in band by it, and what is out of the band
-        is the gap's own effect: seen in the rt20 fault campaign, a controller killed
-        while an earlier gap showed started at 77.8 C, not bridged, and 82.9 C followed)."""
+        (this one included) was below :data:`HEATER_GAP_DEFICIT` times ``heating_w``, the
+        steady heating before the gap (:func:`heater_gap`: the pipe was held in band by
+        it, and what is out of the band is the gap's own effect; R5)."""
         d = self._delay()
         if d <= 0 or self._h_ns is None:
             return False
@@ -1045,4 +1092,5 @@ class SupervisedLoop:
 
 
 __all__ = ['SupervisedLoop', 'Unsupervised', 'Answer', 'LoopEvent', 'APPLIED_SOURCES',
+           'Bridge', 'RestartPlan',
            'WallStaleWatch', 'earliest_ns']

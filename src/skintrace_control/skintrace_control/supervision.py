@@ -50,7 +50,21 @@ consecutive samples while the power sent over the first half of that run
 spanned at least ``stuck_power_change_w`` (a heating change whose effect must
 have shown by now, for any dead time shorter than half the run; a pipe at
 steady state with steady heating is not stuck, however flat; a controller
-winding up against a frozen reading is caught once its ramp is that large). A stuck sensor stays failed until
+winding up against a frozen reading is caught once its ramp is that large).
+Where the pipe's dead time is known (:attr:`Supervisor.plant_delay_samples`,
+set by the supervised loop from the controller's ``delay_samples``), only the
+powers of the first half that the dead time has let reach the present sample
+count: a healthy noise-free or coarsely quantised transmitter on a pipe with
+d >= ``stuck_samples`` / 2 repeats its value for d samples after a step
+of the heating, which is no failure (the power sent after sample j shows first
+at sample j + 1 + d). And a *noise flatline* check (``expected_noise_c`` > 0): a
+reading that repeats (within half the transmitter's ``sensor_resolution_c``) for
+:attr:`SupervisionConfig.flatline_samples` samples in a row, a run that healthy
+noise of that size gives with probability :data:`FLATLINE_FALSE_ALARM` at most.
+That check is off where the noise is below the resolution (a quantised reading
+may then sit on one step for ever, healthy). At steady state without noise a
+stuck sensor cannot be told from a steady pipe: neither check sees it until the
+heating changes. A stuck sensor stays failed until
 its value leaves the band (it is repaired); then the recovery count starts. Data is stale when the time
 since the last valid sample (or, before any valid sample, since the first
 stamp or tick seen) is **more than** ``stale_periods * sample_period_s``:
@@ -117,22 +131,11 @@ from dataclasses import dataclass, fields
 import math
 import numbers
 
+from skintrace_infra.numbers import finite_float, require_finite
+
 MODES = ('init', 'run', 'safe_hold', 'safe_zero', 'tripped')
 KINDS = ('ok', 'duplicate', 'out_of_order', 'nan', 'inf', 'out_of_range', 'stale', 'stuck')
 SAFE_MODES = ('hold', 'zero')
-
-
-def _real(name, value):
-    """``value`` as a finite float, or ValueError naming ``name``."""
-    if isinstance(value, (bool, str, bytes)):
-        raise ValueError(f'{name} must be a number, got {value!r}')
-    try:
-        x = float(value)
-    except (TypeError, ValueError, OverflowError):
-        raise ValueError(f'{name} must be a number, got {value!r}') from None
-    if not math.isfinite(x):
-        raise ValueError(f'{name} must be finite, got {value!r}')
-    return x
 
 
 def _count(name, value):
@@ -192,15 +195,60 @@ def _show(value):
 
 def _sane_power(value):
     """A power that may be sent: finite and >= 0, else 0.0 (also for non-numbers)."""
-    if isinstance(value, (bool, str, bytes)):
+    p = finite_float(value)
+    return p if p is not None and p > 0.0 else 0.0
+
+
+#: Probability that a healthy sensor's noise gives a run of equal readings as long
+#: as the noise flatline check's (per run; :func:`flatline_samples`).
+FLATLINE_FALSE_ALARM = 1e-9
+#: The shortest run of equal readings the noise flatline check ever calls stuck.
+FLATLINE_MIN_SAMPLES = 3
+
+
+def _phi(x):
+    return 0.5 * (1.0 + math.erf(x / math.sqrt(2.0)))
+
+
+def repeat_probability(noise_c, resolution_c, n):
+    """Probability that ``n`` readings of a steady temperature, each with Gaussian
+    noise of std ``noise_c`` [K] and rounded to ``resolution_c`` [K], are all equal
+    (the worst case over where the temperature lies between two steps).
+
+    0 for ``resolution_c`` 0 and ``n`` >= 2 (continuous readings never repeat
+    exactly); 1 without noise.
+    """
+    s, q, n = float(noise_c), float(resolution_c), int(n)
+    if n <= 1 or s <= 0.0:
+        return 1.0
+    if q <= 0.0:
         return 0.0
-    try:
-        p = float(value)
-    except Exception:               # noqa: BLE001 - any object's __float__ may raise anything
-        return 0.0
-    if not math.isfinite(p) or p <= 0.0:
-        return 0.0
-    return p
+    span = int(math.ceil(8.0 * s / q)) + 2
+    worst = 0.0
+    for i in range(11):                     # offset of the true value from a step
+        u = 0.5 * q * i / 10.0
+        total = 0.0
+        for k in range(-span, span + 1):
+            pk = _phi(((k + 0.5) * q - u) / s) - _phi(((k - 0.5) * q - u) / s)
+            total += pk ** n
+        worst = max(worst, total)
+    return worst
+
+
+def flatline_samples(noise_c, resolution_c, false_alarm=FLATLINE_FALSE_ALARM):
+    """The run of equal readings after which a sensor expected to show noise of std
+    ``noise_c`` [K] at resolution ``resolution_c`` [K] counts as stuck [samples]:
+    the shortest run (at least :data:`FLATLINE_MIN_SAMPLES`) that healthy noise
+    gives with probability at most ``false_alarm``; 0 (check off) when
+    ``noise_c`` is 0 or below ``resolution_c``, where a healthy quantised reading
+    may sit on one step for ever."""
+    s, q = float(noise_c), float(resolution_c)
+    if not (s > 0.0 and s >= q):
+        return 0
+    n = FLATLINE_MIN_SAMPLES
+    while repeat_probability(s, q, n) > false_alarm:
+        n += 1
+    return n
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -241,6 +289,14 @@ class SupervisionConfig:
         least ``stuck_power_change_w`` [W] -> sensor failure ('stuck'); 0: off.
     stuck_band_c : float >= 0
     stuck_power_change_w : float > 0
+    expected_noise_c : float >= 0
+        Standard deviation of the measurement noise the sensor is expected to show
+        [K]; with ``sensor_resolution_c`` it sets the noise flatline check
+        (:attr:`flatline_samples`); 0: that check is off.
+    sensor_resolution_c : float >= 0
+        The transmitter's resolution (quantisation step) [K]; two readings closer
+        than half of it count as equal (0: only an exact repeat). The noise
+        flatline check is off where ``expected_noise_c`` is below it.
 
     Raises
     ------
@@ -268,20 +324,22 @@ class SupervisionConfig:
     stuck_samples: int = 12
     stuck_band_c: float = 0.0
     stuck_power_change_w: float = 1000.0
+    expected_noise_c: float = 0.0
+    sensor_resolution_c: float = 0.0
 
     def __post_init__(self):
-        h = _real('sample_period_s', self.sample_period_s)
+        h = require_finite('sample_period_s', self.sample_period_s)
         if h <= 0.0:
             raise ValueError(f'sample_period_s must be > 0, got {self.sample_period_s!r}')
         if not (math.isfinite(h * 1e9) and round(h * 1e9) >= 1):
             raise ValueError('sample_period_s must be at least 1 ns and finite in ns, '
                              f'got {self.sample_period_s!r}')
-        vmin = _real('valid_min_c', self.valid_min_c)
-        vmax = _real('valid_max_c', self.valid_max_c)
-        low = _real('low_alarm_c', self.low_alarm_c)
-        high = _real('high_alarm_c', self.high_alarm_c)
-        trip = _real('trip_c', self.trip_c)
-        hyst = _real('hysteresis_c', self.hysteresis_c)
+        vmin = require_finite('valid_min_c', self.valid_min_c)
+        vmax = require_finite('valid_max_c', self.valid_max_c)
+        low = require_finite('low_alarm_c', self.low_alarm_c)
+        high = require_finite('high_alarm_c', self.high_alarm_c)
+        trip = require_finite('trip_c', self.trip_c)
+        hyst = require_finite('hysteresis_c', self.hysteresis_c)
         if not vmin < low:
             raise ValueError(f'low_alarm_c ({low:g}) must be > valid_min_c ({vmin:g})')
         if not low < high:
@@ -302,7 +360,7 @@ class SupervisionConfig:
             if v is None:
                 rel.append(None)
                 continue
-            x = _real(name, v)
+            x = require_finite(name, v)
             if x < 0.0:
                 raise ValueError(f'{name} must be >= 0 (0: use the absolute limit), got {v!r}')
             rel.append(x or None)
@@ -315,13 +373,23 @@ class SupervisionConfig:
         n = self.stuck_samples
         if isinstance(n, bool) or not isinstance(n, int) or n < 0 or n == 1:
             raise ValueError(f'stuck_samples must be 0 (off) or an integer >= 2, got {n!r}')
-        if not _real('stuck_band_c', self.stuck_band_c) >= 0.0:
+        if not require_finite('stuck_band_c', self.stuck_band_c) >= 0.0:
             raise ValueError(f'stuck_band_c must be >= 0, got {self.stuck_band_c!r}')
-        if not _real('stuck_power_change_w', self.stuck_power_change_w) > 0.0:
+        if not require_finite('stuck_power_change_w', self.stuck_power_change_w) > 0.0:
             raise ValueError(f'stuck_power_change_w must be > 0, got '
                              f'{self.stuck_power_change_w!r}')
         if self.safe_mode not in SAFE_MODES:
             raise ValueError(f'safe_mode must be one of {SAFE_MODES}, got {self.safe_mode!r}')
+        for name in ('expected_noise_c', 'sensor_resolution_c'):
+            if not require_finite(name, getattr(self, name)) >= 0.0:
+                raise ValueError(f'{name} must be >= 0, got {getattr(self, name)!r}')
+
+    @property
+    def flatline_samples(self):
+        """Consecutive equal readings that make the noise flatline check call the
+        sensor stuck (0: the check is off): :func:`flatline_samples` of
+        ``expected_noise_c`` and ``sensor_resolution_c``."""
+        return flatline_samples(self.expected_noise_c, self.sensor_resolution_c)
 
     @property
     def sample_period_ns(self):
@@ -381,6 +449,13 @@ EVENT_KINDS = ('sensor_failure', 'sensor_recovered', 'low_alarm', 'low_alarm_cle
                'high_alarm', 'high_alarm_cleared', 'trip', 'trip_reset')
 
 
+#: Causes of a sensor failure (``SupervisionEvent.cause``): a bad stamp, a bad value,
+#: stale data, a reading that did not follow a heating change (``stuck_model``), a
+#: reading that stopped varying where its noise must vary it (``stuck_flatline``).
+FAILURE_CAUSES = ('bad_stamp', 'nan', 'inf', 'out_of_range', 'stale', 'stuck_model',
+                  'stuck_flatline')
+
+
 @dataclass(frozen=True)
 class SupervisionEvent:
     """One edge of the supervision, to be logged once (never throttled).
@@ -388,13 +463,15 @@ class SupervisionEvent:
     ``kind`` is one of :data:`EVENT_KINDS`; ``message`` a one-line text with
     the cause and the value; ``stamp_ns`` the sample or tick time [ns] (None
     when not known); ``value_c`` the measurement that caused it [degC] (NaN
-    for stale data, a bad sample or a reset without a new sample).
+    for stale data, a bad sample or a reset without a new sample); ``cause``, for a
+    sensor failure, one of :data:`FAILURE_CAUSES` ('' for the other kinds).
     """
 
     kind: str
     message: str
     stamp_ns: int = None
     value_c: float = math.nan
+    cause: str = ''
 
 
 @dataclass(frozen=True)
@@ -463,14 +540,31 @@ class Supervisor:
         self._events = []            # SupervisionEvents of the present call
         self._trip_value_c = math.nan
         self._trip_cause = ''
-        self._trip_stamp = None
         self._flat_c = None          # first value of the present flat run
         self._flat_powers = []       # power sent after each sample of the run's second half [W]
         self._flat_span = [math.inf, -math.inf]   # min, max power of the run's first half [W]
         self._flat_folded = 0        # samples of the run folded into the span
         self._stuck = False          # flagged stuck; cleared when the value moves
+        self._flat_n = config.flatline_samples   # noise flatline check (0: off)
+        self._eq_c = 0.5 * float(config.sensor_resolution_c)
+        self._still_c = None         # first reading of the present run of equal readings
+        self._still_run = 0          # length of that run [samples]
+        self._still_stuck = False    # the noise flatline check called the sensor stuck
+        self._delay = 0              # the pipe's known dead time [samples] (flatline check)
 
     # --- state ----------------------------------------------------------------
+    @property
+    def plant_delay_samples(self):
+        """The pipe's dead time d the flatline check allows for [samples] (0: unknown;
+        a power change then counts once it lies in the flat run's first half)."""
+        return self._delay
+
+    @plant_delay_samples.setter
+    def plant_delay_samples(self, value):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ValueError(f'plant_delay_samples must be an integer >= 0, got {value!r}')
+        self._delay = value
+
     @property
     def config(self):
         """The :class:`SupervisionConfig`."""
@@ -527,10 +621,40 @@ class Supervisor:
         self._setpoint_c = setpoint_c
         self._low_c, self._high_c = self._config.alarm_limits_c(setpoint_c)
 
+    def set_alarm_limits(self, low_c=None, high_c=None):
+        """Alarm limits an operating mode puts in force [degC]; never raises.
+
+        A None (or non-finite) limit takes the one the setpoint gives
+        (:meth:`set_setpoint`). Like that, they apply from the next valid sample on.
+        """
+        low, high = self._config.alarm_limits_c(self._setpoint_c)
+        for value, name in ((low_c, 'low'), (high_c, 'high')):
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                continue
+            if math.isfinite(v):
+                if name == 'low':
+                    low = v
+                else:
+                    high = v
+        self._low_c, self._high_c = low, high
+
     @property
     def last_valid_stamp_ns(self):
         """Stamp of the last valid sample [ns] (None before any)."""
         return self._last_valid_stamp
+
+    @property
+    def stale_after_ns(self):
+        """Longest time without a valid sample that is still fresh [ns]."""
+        return self._stale_ns
+
+    def is_plausible(self, temperature_c):
+        """True for a finite number inside [valid_min_c, valid_max_c] (the range check
+        of :meth:`check_sample`, without its side effects)."""
+        value, kind = _as_temperature(temperature_c)
+        return kind is None and self._vmin <= value <= self._vmax
 
     # --- samples --------------------------------------------------------------
     def _verdict(self, kind, messages, use=False, reinit=False, value=math.nan):
@@ -539,13 +663,14 @@ class Supervisor:
                        alarms=self.alarms, message='; '.join(m for m in messages if m),
                        measurement_c=value, events=events)
 
-    def _note(self, messages, kind, text, stamp=None, value=math.nan):
+    def _note(self, messages, kind, text, stamp=None, value=math.nan, cause=''):
         """An edge: a log message and a SupervisionEvent."""
         messages.append(text)
-        self._events.append(SupervisionEvent(kind, text, stamp, float(value)))
+        self._events.append(SupervisionEvent(kind, text, stamp, float(value), cause))
 
-    def _fail(self, cause, messages, stamp=None):
-        """Raise (or keep) the sensor failure; ``cause`` goes to the log."""
+    def _fail(self, text, messages, stamp=None, cause=''):
+        """Raise (or keep) the sensor failure; ``text`` goes to the log, ``cause`` (one of
+        :data:`FAILURE_CAUSES`) to the event."""
         self._good_run = 0
         self._started = True
         if not self._failure:
@@ -555,7 +680,7 @@ class Supervisor:
             if self._trip:
                 what = 'trip stays latched'
             self._note(messages, 'sensor_failure',
-                       f'sensor failure ({cause}): mode {self.mode}, {what}', stamp)
+                       f'sensor failure ({text}): mode {self.mode}, {what}', stamp, cause=cause)
 
     def check_sample(self, stamp_ns, temperature_c):
         """Classify one sample and update alarms, trip and mode; never raises.
@@ -575,7 +700,7 @@ class Supervisor:
         messages = []
         stamp = _as_stamp(stamp_ns)
         if stamp is None:
-            self._fail('bad stamp', messages)
+            self._fail('bad stamp', messages, cause='bad_stamp')
             messages.insert(0, f'nan sample: stamp {_show(stamp_ns)} is not a number of ns')
             return self._verdict('nan', messages)
         if self._ref_ns is None:
@@ -600,7 +725,7 @@ class Supervisor:
                       'out_of_range': f'temperature {shown} outside [{self._vmin:g}, '
                                       f'{self._vmax:g}] degC'}[kind]
             messages.append(f'{kind} sample at {_fmt_stamp(stamp)}: {reason}')
-            self._fail(f'{kind}: {reason}', messages, stamp)
+            self._fail(f'{kind}: {reason}', messages, stamp, cause=kind)
             return self._verdict(kind, messages, value=value)
         return self._valid_sample(stamp, value, messages)
 
@@ -608,12 +733,13 @@ class Supervisor:
         ref = self._last_valid_stamp if self._last_valid_stamp is not None else self._ref_ns
         gap = stamp - ref
         if gap > self._stale_ns:
-            self._fail(f'stale: no valid sample for {gap / 1e9:g} s', messages, stamp)
+            self._fail(f'stale: no valid sample for {gap / 1e9:g} s', messages, stamp, cause='stale')
         self._last_valid_stamp = stamp
         self._last_valid_c = value
         self._stale = False
         self._started = True
-        if self._flatline(value, stamp, messages):
+        model_stuck = self._flatline(value, stamp, messages)
+        if self._noise_flatline(value, stamp, messages) or model_stuck:
             return self._verdict('stuck', messages, value=value)
 
         at = _fmt_stamp(stamp)
@@ -638,7 +764,6 @@ class Supervisor:
             self._pending_reinit = True
             self._hold_ok = False
             self._trip_value_c = value
-            self._trip_stamp = stamp
             self._trip_cause = f'over-temperature {value:g} >= {self._trip_c:g} degC at {at}'
             self._note(messages, 'trip', f'over-temperature TRIP: {value:g} >= {self._trip_c:g} '
                        f'degC at {at}, 0 W until reset', stamp, value)
@@ -672,11 +797,14 @@ class Supervisor:
             self._stuck = False
             return False
         if self._stuck:
-            self._fail('stuck', messages, stamp)   # stays failed, no new event
+            self._fail('stuck', messages, stamp, cause='stuck_model')   # stays failed
             return True
         run = self._flat_folded + len(self._flat_powers) + 1   # samples, this one included
-        # fold the powers of the run's first half into its span (the half only grows)
-        while self._flat_folded < run // 2 and self._flat_powers:
+        # fold the powers of the run's first half into its span (the half only grows), as
+        # far as the dead time lets them show at this sample: the power sent after the
+        # run's sample j reaches sample j + 1 + d, so the first run - 1 - d of them have
+        folded = min(run // 2, run - 1 - self._delay)
+        while self._flat_folded < folded and self._flat_powers:
             p = self._flat_powers.pop(0)
             self._flat_folded += 1
             self._flat_span = [min(self._flat_span[0], p), max(self._flat_span[1], p)]
@@ -685,7 +813,29 @@ class Supervisor:
             self._stuck = True
             self._fail(f'stuck: {value:g} degC unchanged (band {float(cfg.stuck_band_c):g} K) '
                        f'for {run} samples while the heating over the first half of them '
-                       f'changed by {change:g} W', messages, stamp)
+                       f'changed by {change:g} W', messages, stamp, cause='stuck_model')
+            messages.insert(0, f'stuck sample at {_fmt_stamp(stamp)}: {value:g} degC')
+            return True
+        return False
+
+    def _noise_flatline(self, value, stamp, messages):
+        """The noise flatline check (module doc); True while it calls the sensor stuck."""
+        n = self._flat_n
+        if n == 0:
+            return False
+        if self._still_c is None or abs(value - self._still_c) > self._eq_c:
+            self._still_c, self._still_run, self._still_stuck = value, 1, False
+            return False
+        self._still_run += 1
+        if self._still_stuck:
+            self._fail('stuck', messages, stamp, cause='stuck_flatline')
+            return True
+        if self._still_run >= n:
+            self._still_stuck = True
+            self._fail(f'stuck: {value:g} degC for {self._still_run} samples, where noise of '
+                       f'{float(self._config.expected_noise_c):g} K at a resolution of '
+                       f'{float(self._config.sensor_resolution_c):g} K must vary it',
+                       messages, stamp, cause='stuck_flatline')
             messages.insert(0, f'stuck sample at {_fmt_stamp(stamp)}: {value:g} degC')
             return True
         return False
@@ -715,7 +865,7 @@ class Supervisor:
             self._stale = True
             messages.append(f'stale data at {_fmt_stamp(now)}: no valid sample for '
                             f'{gap / 1e9:g} s (> {self._stale_ns / 1e9:g} s)')
-            self._fail(f'stale: no valid sample for {gap / 1e9:g} s', messages, now)
+            self._fail(f'stale: no valid sample for {gap / 1e9:g} s', messages, now, cause='stale')
         return self._verdict('stale', messages)
 
     def mark_stale(self, cause, now_ns=None):
@@ -746,7 +896,7 @@ class Supervisor:
         messages = []
         if not self._stale or not self._failure:
             self._stale = True
-            self._fail(f'stale: {" ".join(why.split())}', messages, now)
+            self._fail(f'stale: {" ".join(why.split())}', messages, now, cause='stale')
         return self._verdict('stale', messages)
 
     # --- trip and power -------------------------------------------------------

@@ -57,6 +57,42 @@ def _search_config(kind, handling, x, model, search_predictor=True):
     return cfg
 
 
+def _search_bounds(kind, dead_time_handling, search_predictor):
+    """The search box of the parameter vector (see :func:`search_ladrc`)."""
+    import numpy as np
+    if kind == 'fast':
+        bounds = [(np.log10(0.2), np.log10(10.0)), (np.log10(0.2), 2.0), (np.log10(0.5), 1.0)]
+    else:
+        bounds = [(np.log10(0.02), np.log10(0.8)), (np.log10(0.2), 1.0),
+                  (np.log10(0.5), np.log10(20.0))]
+        if dead_time_handling == 'smith' and search_predictor:
+            bounds += [(1.0, 2.0), (0.5, 3.0)]
+    return bounds
+
+
+def _search_cost(kind, r, presets):
+    """The search objective of the results ``r`` ((settling [s], overshoot [%], IAE ratio)
+    per scenario): see :func:`search_ladrc`."""
+    if kind == 'fast':
+        ts, os_, _ = r[('none', 0.5)]
+        return ts + 30.0 * max(0.0, os_ - 1.0)
+    j = max(r[('input', v)][0] for v in ROBUST_SEARCH_FLOWS)
+    j += sum(30.0 * max(0.0, r[('input', v)][1] - 2.0)
+             + 2000.0 * max(0.0, r[('input', v)][2] - 0.6) for v in ROBUST_SEARCH_FLOWS)
+    ts, os_, _ = r[('none', 0.5)]
+    j += max(0.0, ts - 350.0) + 50.0 * max(0.0, os_ - 1.0)
+    for v in (0.3, 0.8):
+        ts, os_, _ = r[('none', v)]
+        j += max(0.0, ts - 450.0) + 50.0 * max(0.0, os_ - 2.0)
+    for g in presets:
+        for v in (0.3, 0.8):
+            ts, os_, _ = r[('input', v, g)]
+            j += max(0.0, ts - 300.0) + 30.0 * max(0.0, os_ - 5.0)
+        ts, os_, _ = r[('none', 0.5, g)]
+        j += max(0.0, ts - 500.0) + 30.0 * max(0.0, os_ - 3.0)
+    return j
+
+
 def search_ladrc(kind='robust', dead_time_handling='delayed_input', seed=11, maxiter=30,
                  popsize=12, polish_evaluations=300, duration_s=1200.0, search_predictor=True,
                  plant_gain_margin=None, verbose=False):
@@ -90,7 +126,6 @@ def search_ladrc(kind='robust', dead_time_handling='delayed_input', seed=11, max
     from scipy.optimize import differential_evolution
 
     from skintrace_plant.simulator import PlantConfig
-
 
     if kind not in ('robust', 'fast'):
         raise ValueError(f"kind must be 'robust' or 'fast', got {kind!r}")
@@ -132,32 +167,9 @@ def search_ladrc(kind='robust', dead_time_handling='delayed_input', seed=11, max
             r = run(x)
         except ValueError:
             return 1e4
-        if kind == 'fast':
-            ts, os_, _ = r[('none', 0.5)]
-            return ts + 30.0 * max(0.0, os_ - 1.0)
-        j = max(r[('input', v)][0] for v in ROBUST_SEARCH_FLOWS)
-        j += sum(30.0 * max(0.0, r[('input', v)][1] - 2.0)
-                 + 2000.0 * max(0.0, r[('input', v)][2] - 0.6) for v in ROBUST_SEARCH_FLOWS)
-        ts, os_, _ = r[('none', 0.5)]
-        j += max(0.0, ts - 350.0) + 50.0 * max(0.0, os_ - 1.0)
-        for v in (0.3, 0.8):
-            ts, os_, _ = r[('none', v)]
-            j += max(0.0, ts - 450.0) + 50.0 * max(0.0, os_ - 2.0)
-        for g in presets:
-            for v in (0.3, 0.8):
-                ts, os_, _ = r[('input', v, g)]
-                j += max(0.0, ts - 300.0) + 30.0 * max(0.0, os_ - 5.0)
-            ts, os_, _ = r[('none', 0.5, g)]
-            j += max(0.0, ts - 500.0) + 30.0 * max(0.0, os_ - 3.0)
-        return j
+        return _search_cost(kind, r, presets)
 
-    if kind == 'fast':
-        bounds = [(np.log10(0.2), np.log10(10.0)), (np.log10(0.2), 2.0), (np.log10(0.5), 1.0)]
-    else:
-        bounds = [(np.log10(0.02), np.log10(0.8)), (np.log10(0.2), 1.0),
-                  (np.log10(0.5), np.log10(20.0))]
-        if dead_time_handling == 'smith' and search_predictor:
-            bounds += [(1.0, 2.0), (0.5, 3.0)]
+    bounds = _search_bounds(kind, dead_time_handling, search_predictor)
     res = differential_evolution(objective, bounds, seed=seed, maxiter=maxiter, popsize=popsize,
                                  tol=1e-8, polish=False, disp=verbose)
     x, fun, nfev = res.x, float(res.fun), int(res.nfev)

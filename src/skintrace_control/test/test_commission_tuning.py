@@ -8,7 +8,7 @@ from skintrace_plant.simulator import PlantConfig, PlantSimulator
 from skintrace_plant.thermal import DiscreteFOPDT
 from skintrace_control import commission_tuning as ct
 from skintrace_control.experiment import Experiment, ExperimentConfig
-from skintrace_control.pid import Pid, PidConfig
+from skintrace_control.pid import Pid
 
 PMAX = 0.67 * 300.0 ** 2
 
@@ -35,7 +35,7 @@ def test_smith_pi_with_a_perfect_model_is_the_delay_free_loop_delayed():
 
 
 def test_objective_is_public_and_evaluable_at_a_stored_tuning():
-    # a stored tuning (the vector commissioning found for the paper plant, 2026-12-16)
+    # a stored tuning (a vector commissioning found for the paper plant)
     x = [-0.034, 1.058, 0.717]
     m = PAPER.model
     cfg = ct.ladrc_from_vector(x, m, 0.0, PMAX)
@@ -73,7 +73,7 @@ def test_objective_at_a_stored_two_degree_of_freedom_tuning_by_hand():
             + 5.0 * max(0.0, det['worst_settling_time_s'] / fl - 5.0)
             + 0.5 * max(0.0, det['worst_undershoot_pct'] - 2.0))
     assert j == pytest.approx(hand, rel=1e-12)
-    # the value of 2026-12-16 (nominal 302 s = 4.32 floors, box: 7.46 % / 5.72 floors)
+    # the stored value (nominal 302 s = 4.32 floors, box: 7.46 % / 5.72 floors)
     assert j == pytest.approx(10.3953, abs=1e-3)
     assert det['load_power_w'] == pytest.approx(0.25 * 80.0 / k)
     one = ct.ladrc_from_vector(x[:3], m, 0.0, PMAX)
@@ -86,7 +86,7 @@ def test_objective_at_a_stored_two_degree_of_freedom_tuning_by_hand():
 
 def test_objective_at_a_stored_model_reference_tuning():
     """J at a stored 6-vector (feedback + model reference, the vector the search found on
-    the paper plant's identified model, 2026-12-16), evaluated on the paper model: the
+    the paper plant's identified model), evaluated on the paper model: the
     nominal step settles in 2.28 floors and every box plant keeps overshoot < 10 % and
     settling < 4 floors. Oracle: no causal controller settles the nominal step before
     2 floors while the x1.25 / d + 1 plant stays within 10 % (the hand argument of

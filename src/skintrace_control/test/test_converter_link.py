@@ -10,7 +10,7 @@ from skintrace_control.converter_link import ConverterLink, FirstStartGate
 H = 10_000_000_000
 
 
-def test_waits_until_matched_both_ways_and_first_report():
+def test_R1_waits_until_matched_both_ways_and_first_report():
     link = ConverterLink('auto')
     assert not link.ready and 'commander' in link.why_waiting()
     assert link.set_matched(1, 0, 1, converter_on_graph=1) is None   # converter known, not matched
@@ -27,7 +27,7 @@ def test_waits_until_matched_both_ways_and_first_report():
 def test_a_report_that_makes_the_link_ready_leaves_its_edge_pending():
     """The node takes edges from matched events; the converter's first report can make
     the link ready between two of them: edge_pending says so until the edge is taken
-    (before, a 20 Hz poll took it; without it a later loss was no 'lost' edge)."""
+    (without it a later loss would be no 'lost' edge)."""
     link = ConverterLink('auto')
     assert link.set_matched(1, 1, 1, 1) is None and not link.edge_pending   # no report yet
     link.on_report(0, 0.0, 0.0, 0.0)
@@ -36,7 +36,7 @@ def test_a_report_that_makes_the_link_ready_leaves_its_edge_pending():
     assert link.set_matched(0, 1, 1, 1) == 'lost' and link.lost_count == 1
 
 
-def test_auto_without_converter_falls_back_to_echo():
+def test_R14_auto_without_converter_falls_back_to_echo():
     link = ConverterLink('auto')
     link.set_matched(1, 0, 0)
     assert not link.ready
@@ -46,13 +46,13 @@ def test_auto_without_converter_falls_back_to_echo():
     assert link.applied_w(5 * H) == 1234.0 and link.restart_power_w() == 1234.0
 
 
-def test_converter_source_waits_for_the_converter_even_with_echo():
+def test_R14_converter_source_waits_for_the_converter_even_with_echo():
     link = ConverterLink('converter')
     link.set_matched(1, 0, 1)
     assert not link.ready and link.using_converter
 
 
-def test_commander_source_ignores_reports():
+def test_R14_commander_source_ignores_reports():
     link = ConverterLink('commander')
     link.set_matched(1, 1, 0, 1)
     assert not link.ready                     # a heating/power subscriber is not enough
@@ -62,7 +62,7 @@ def test_commander_source_ignores_reports():
     assert link.ready and not link.using_converter and link.applied_w(3 * H) == 500.0
 
 
-def test_applied_is_the_report_of_that_interval_not_the_echo():
+def test_R14_applied_is_the_report_of_that_interval_not_the_echo():
     link = ConverterLink('auto')
     link.set_matched(1, 1, 1, 1)
     link.on_echo(7 * H, 26800.0)          # what the commander asked for
@@ -72,7 +72,7 @@ def test_applied_is_the_report_of_that_interval_not_the_echo():
     assert link.restart_power_w() == 0.0
 
 
-def test_restart_power_is_the_newest_report():
+def test_R3_restart_power_is_the_newest_report():
     link = ConverterLink('auto')
     link.set_matched(1, 1, 1, 1)
     assert link.restart_power_w() == 0.0 and math.isnan(link.converter_power_w)
@@ -100,7 +100,7 @@ def test_history_is_bounded():
     assert link.report(0) is None and link.report(9 * H).power_w == 9.0
 
 
-def test_history_behind_the_first_sample():
+def test_R2_history_behind_the_first_sample():
     """A restarted controller's first sample can come before the converter's history
     has all arrived: the link says so until the report of the interval just before."""
     h = 10 * 10 ** 9
@@ -122,7 +122,7 @@ def test_history_behind_the_first_sample():
     assert not echo.history_behind(740 * 10 ** 9, h)          # reports not used
 
 
-def test_first_start_gate_holds_until_the_history_or_the_timeout():
+def test_R2_first_start_gate_holds_until_the_history_or_the_timeout():
     """The first start's wait, by hand: a restarted controller's first sample at 740 s
     with the converter's reports up to 250 s is held (WAIT, then HELD for the next one,
     which replaces it); the report of 730 s releases the held sample and offering it
@@ -176,9 +176,11 @@ def test_unknown_source():
 SETPOINT = 80.0
 
 
-def _loop(n, cut=range(0), restart_at=None, feedback=True):
+def _loop(n, cut=range(0), restart_at=None, feedback=True, by_limiter=False, told=True):
     """Run n samples from a settled loop; returns (temperatures after the first fault
-    sample, the request right after a controller restart, the power applied before it)."""
+    sample, the request right after a controller restart, the power applied before it).
+    ``by_limiter``: the 0 Hz of ``cut`` comes from the limiter's enable, not the watchdog
+    (the command was received); ``told`` False: the report does not say so."""
     from skintrace_control.closed_loop import build
     from skintrace_plant.simulator import DISTURBANCE_COEFFS, PlantConfig, PlantSimulator
     pc = PlantConfig(disturbance='input')
@@ -211,8 +213,13 @@ def _loop(n, cut=range(0), restart_at=None, feedback=True):
         f = 0.0 if k in cut else c.frequency_hz         # the converter's own watchdog
         rec = sim.step(f)
         link.on_echo(k * H, c.expected_power_w)
-        link.on_report(k * H, rec.power_w, rec.frequency_hz, 10.0, watchdog=k in cut)
-        ctl.set_applied_power(link.applied_w(k * H))
+        if by_limiter:   # as the node: the observer is told observer_power_w
+            rep = link.on_report(k * H, rec.power_w, rec.frequency_hz, 10.0,
+                                 command_stamp_ns=k * H, enabled=not (told and k in cut))
+            ctl.set_applied_power(link.observer_power_w(rep))
+        else:
+            link.on_report(k * H, rec.power_w, rec.frequency_hz, 10.0, watchdog=k in cut)
+            ctl.set_applied_power(link.applied_w(k * H))
         if (cut and k >= cut.start) or (restart_at is not None and k >= restart_at):
             temps.append(sim.true_temperature_c())
     return temps, first_after_restart, applied_before
@@ -225,7 +232,7 @@ def test_settles_first():
 
 
 @pytest.mark.parametrize('gap', [2, 4, 6])
-def test_converter_watchdog_gap_no_overshoot_with_feedback(gap):
+def test_R3_converter_watchdog_gap_no_overshoot_with_feedback(gap):
     cut = range(100, 100 + gap)
     with_fb, _, _ = _loop(250, cut=cut, feedback=True)
     echo, _, _ = _loop(250, cut=cut, feedback=False)
@@ -236,7 +243,20 @@ def test_converter_watchdog_gap_no_overshoot_with_feedback(gap):
     assert abs(with_fb[-1] - SETPOINT) < 0.02 * SETPOINT
 
 
-def test_controller_restart_starts_from_the_converter_power():
+def test_limiter_enable_gap_no_overshoot_when_the_report_says_so():
+    """The limiter's enable held the converter at 0 W for 20 samples while the commands
+    kept coming: told so by the report, the observer takes the meter (0 W) and the loop
+    returns without overshoot; taken for a command applied as asked (the echo), the
+    observer sees a disturbance the size of the request and the return overshoots."""
+    cut = range(100, 120)
+    told, _, _ = _loop(250, cut=cut, by_limiter=True)
+    blind, _, _ = _loop(250, cut=cut, by_limiter=True, told=False)
+    assert max(told) - SETPOINT <= 0.05, max(told)
+    assert max(blind) - SETPOINT > 10.0, max(blind)
+    assert abs(told[-1] - SETPOINT) < 0.02 * SETPOINT
+
+
+def test_R3_controller_restart_starts_from_the_converter_power():
     temps, first, applied = _loop(250, restart_at=100)
     assert applied > 10_000.0                  # the converter was heating
     # the new controller's first request is the applied power (within a normal step)
@@ -245,7 +265,7 @@ def test_controller_restart_starts_from_the_converter_power():
     assert min(temps) > SETPOINT - 0.02 * SETPOINT
 
 
-def test_controller_restart_after_converter_watchdog():
+def test_R3_controller_restart_after_converter_watchdog():
     # the controller died, the converter went to 0 Hz for 5 samples, a new controller
     # starts beside it: from 0 W, no overshoot
     temps, first, applied = _loop(260, cut=range(100, 105), restart_at=105)
@@ -254,7 +274,7 @@ def test_controller_restart_after_converter_watchdog():
     assert abs(temps[-1] - SETPOINT) < 0.02 * SETPOINT
 
 
-def test_restart_history_before_the_start_is_not_a_restart():
+def test_R3_restart_history_before_the_start_is_not_a_restart():
     # a restarted controller receives the converter's last reports as history: its
     # watchdog intervals from before the start must not re-initialise it again
     # (seen at 20x under a hog: that restart filled the delay line with the first
@@ -277,7 +297,7 @@ def test_cold_restart_with_late_watchdog_history_no_overshoot():
     assert max(temps) - SETPOINT <= 0.05, max(temps)
 
 
-def test_observer_told_the_echo_when_the_command_was_applied_as_asked():
+def test_R14_observer_told_the_echo_when_the_command_was_applied_as_asked():
     """A converter that applied the command answering this very sample meters the true
     power of the commanded frequency: the observer is told the commander's echo (a
     design-model curve error becomes a gain error, integral action stays); a watchdog,
@@ -288,8 +308,21 @@ def test_observer_told_the_echo_when_the_command_was_applied_as_asked():
     asked = link.on_report(3 * H, 23_600.0, 190.0, 10.0, command_stamp_ns=3 * H)
     assert link.observer_power_w(asked) == 24_100.0
     for kw in ({'watchdog': True}, {'command_received': False}, {'limited': True},
-               {'command_stamp_ns': 2 * H}):
+               {'command_stamp_ns': 2 * H}, {'enabled': False}):
         rep = link.on_report(3 * H, 23_600.0, 190.0, 10.0, **{'command_stamp_ns': 3 * H, **kw})
         assert link.observer_power_w(rep) == 23_600.0, kw
     no_echo = link.on_report(4 * H, 23_600.0, 190.0, 10.0, command_stamp_ns=4 * H)
     assert link.observer_power_w(no_echo) == 23_600.0
+
+
+def test_followed_command_from_the_report_fields():
+    from types import SimpleNamespace as M
+    from skintrace_control.converter_link import followed_command
+    base = dict(enable_required=True, enabled=True, output_on=True, commanded_frequency_hz=190.0)
+    assert followed_command(M(**base))
+    assert not followed_command(M(**dict(base, enabled=False)))            # the limiter's enable
+    assert not followed_command(M(**dict(base, output_on=False)))          # off, 190 Hz asked
+    assert followed_command(M(**dict(base, output_on=False, commanded_frequency_hz=0.0)))
+    # a converter without the enable lease: taken at its other fields
+    assert followed_command(M(enable_required=False, enabled=False, output_on=False,
+                              commanded_frequency_hz=190.0))

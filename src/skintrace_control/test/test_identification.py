@@ -11,18 +11,10 @@ checks (both minimise the same criterion) are tight.
 
 import json
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
 
-_SRC = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
-for _pkg in ('skintrace_control', 'skintrace_plant', 'skintrace_bringup'):
-    try:
-        __import__(_pkg)
-    except ImportError:
-        sys.path.append(os.path.join(_SRC, _pkg))
 
 from skintrace_control.identification import (  # noqa: E402
     AuxiliaryModelCriterion, PAPER_PSO, STANDARD_PSO, errors_vs_truth, estimate_k0, identify,

@@ -8,7 +8,7 @@ import pytest
 from skintrace_plant.presets import PAPER
 from skintrace_control import commission_tuning as ct
 from skintrace_control.ladrc import Ladrc, robust_tuning
-from skintrace_control.pid import Pid, PidConfig
+from skintrace_control.pid import Pid
 from skintrace_control.setpoint_filter import SetpointFilter
 
 

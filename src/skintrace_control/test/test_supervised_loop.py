@@ -48,7 +48,7 @@ def modes(loop):
 
 @pytest.mark.parametrize('kind', ['ladrc', 'pid'])
 @pytest.mark.parametrize('notice_echoed', [True, False])
-def test_stale_safe_hold_then_bumpless_return(kind, notice_echoed):
+def test_R8_stale_data_holds_then_R11_returns_bumplessly(kind, notice_echoed):
     loop, cmd, twin = pair(kind)
     temps = [20.0 + 3 * k for k in range(10)]
     last = run_samples(loop, cmd, twin, temps)
@@ -88,7 +88,7 @@ def test_stale_safe_hold_then_bumpless_return(kind, notice_echoed):
     assert kinds.count('restart') == 1
 
 
-def test_trip_latches_on_the_measured_value_and_resets():
+def test_R12_trip_latches_on_the_measured_value_and_resets():
     loop, cmd, twin = pair()
     run_samples(loop, cmd, twin, [70.0, 71.0, 72.0])
     (ans,) = loop.on_sample(3 * H, 115.0)
@@ -113,7 +113,7 @@ def test_trip_latches_on_the_measured_value_and_resets():
 
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, 1e6, 2.1e-128 * 1e300 * 1e300])
-def test_a_trip_never_latches_on_an_invalid_measurement(bad):
+def test_R12_a_trip_never_latches_on_an_invalid_measurement(bad):
     loop, cmd, twin = pair()
     run_samples(loop, cmd, twin, [70.0])
     (ans,) = loop.on_sample(H, bad)
@@ -121,7 +121,7 @@ def test_a_trip_never_latches_on_an_invalid_measurement(bad):
     assert math.isnan(ans.trip_value_c)
 
 
-def test_restart_from_the_converter_measurement():
+def test_R3_restart_from_the_converter_measurement():
     """The converter's own report wins over the echo (source='converter')."""
     loop, cmd, twin = pair()
     run_samples(loop, cmd, twin, [50.0, 52.0, 54.0])
@@ -139,7 +139,7 @@ def test_restart_from_the_converter_measurement():
     assert ans.restart_power_w == 1234.5 and ans.power_w == twin.update(56.0, R).power_w
 
 
-def test_a_sample_waits_for_the_applied_power_of_the_previous_one():
+def test_R15_a_sample_waits_for_the_applied_power_of_the_previous_one():
     loop, cmd, twin = pair()
     (a0,) = loop.on_sample(0, 30.0, wall_ns=0)
     twin.update(30.0, R)
@@ -165,7 +165,7 @@ def test_a_sample_waits_for_the_applied_power_of_the_previous_one():
 MS = 10 ** 6   # 1 ms of wall time [ns]
 
 
-def test_next_deadline_is_the_applied_timeout_of_the_oldest_buffered_sample():
+def test_R15_next_deadline_is_the_applied_timeout_of_the_oldest_buffered_sample():
     """The node arms its wall timer for next_deadline_ns instead of polling: None while
     nothing waits; the oldest buffered sample's arrival + applied_power_timeout_s (1 s
     here); poll before it releases nothing, at it the timeout acts; a report that
@@ -190,7 +190,7 @@ def test_next_deadline_is_the_applied_timeout_of_the_oldest_buffered_sample():
     assert loop.poll(10_000 * MS) == []                     # nothing due: nothing happens
 
 
-def test_no_deadline_without_an_applied_timeout():
+def test_R15_no_deadline_without_an_applied_timeout():
     loop, cmd, twin = pair()
     loop.applied_power_timeout_s = 0.0
     loop.on_sample(0, 30.0, wall_ns=MS)
@@ -198,7 +198,7 @@ def test_no_deadline_without_an_applied_timeout():
     assert loop.next_deadline_ns() is None and loop.buffered == 0
 
 
-def test_wall_stale_watch_deadlines():
+def test_R8_wall_stale_watch_deadlines():
     """Hand-computed: stale_wall_s 10 ms, no grace; due 10 ms after the last sample,
     then every 10 ms after the last notice; a sample moves it; 0 turns it off."""
     w = WallStaleWatch(0.010, grace_s=0.0)
@@ -217,7 +217,7 @@ def test_wall_stale_watch_deadlines():
     assert earliest_ns(None, 7, 3) == 3 and earliest_ns(None, None) is None
 
 
-def test_wall_stale_grace_lets_a_sample_due_at_the_same_moment_win():
+def test_R8_wall_stale_grace_lets_a_sample_due_at_the_same_moment_win():
     """stale_wall_s equal to the sample period (1x, h 10 s): the next sample, 3 ms late,
     comes before the check (default grace 50 ms, the old poll's period) and moves it;
     a sample 60 ms late is stale."""
@@ -232,7 +232,7 @@ def test_wall_stale_grace_lets_a_sample_due_at_the_same_moment_win():
         WallStaleWatch(1.0, grace_s=-0.1)
 
 
-def test_wall_clock_stale_without_a_faked_tick():
+def test_R8_wall_clock_stale_without_a_faked_tick():
     loop, cmd, twin = pair()
     last = run_samples(loop, cmd, twin, [60.0, 61.0])
     notice = loop.on_data_stale('no temperature sample for 10 s of wall time')
@@ -242,8 +242,9 @@ def test_wall_clock_stale_without_a_faked_tick():
     assert 'wall time' in loop.mode_changes[-1]['reason']
 
 
-def test_alarms_follow_the_setpoint():
-    """Issue 14: setpoint 60 C at steady state logs no low alarm; the trip stays absolute."""
+def test_R17_alarms_follow_the_setpoint():
+    """A setpoint of 60 C at steady state logs no low alarm (the limits move with the
+    setpoint); the trip stays absolute."""
     ctl, cmd = build('ladrc', 'robust', PlantConfig())
     loop = SupervisedLoop(ctl, SupervisionConfig(), setpoint_c=60.0)
     for k in range(5):
@@ -307,17 +308,16 @@ def test_fault_parsing_and_injection():
 
 
 @pytest.mark.parametrize('history', [True, False])
-def test_restart_expects_a_heater_gap_still_inside_the_dead_time(history):
-    """Issue 14, seen through the graph (a link cut between two network namespaces,
-    tests/test_distributed.py): the converter held 0 Hz for 5 samples while neither
-    the samples nor its reports crossed the link; the link came back, the reports of
-    the gap arrived late (reliable re-sends), said the converter's watchdog had acted,
-    and the controller restarted, while the gap was still inside the paper plant's
-    dead time (d = 6 plus the hold). Restarted from the newest power as if it had
-    been applied for ever, it took the dip for a disturbance: 156 C, trip (132 C and
-    a trip through the graph). With the history but a restart at once (the ESO told
-    of the gap) it still half-answered the dip: +2.54 K (its integrator model is not
-    the plant's fast first-order lag; the same +2.5 K the graph gave). Now the loop
+def test_R4_restart_expects_a_heater_gap_still_inside_the_dead_time(history):
+    """A link cut (as between two network namespaces, tests/test_distributed.py): the
+    converter holds 0 Hz for 5 samples while neither the samples nor its reports cross
+    the link; the link comes back, the reports of the gap arrive late (reliable
+    re-sends), say the converter's watchdog acted, and the controller restarts while
+    the gap is still inside the paper plant's dead time (d = 6 plus the hold).
+    Restarted from the newest power as if it had been applied for ever, the controller
+    takes the dip for a disturbance and overheats to a trip; restarted at once with the
+    history (the ESO told of the gap), it still half-answers the dip, about +2.5 K (its
+    integrator model is not the plant's fast first-order lag). So the loop
     bridges the gap: the power before it (steady, the pipe at the setpoint) is held
     until the dip has shown and the pipe is back in the 2 % band, then the restart:
     no overshoot (the timing by hand: the last 0 W interval is t_26, in the
@@ -365,7 +365,7 @@ def test_restart_expects_a_heater_gap_still_inside_the_dead_time(history):
         assert peak > R + 10.0 and loop.trips == 1, peak   # the failure the history removes
 
 
-def test_heater_gap_by_hand():
+def test_R5_heater_gap_by_hand():
     """heater_gap on hand-made histories (d = 2: the newest 3 intervals are unseen)."""
     from skintrace_control.supervised_loop import heater_gap
     steady = [10.0] * 6
@@ -386,9 +386,9 @@ def test_heater_gap_by_hand():
 
 
 @pytest.mark.parametrize('republished', [True, False])
-def test_a_converter_that_restarted_behind_the_loop_is_followed(republished):
-    """A plant restarted behind the loop (the campaign resumed a killed lockstep plant
-    two samples back; a plant respawned at step 0): its samples are older than the
+def test_R13_a_converter_that_restarted_behind_the_loop_is_followed(republished):
+    """A plant restarted behind the loop (a killed lockstep plant resumed two samples
+    back; a plant respawned at step 0): its samples are older than the
     last one answered. One such sample is ignored (a late duplicate); three in a
     row (the same one published again while its plant waits, or new ones) say its
     clock went back: the loop restarts on the new time, from the newest power."""
@@ -414,12 +414,12 @@ def test_a_converter_that_restarted_behind_the_loop_is_followed(republished):
     assert loop.on_sample(back[-1] - 5 * H, 80.0) == []
 
 
-def test_a_first_start_beside_a_converter_that_held_0_hz_bridges_the_gap():
+def test_R5_a_first_start_beside_a_converter_that_held_0_hz_bridges_the_gap():
     """A controller killed at steady state and started again (a new process: a new
     loop): the converter's watchdog held 0 Hz for the samples without a controller.
     Its first start (initialise, from the converter's history) finds that gap inside
-    the dead time and bridges it like a restart: no overshoot after the dip
-    (measured: +2.9 K in the rt20 fault campaign before, when only restarts bridged)."""
+    the dead time and bridges it like a restart: no overshoot after the dip (without
+    the bridge at the first start the dip's answer overshoots by about 3 K)."""
     from skintrace_plant.simulator import PlantSimulator
     pc = PlantConfig(disturbance='input')
     ctl, cmd = build('ladrc', 'robust', pc)
@@ -485,7 +485,7 @@ def run_with_gaps(gaps, n=900, velocity_m_s=0.5, restarts=(), temps=None):
     return peak, events
 
 
-def test_a_heater_gap_in_mid_run_is_bridged_not_answered():
+def test_R6_a_heater_gap_in_mid_run_is_bridged_not_answered():
     """One interval at 0 Hz that the loop did not ask for (the commander's watchdog fired
     before a late answer, in real time under load), reported by the converter: the
     paper plant dips (60 K: its time constant is short against its 6-sample dead time)
@@ -499,12 +499,12 @@ def test_a_heater_gap_in_mid_run_is_bridged_not_answered():
 
 
 @pytest.mark.parametrize('share, velocity', [(0.1, 0.5), (0.03, 0.3)])
-def test_random_heater_gaps_never_take_the_pipe_above_the_setpoint(share, velocity):
+def test_R6_random_heater_gaps_never_take_the_pipe_above_the_setpoint(share, velocity):
     """Gaps at random (a share of the intervals, seeded), two of them often a few
     samples apart, also at a flow the controller was not designed for. Without the
-    mid-run bridge these cases reached 82.23 C (10 %, 0.5 m/s) and 90.37 C (3 %,
-    0.3 m/s: the LADRC answering each dip); an earlier gap in the history no longer
-    stops a later one from being bridged (heater_gap)."""
+    mid-run bridge these cases reach about 82 C (10 %, 0.5 m/s) and 90 C (3 %,
+    0.3 m/s: the LADRC answering each dip); an earlier gap in the history does not
+    stop a later one from being bridged (heater_gap)."""
     rng = np.random.default_rng(7)
     gaps = {k for k in range(300, 900) if rng.random() < share}
     peak, events = run_with_gaps(gaps, velocity_m_s=velocity)
@@ -513,14 +513,14 @@ def test_random_heater_gaps_never_take_the_pipe_above_the_setpoint(share, veloci
     assert sum(e.kind == 'bridge' for e in events) >= len(gaps) // 2
 
 
-def test_a_restart_asked_while_bridging_extends_the_bridge():
-    """The rt20 fault campaign's one miss (82.3 C): six intervals at 0 Hz, each reported
-    by the converter with its watchdog flag, every report a sample late, so the last
-    restart request came when the gap's dip was showing (39 C). The loop restarted the
-    LADRC there, out of the band; it answered the dip, the pipe fell back to 73.5 C, and a
-    converter restart 13 samples later found the pipe out of the band too (no bridge: the
-    overshoot). Now a restart asked for while bridging extends the bridge: the pipe is
-    back in the band when the controller restarts, and the second gap is bridged too."""
+def test_R6_a_restart_asked_while_bridging_extends_the_bridge():
+    """Six intervals at 0 Hz, each reported by the converter with its watchdog flag,
+    every report a sample late, so the last restart request comes when the gap's dip is
+    showing. Restarting the LADRC there, out of the band, it would answer the dip, the
+    pipe would fall back to about 73.5 C, and a converter restart 13 samples later would
+    find the pipe out of the band too (no bridge: an overshoot to about 82 C). So a
+    restart asked for while bridging extends the bridge: the pipe is back in the band
+    when the controller restarts, and the second gap is bridged too."""
     gap1, gap2 = set(range(400, 406)), set(range(418, 422))
     temps = []
     peak, events = run_with_gaps(gap1 | gap2, n=520, restarts={k + 2 for k in gap1 | gap2},
@@ -531,18 +531,18 @@ def test_a_restart_asked_while_bridging_extends_the_bridge():
     band = 0.02 * R
     # temps[k]: after step k. From the return to the band after the first dip (gap
     # interval 405 shows after step 411, then 4 steps of reheating) until the second gap
-    # shows (after step 418 + 6): in the band (before: down to 73.5 C)
+    # shows (after step 418 + 6): in the band (without the extended bridge: down to about 73.5 C)
     assert min(temps[416:424]) >= R - band, min(temps[416:424])
     assert peak <= R + 0.05, peak
 
 
-def test_a_first_start_in_the_dip_of_an_earlier_gap_bridges_its_own_gap():
-    """The rt20 fault campaign's miss at 6c81711 (82.93 C): two intervals at 0 Hz (late
-    answers), then the controller killed for four samples; the new one started while the
-    first gap's dip was still showing (78.0 C, below the 2 % band), so its first start
-    did not bridge the gap of its own absence, and the LADRC's answer to that dip
-    overshot. The pipe is out of the band there only because of a gap that has shown:
-    the first start bridges (replayed here: 82.95 C before, <= 80.05 C with the bridge)."""
+def test_R5_a_first_start_in_the_dip_of_an_earlier_gap_bridges_its_own_gap():
+    """Two intervals at 0 Hz (late answers), then the controller killed for four
+    samples; the new one starts while the first gap's dip is still showing (78.0 C,
+    below the 2 % band). A first start that did not bridge the gap of its own absence
+    there would let the LADRC answer that dip and overshoot (about 83 C). The pipe is
+    out of the band there only because of a gap that has shown, so the first start
+    bridges (<= 80.05 C with the bridge)."""
     from skintrace_plant.simulator import PlantSimulator
     pc = PlantConfig(disturbance='input')
     ctl, cmd = build('ladrc', 'robust', pc)
@@ -578,30 +578,34 @@ def test_a_first_start_in_the_dip_of_an_earlier_gap_bridges_its_own_gap():
     assert abs(temps[-1] - R) <= 0.02 * R
 
 
-def test_no_bridge_out_of_the_band_without_a_gap_that_has_shown():
+def test_R5_no_bridge_out_of_the_band_without_a_gap_that_has_shown():
     """Below the band with steady heating and no earlier gap (a load change, a cold
-    pipe): a restart gap is not bridged there; the controller answers."""
+    pipe): a restart gap is not bridged there; the controller answers. With a gap that
+    has shown over the last d + 1 samples (d = 6: the sample shows the interval 7 back)
+    the same pipe is in that gap's dip: bridged; above the band never."""
     from skintrace_control.supervised_loop import SupervisedLoop as L
-    ctl, _ = build('ladrc', 'robust', PlantConfig())
-    loop = L(ctl, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0,
-             sample_period_s=10.0)
+
+    def plan(hist, y):
+        ctl, _ = build('ladrc', 'robust', PlantConfig())
+        loop = L(ctl, SupervisionConfig(), setpoint_c=R, applied_power_timeout_s=0.0,
+                 sample_period_s=10.0)
+        for i, p in enumerate(hist):            # the intervals before the sample at 30 h
+            loop.note_applied((30 - len(hist) + i) * H, p)
+        return loop.plan_restart(30 * H, y, first_start_w=hist[-1])
+
     hist = [1000.0] * 20 + [0.0, 0.0]
-    assert loop._dip_of_a_gap(hist, 1000.0) is False
-    assert loop._start_bridge(30 * H, 70.0, hist[:-1], hist[-1], 'test') is False
-    # the same history with a gap that has shown over the last d + 1 samples: bridged
+    p = plan(hist, 70.0)
+    assert p.earlier_w + [p.power_w] == hist and p.bridge is None
     hist2 = [1000.0] * 10 + [0.0] + [1000.0] * 9 + [0.0, 0.0]
-    assert loop._dip_of_a_gap(hist2, 1000.0) is True
-    # d = 6: the sample shows the interval 7 back (the oldest heater_gap counts as
-    # unseen); the 7 samples up to this one showed the intervals 13 back to 7 back
-    assert loop._dip_of_a_gap([1000.0] * 15 + [0.0] + [1000.0] * 6, 1000.0) is True
-    assert loop._dip_of_a_gap([1000.0] * 8 + [0.0] + [1000.0] * 13, 1000.0) is False
-    assert loop._start_bridge(30 * H, 70.0, hist2[:-1], hist2[-1], 'test') is True
-    # above the band: never from a dip
-    loop._bridge = None
-    assert loop._start_bridge(30 * H, 85.0, hist2[:-1], hist2[-1], 'test') is False
+    b = plan(hist2, 70.0).bridge
+    assert b is not None and b.power_w == 1000.0 and b.end_ns == 37 * H   # 29 h shows at 36 h
+    assert plan(hist2, 85.0).bridge is None
+    # the earlier gap just inside the last d + 1 samples' view, and just outside it
+    assert plan([1000.0] * 13 + [0.0] + [1000.0] * 6 + [0.0, 0.0], 70.0).bridge is not None
+    assert plan([1000.0] * 6 + [0.0] + [1000.0] * 13 + [0.0, 0.0], 70.0).bridge is None
 
 
-def test_heater_gap_two_gaps_apart():
+def test_R5_heater_gap_two_gaps_apart():
     """heater_gap: an earlier gap among the intervals before the unseen ones (already
     shown) does not count against steady heating, if min_before steady ones remain."""
     from skintrace_control.supervised_loop import heater_gap
@@ -610,14 +614,14 @@ def test_heater_gap_two_gaps_apart():
     assert heater_gap([10.0, 0.0, 0.0, 10.0, 10.0, 0.0, 10.0], 2) is None
 
 
-def test_a_first_start_before_the_converters_history_has_all_arrived_assumes_0_w():
-    """The 50x fault campaign's 104.7 C: a controller restarted while the converter's
-    watchdog had held 0 Hz for 10 samples (the pipe back at ambient) took its first
-    sample when the converter's transient-local history had arrived only up to 110 s
-    before it; the node handed it the newest report, 17.8 kW, as the power over the
-    interval just before. The observer then expected that heat to show 7 samples later,
-    boosted when it did not, and the pipe overshot. The interval without a report is
-    now taken as 0 W (as every other one without a report), said in an event."""
+def test_R4_a_first_start_before_the_converters_history_has_all_arrived_assumes_0_w():
+    """A controller restarted while the converter's watchdog has held 0 Hz for 10
+    samples (the pipe back at ambient) takes its first sample when the converter's
+    transient-local history has arrived only up to 110 s before it. Handed the newest
+    report (17.8 kW) as the power over the interval just before, the observer would
+    expect that heat to show 7 samples later, boost when it did not, and the pipe would
+    overshoot (to over 100 C). So the interval without a report is taken as 0 W (as
+    every other one without a report), said in an event."""
     from skintrace_plant.simulator import PlantSimulator
     from skintrace_control.supervision import Supervisor
     pc = PlantConfig(disturbance='input')
@@ -641,3 +645,27 @@ def test_a_first_start_before_the_converters_history_has_all_arrived_assumes_0_w
     assert peak <= R + 0.1, peak
     assert abs(sim.true_temperature_c() - R) <= 0.02 * R
     assert ev and 'no report yet for the interval at t = 4970 s' in ev[0].message, ev
+
+
+def test_the_loop_tells_the_flatline_check_the_controllers_dead_time():
+    """The controller's delay_samples (the paper tuning's Smith predictor: d = 6) is
+    the dead time the flatline check waits for; a larger one already set stays."""
+    ctl, _ = build('ladrc', 'robust', PlantConfig())
+    assert ctl.config.delay_samples == 6
+    loop = SupervisedLoop(ctl, SupervisionConfig(), setpoint_c=R)
+    assert loop.supervisor.plant_delay_samples == 6
+    from skintrace_control.supervision import Supervisor
+    sup = Supervisor(SupervisionConfig())
+    sup.plant_delay_samples = 9
+    assert SupervisedLoop(ctl, sup, setpoint_c=R).supervisor.plant_delay_samples == 9
+
+
+def test_unsupervised_counts_what_the_supervisor_counts_as_a_number():
+    from skintrace_control.supervised_loop import Unsupervised
+    from skintrace_control.supervision import SupervisionConfig, Supervisor
+    bare = Unsupervised()
+    wide = Supervisor(SupervisionConfig(valid_min_c=-1e300, valid_max_c=1e300, low_alarm_c=-1e299,
+                                        high_alarm_c=1e299, trip_c=1e300))
+    for x in (80.0, -5, float('nan'), float('inf'), 10 ** 400, '80.0', True, None, object()):
+        assert bare.is_plausible(x) == wide.is_plausible(x), x
+    assert bare.is_plausible(80.0) and not bare.is_plausible('80.0')

@@ -10,17 +10,11 @@ stale after MORE than stale_periods * h without a valid sample.
 
 import ast
 import math
-import os
-import sys
 
 from hypothesis import given, settings, strategies as st
+import numpy as np
 import pytest
 
-_SRC = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
-try:
-    __import__('skintrace_control')
-except ImportError:
-    sys.path.append(os.path.join(_SRC, 'skintrace_control'))
 
 from skintrace_control import supervision  # noqa: E402
 from skintrace_control.supervision import (  # noqa: E402
@@ -79,7 +73,7 @@ BAD = [
 
 @pytest.mark.parametrize('safe_mode, mode', [('hold', 'safe_hold'), ('zero', 'safe_zero')])
 @pytest.mark.parametrize('value, kind', BAD, ids=[f'{k}-{i}' for i, (_, k) in enumerate(BAD)])
-def test_bad_sample_kinds_raise_sensor_failure(value, kind, safe_mode, mode):
+def test_R7_bad_sample_kinds_raise_sensor_failure(value, kind, safe_mode, mode):
     sup = started(SupervisionConfig(safe_mode=safe_mode))
     v = sup.check_sample(H, value)
     assert v.kind == kind
@@ -98,7 +92,7 @@ def test_range_bounds_are_valid(value):
 
 @pytest.mark.parametrize('stamp, kind', [(H, 'duplicate'), (H - 1, 'out_of_order'),
                                          (0, 'out_of_order'), (-5 * H, 'out_of_order')])
-def test_duplicate_and_out_of_order_change_nothing(stamp, kind):
+def test_R13_duplicate_and_out_of_order_change_nothing(stamp, kind):
     sup = started()
     assert sup.check_sample(H, 70.0).kind == 'ok'
     before = (sup.mode, sup.alarms, sup.last_valid_c, sup.last_valid_stamp_ns)
@@ -120,7 +114,7 @@ def test_duplicate_of_a_rejected_sample_is_a_duplicate():
 
 
 @pytest.mark.parametrize('stamp', [math.nan, math.inf, -math.inf, None, '10', 1.5j, True])
-def test_bad_stamp_is_a_nan_sample(stamp):
+def test_R7_bad_stamp_is_a_nan_sample(stamp):
     sup = started()
     v = sup.check_sample(stamp, 80.0)
     assert v.kind == 'nan' and not v.use_measurement and v.alarms.sensor_failure
@@ -136,7 +130,7 @@ def test_float_stamp_is_accepted_as_ns():
 
 # --- stale data ---------------------------------------------------------------------
 @pytest.mark.parametrize('safe_mode, mode', [('hold', 'safe_hold'), ('zero', 'safe_zero')])
-def test_stale_via_tick(safe_mode, mode):
+def test_R8_stale_via_tick(safe_mode, mode):
     sup = started(SupervisionConfig(safe_mode=safe_mode))
     assert sup.tick(H) is None
     assert sup.tick(STALE) is None                      # exactly 3 h: still fresh
@@ -163,7 +157,7 @@ def test_stale_before_any_sample():
 
 
 @pytest.mark.parametrize('gap, stale', [(STALE, False), (STALE + 1, True), (10 * H, True)])
-def test_stale_by_stamp_gap(gap, stale):
+def test_R8_stale_by_stamp_gap(gap, stale):
     sup = started()
     v = sup.check_sample(gap, 80.0)
     assert v.kind == 'ok' and v.use_measurement and v.mode == 'run'
@@ -198,7 +192,7 @@ def test_tick_ignores_bad_times(now):
 # --- mode transitions and reinit -----------------------------------------------------
 @pytest.mark.parametrize('safe_mode, mode', [('hold', 'safe_hold'), ('zero', 'safe_zero')])
 @pytest.mark.parametrize('recovery', [1, 2, 4])
-def test_run_safe_run_reinit_exactly_once(safe_mode, mode, recovery):
+def test_R11_run_safe_run_reinit_exactly_once(safe_mode, mode, recovery):
     sup = started(SupervisionConfig(safe_mode=safe_mode, recovery_samples=recovery))
     verdicts = feed(sup, [80.0, math.nan, math.inf] + [80.0] * (recovery + 3))
     modes = [v.mode for v in verdicts]
@@ -212,14 +206,14 @@ def test_run_safe_run_reinit_exactly_once(safe_mode, mode, recovery):
     assert 'recovered' in verdicts[3 + recovery - 1].message
 
 
-def test_bad_sample_during_recovery_restarts_the_count():
+def test_R11_bad_sample_during_recovery_restarts_the_count():
     sup = started(SupervisionConfig(recovery_samples=3))
     vs = feed(sup, [math.nan, 80.0, 80.0, -math.inf, 80.0, 80.0, 80.0])
     assert [v.mode for v in vs] == ['safe_hold'] * 6 + ['run']
     assert [v.reinit for v in vs] == [False] * 6 + [True]
 
 
-def test_duplicates_do_not_count_towards_recovery():
+def test_R11_duplicates_do_not_count_towards_recovery():
     sup = started(SupervisionConfig(recovery_samples=2))
     sup.check_sample(H, math.nan)
     assert sup.check_sample(2 * H, 80.0).mode == 'safe_hold'
@@ -247,7 +241,7 @@ def test_power_override_hold_vs_zero(safe_mode, expected):
 
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, -5.0, -0.0, None, 'x'])
-def test_power_override_never_sends_bad_power(bad):
+def test_R16_power_override_never_sends_bad_power(bad):
     sup = started()
     p, mode = sup.power_override(bad, 100.0)
     assert (p, mode) == (0.0, 'run') and math.copysign(1.0, p) == 1.0
@@ -256,7 +250,7 @@ def test_power_override_never_sends_bad_power(bad):
     assert (p, mode) == (0.0, 'safe_hold') and math.copysign(1.0, p) == 1.0
 
 
-def test_power_override_tripped_is_zero_in_every_safe_mode():
+def test_R16_power_override_tripped_is_zero_in_every_safe_mode():
     for safe_mode in ('hold', 'zero'):
         sup = started(SupervisionConfig(safe_mode=safe_mode))
         sup.check_sample(H, 112.0)
@@ -275,7 +269,7 @@ HIGH_SEQ = [(80.0, False), (95.0, False), (95.001, True), (96.0, True), (95.0, T
 
 
 @pytest.mark.parametrize('which, seq', [('low', LOW_SEQ), ('high', HIGH_SEQ)])
-def test_alarm_edges_with_hysteresis(which, seq):
+def test_R17_alarm_edges_with_hysteresis(which, seq):
     sup = started()
     previous = False
     for k, (t, expected) in enumerate(seq, start=1):
@@ -304,7 +298,7 @@ def test_cold_start_raises_low_alarm_and_alarms_hold_while_sensor_failed():
 
 
 # --- trip -------------------------------------------------------------------------
-def test_trip_latches_and_resets_only_below_the_band():
+def test_R12_trip_latches_and_resets_only_below_the_band():
     sup = started()
     v = sup.check_sample(H, 110.0)                      # exactly trip_c trips
     assert v.mode == 'tripped' and v.alarms.trip and v.alarms.high
@@ -338,7 +332,7 @@ def test_reset_without_trip_succeeds_and_changes_nothing():
     assert ok and 'no trip' in msg and sup.mode == 'run' and not sup.needs_reinit
 
 
-def test_reset_refused_while_sensor_failed():
+def test_R12_reset_refused_while_sensor_failed():
     sup = started()
     sup.check_sample(H, 111.0)
     sup.check_sample(2 * H, 50.0)
@@ -416,7 +410,8 @@ def test_config_trip_may_equal_valid_max_and_describe():
 
 
 def test_module_is_pure():
-    """No ROS and no clock: only the standard library's math, numbers, dataclasses."""
+    """No ROS and no clock: only the standard library's math, numbers, dataclasses and
+    the infra's number check."""
     with open(supervision.__file__, encoding='utf-8') as f:
         tree = ast.parse(f.read())
     imported = set()
@@ -425,7 +420,7 @@ def test_module_is_pure():
             imported.update(a.name.split('.')[0] for a in node.names)
         elif isinstance(node, ast.ImportFrom):
             imported.add((node.module or '').split('.')[0])
-    assert imported == {'dataclasses', 'math', 'numbers'}
+    assert imported == {'dataclasses', 'math', 'numbers', 'skintrace_infra'}
 
 
 # --- property test ---------------------------------------------------------------
@@ -494,14 +489,14 @@ def _feed(sup, values, powers, k0=0):
     return kinds
 
 
-def test_flat_reading_with_steady_heating_is_not_stuck():
+def test_R9_flat_reading_with_steady_heating_is_not_stuck():
     """A noise-free pipe at steady state repeats its value exactly: not a failure."""
     sup = Supervisor(SupervisionConfig())
     kinds = _feed(sup, [80.0] * 500, [17_779.7] * 500)
     assert set(kinds) == {'ok'} and sup.mode == 'run'
 
 
-def test_flat_reading_while_the_heating_ramps_is_stuck_until_the_value_moves():
+def test_R9_flat_reading_while_the_heating_ramps_is_stuck_until_the_value_moves():
     """Hand count (stuck_samples 12, band 0, 1000 W): powers 0, 100, 200 ... W; the
     first half of a run of r samples holds the powers of samples 0 .. r//2 - 1, whose
     span is 100 (r//2 - 1) W >= 1000 W first at r//2 = 11, r = 22: the 22nd sample
@@ -518,7 +513,7 @@ def test_flat_reading_while_the_heating_ramps_is_stuck_until_the_value_moves():
     assert kind == 'ok' and sup.mode == 'run'
 
 
-def test_flatline_window_and_band():
+def test_R9_stuck_window_and_band():
     """Shorter than stuck_samples never trips however big the change; values inside
     stuck_band_c count as flat; stuck_samples 0 switches the check off."""
     sup = Supervisor(SupervisionConfig(stuck_samples=40))
@@ -531,9 +526,118 @@ def test_flatline_window_and_band():
     assert set(_feed(off, [50.0] * 100, [100.0 * i for i in range(100)])) == {'ok'}
 
 
+def test_flatline_waits_for_the_known_dead_time():
+    """Hand count (stuck_samples 12, band 0, 1000 W): a step of the heating 36 kW,
+    20 kW, then 12 kW held, on a pipe with d = 13. The power sent after the run's
+    sample j shows first at sample j + 14, so at a run of r samples only the first
+    min(r // 2, r - 14) powers count. A healthy sensor that moves at sample 14 (the
+    first response) is never stuck; unknown d (0) calls it stuck at sample 11 (a run of
+    12, first half 36 / 20 / 12 kW). A truly stuck one is caught at a run of 16 (index
+    15): the first two powers, 36 and 20 kW, are then due."""
+    powers = [36_000.0, 20_000.0] + [12_000.0] * 30
+    healthy = [20.0] * 14 + [20.0 + 0.1 * i for i in range(1, 18)]
+    known = Supervisor(SupervisionConfig())
+    known.plant_delay_samples = 13
+    assert set(_feed(known, healthy, powers)) == {'ok'} and known.mode == 'run'
+    unknown = Supervisor(SupervisionConfig())
+    kinds = _feed(unknown, healthy, powers)
+    assert kinds[:11] == ['ok'] * 11 and kinds[11:14] == ['stuck'] * 3
+    frozen = Supervisor(SupervisionConfig())
+    frozen.plant_delay_samples = 13
+    kinds = _feed(frozen, [20.0] * 20, powers)
+    assert kinds[:15] == ['ok'] * 15 and kinds[15:] == ['stuck'] * 5
+
+
+@pytest.mark.parametrize('bad', [-1, 2.5, True, '13'])
+def test_plant_delay_samples_rejected(bad):
+    sup = Supervisor(SupervisionConfig())
+    with pytest.raises(ValueError, match='plant_delay_samples'):
+        sup.plant_delay_samples = bad
+    assert sup.plant_delay_samples == 0
+
+
 @pytest.mark.parametrize('field, bad', [('stuck_samples', 1), ('stuck_samples', -3),
                                         ('stuck_samples', 2.5), ('stuck_band_c', -0.1),
                                         ('stuck_power_change_w', 0.0)])
 def test_flatline_config_rejected(field, bad):
     with pytest.raises(ValueError, match=field):
         SupervisionConfig(**{field: bad})
+
+
+# --- stuck sensor (noise flatline) ------------------------------------------------------
+def _feed_verdicts(sup, values, powers, k0=0):
+    out = []
+    for i, (y, p) in enumerate(zip(values, powers)):
+        out.append(sup.check_sample((k0 + i) * H, y))
+        sup.power_override(p, p)
+    return out
+
+
+def test_R10_repeat_probability_matches_a_monte_carlo_count():
+    """Outside oracle: the share of runs of n equal quantised readings counted over
+    400 000 draws of numpy's generator agrees with the closed sum (worst offset, so it
+    may only be above the count)."""
+    rng = np.random.default_rng(7)
+    for s, q, n in [(0.1, 0.1, 2), (0.1, 0.1, 3), (0.2, 0.1, 2)]:
+        r = np.round((0.0 + rng.normal(0.0, s, size=(400_000, n))) / q)
+        share = float(np.mean(np.all(r == r[:, :1], axis=1)))
+        p = supervision.repeat_probability(s, q, n)
+        assert share <= p + 0.003 and p - share < 0.02, (s, q, n, share, p)
+    assert supervision.repeat_probability(0.2, 0.0, 2) == 0.0
+    assert supervision.repeat_probability(0.0, 0.1, 5) == 1.0
+
+
+def test_R10_flatline_check_is_set_from_the_noise_and_off_below_the_resolution():
+    assert SupervisionConfig().flatline_samples == 0                    # no noise expected
+    assert SupervisionConfig(expected_noise_c=0.2).flatline_samples == 3  # continuous reading
+    assert SupervisionConfig(expected_noise_c=0.05, sensor_resolution_c=0.1).flatline_samples == 0
+    n = SupervisionConfig(expected_noise_c=0.1, sensor_resolution_c=0.1).flatline_samples
+    assert supervision.repeat_probability(0.1, 0.1, n) <= supervision.FLATLINE_FALSE_ALARM
+    assert supervision.repeat_probability(0.1, 0.1, n - 1) > supervision.FLATLINE_FALSE_ALARM
+
+
+@pytest.mark.parametrize('noise_c, resolution_c', [(0.05, 0.1), (0.1, 0.1), (0.3, 0.1)])
+def test_R10_a_noisy_quantised_transmitter_gives_no_false_alarm(noise_c, resolution_c):
+    """A steady pipe read by a 0.1 K transmitter for 30 000 samples: never stuck, whether
+    the check is off (noise below the resolution) or on."""
+    rng = np.random.default_rng(3)
+    sup = Supervisor(SupervisionConfig(expected_noise_c=noise_c, sensor_resolution_c=resolution_c))
+    ys = np.round((80.03 + rng.normal(0.0, noise_c, 30_000)) / resolution_c) * resolution_c
+    kinds = _feed(sup, ys.tolist(), [17_000.0] * len(ys))
+    assert set(kinds) == {'ok'} and sup.mode == 'run'
+
+
+@pytest.mark.parametrize('noise_c, resolution_c', [(0.2, 0.0), (0.1, 0.1)])
+def test_R10_a_reading_that_stops_varying_is_a_stuck_sensor_until_it_moves(noise_c,
+                                                                          resolution_c):
+    cfg = SupervisionConfig(expected_noise_c=noise_c, sensor_resolution_c=resolution_c,
+                            recovery_samples=1)
+    n = cfg.flatline_samples
+    rng = np.random.default_rng(5)
+    sup = Supervisor(cfg)
+    noisy = (80.0 + rng.normal(0.0, noise_c, 50)).tolist()
+    if resolution_c:
+        noisy = [round(y / resolution_c) * resolution_c for y in noisy]
+    assert set(_feed(sup, noisy, [17_000.0] * 50)) == {'ok'}
+    frozen = [noisy[-1] + 0.5] * (n + 5)      # steady heating: only the flatline can see it
+    verdicts = _feed_verdicts(sup, frozen, [17_000.0] * len(frozen), k0=50)
+    kinds = [v.kind for v in verdicts]
+    assert kinds[:n - 1] == ['ok'] * (n - 1) and set(kinds[n - 1:]) == {'stuck'}
+    (ev,) = [e for v in verdicts for e in v.events if e.kind == 'sensor_failure']
+    assert ev.cause == 'stuck_flatline' and ev.stamp_ns == (50 + n - 1) * H
+    assert sup.mode == 'safe_hold' and sup.alarms.sensor_failure
+    assert _feed(sup, [frozen[0] + 0.4], [17_000.0], k0=50 + len(frozen)) == ['ok']
+    assert sup.mode == 'run'
+
+
+def test_R9_the_model_check_files_its_cause():
+    sup = Supervisor(SupervisionConfig(recovery_samples=1))
+    verdicts = _feed_verdicts(sup, [76.2] * 30, [100.0 * i for i in range(30)])
+    assert [e.cause for v in verdicts for e in v.events
+            if e.kind == 'sensor_failure'] == ['stuck_model']
+
+
+@pytest.mark.parametrize('field', ['expected_noise_c', 'sensor_resolution_c'])
+def test_R10_flatline_config_rejected(field):
+    with pytest.raises(ValueError, match=field):
+        SupervisionConfig(**{field: -0.1})

@@ -121,8 +121,8 @@ def controller_status(node_name, circuit, *, mode, measurement_c, setpoint_c, al
     ----------
     node_name, circuit : str
     mode : str
-        Controller mode ('init', 'wait_link', 'run', 'safe_hold', 'safe_zero',
-        'tripped').
+        The controller's state ('wait_link', 'wait_history', 'init', 'run', 'bridging',
+        'safe_hold', 'safe_zero', 'tripped': ControllerState's MODE_* constants).
     measurement_c, setpoint_c : float
         Last measurement (NaN when rejected) and setpoint [degC].
     alarm_low, alarm_high, sensor_failure, trip : bool
@@ -161,6 +161,13 @@ def controller_status(node_name, circuit, *, mode, measurement_c, setpoint_c, al
     elif mode == 'wait_link':
         level = WARN
         message = 'waiting for the link to the converter (matched both ways) before acting'
+    elif mode == 'wait_history':
+        level = WARN
+        message = "first start waiting for the converter's history of applied power"
+    elif mode == 'bridging':
+        level = WARN
+        message = (f'bridging a heater gap inside the dead time: {t} degC, setpoint '
+                   f'{_num(setpoint_c)} degC')
     elif mode == 'init':
         level = STALE
         message = 'no temperature sample yet'

@@ -3,7 +3,7 @@
 rclpy's ``RcutilsLogger.log`` (Jazzy) finds its caller on every call with
 ``inspect.getframeinfo`` and ``os.path.realpath`` on each frame it walks: 1-2 ms a
 call on this project's 2-core machine and about 40 ms for the first call of a process,
-against 0.02 ms here (``python bench/bench_log_cost.py``; BENCHMARKS.md). A controller logs its
+against 0.02 ms here (``python bench/investigations/bench_log_cost.py``; bench/investigations/README.md). A controller logs its
 supervision events (alarms, mode changes) in the callback that answers the sample; in
 the node container, where a circuit's controller and commander share one thread, the
 commander's answer waits for those lines. :func:`log_here` hands the same line to the

@@ -7,7 +7,7 @@ rclpy is imported inside the functions: the parameter spec below is read by the
 documentation generator without ROS.
 """
 
-from .params import NodeSchema, ParamSpec, declare
+from .params import PARAMETER_STORE, NodeSchema, ParamSpec, declare, restore_parameters
 
 #: The parameter every node process has (declared by :func:`run_node`).
 REALTIME_PRIORITY = ParamSpec(
@@ -16,8 +16,9 @@ REALTIME_PRIORITY = ParamSpec(
     'for real-time mode', 'priority', 0, 99, read_only=True)
 
 #: Parameters of every node that runs through :func:`run_node`.
-NODE_MAIN = NodeSchema('every skintrace node', '', (REALTIME_PRIORITY,),
-                       summary='Declared by the shared node main (run_node) on every node.')
+NODE_MAIN = NodeSchema('every skintrace node', '', (REALTIME_PRIORITY, PARAMETER_STORE),
+                       summary='Declared by the shared node main (run_node) on every node '
+                               '(parameter_store: by every node with run-time parameters).')
 
 
 def enable_stack_dump():
@@ -183,6 +184,7 @@ def run_node(node_class, args=None, name=None):
         release()   # a SIGINT during the imports ends the node here, cleanly (entry.py)
         executor = make_executor()
         node = node_class()
+        restore_parameters(node)   # a respawn keeps what the operator set (parameter_store)
         apply_realtime_priority(node)
         if hasattr(node, 'start'):
             node.start()

@@ -15,7 +15,13 @@ from it, so no range or choice list is written twice:
   (:class:`ParameterValidator`: a rejected set keeps the old value and says why);
 - the user documentation (``docs/parameters.md``): :func:`markdown_table`;
 - the check that loop-wide values agree across the nodes of a circuit
-  (:func:`loop_disagreements`).
+  (:func:`loop_disagreements`);
+- the node's safety envelope (:class:`Envelope`): named rules that join several
+  parameters (a setpoint with its alarm band below the trip, the alarms ordered,
+  the power limits ordered...), declared beside the schema and judged on every
+  path a value takes: at start-up and on every set (:class:`ParameterValidator`),
+  and by the offline checks of parameter files and CLI flags
+  (:meth:`NodeSchema.envelope_violations`).
 
 The schema half of this module is pure (no rclpy at module level): schema
 modules beside each node (``skintrace_control/controller_params.py`` ...) and the
@@ -164,7 +170,7 @@ class ParamSpec:
         reason = _number_reason(value, k == 'int')
         if reason:
             return reason
-        if self.lo is not None and not _within(value, self.lo, self.hi):
+        if self.lo is not None and not _within(value, self.lo, self.hi, exact=k == 'int'):
             return f'must lie in [{self.lo:g}, {self.hi:g}], got {value:g}'
         return None
 
@@ -175,6 +181,24 @@ class ParamSpec:
         if self.choices:
             return ', '.join(f'`{c}`' for c in self.choices)
         return ''
+
+
+def as_kind(kind, value):
+    """``value`` as the plain Python type of a parameter ``kind`` (numpy scalars and
+    enums become what a YAML parameter file and ROS hold)."""
+    if kind == 'int':
+        return int(value)
+    if kind == 'float':
+        return float(value)
+    if kind == 'bool':
+        return bool(value)
+    if kind == 'str':
+        return str(getattr(value, 'value', value))
+    if kind == 'float[]':
+        return [float(v) for v in value]
+    if kind == 'str[]':
+        return [str(v) for v in value]
+    raise ValueError(f'unknown parameter kind {kind!r}')
 
 
 def _number_reason(value, integer):
@@ -194,9 +218,13 @@ def _number_reason(value, integer):
     return None
 
 
-def _within(x, lo, hi):
+def _within(x, lo, hi, exact=False):
+    """``x`` in [lo, hi]; a float range allows rclpy's relative tolerance at its ends, an
+    integer range (rclpy's IntegerRange) none."""
     if lo <= x <= hi:
         return True
+    if exact:
+        return False
     return math.isclose(x, lo, rel_tol=REL_TOL) or math.isclose(x, hi, rel_tol=REL_TOL)
 
 
@@ -209,6 +237,94 @@ def _fmt(x):
         text = f'{x:g}'
         return text if any(c in text for c in '.en') else text + '.0'   # 10.0: a double
     return str(x)
+
+
+@dataclass(frozen=True)
+class Rule:
+    """One cross-parameter rule of a node's safety envelope.
+
+    Parameters
+    ----------
+    name : str
+        The rule's name, quoted in every refusal (``'alarm_band_below_trip'``).
+    statement : str
+        The rule in words, for the docs.
+    check : callable
+        ``check(values) -> str | None``: why ``values`` (name -> value, every
+        parameter the rule ``needs`` present and not None) break the rule, or None.
+    needs : tuple of str
+        The parameters the rule reads; a rule is not judged while one of them has
+        no value yet (a derived default not computed offline).
+    """
+
+    name: str
+    statement: str
+    check: object
+    needs: tuple = ()
+
+    def judge(self, values):
+        """The reason ``values`` break this rule, or None (also when a needed value is
+        unknown)."""
+        if any(values.get(n) is None for n in self.needs):
+            return None
+        return self.check(values)
+
+
+class Envelope:
+    """The named cross-parameter rules of one node, in the order they are judged.
+
+    Extensible by name: :meth:`add` a rule (another module may add one, e.g. a
+    limiter's limit above ``trip_c``), :meth:`remove` one by name; a name is
+    unique.
+    """
+
+    def __init__(self, rules=()):
+        self._rules = {}
+        for rule in rules:
+            self.add(rule)
+
+    def add(self, rule):
+        """Add ``rule`` (a :class:`Rule`); ValueError when its name is taken."""
+        if not isinstance(rule, Rule):
+            raise ValueError(f'an envelope rule must be a Rule, got {type(rule).__name__}')
+        if rule.name in self._rules:
+            raise ValueError(f'envelope rule {rule.name!r} exists already')
+        self._rules[rule.name] = rule
+        return rule
+
+    def remove(self, name):
+        """Remove the rule called ``name`` (KeyError when there is none)."""
+        del self._rules[name]
+
+    def __contains__(self, name):
+        return name in self._rules
+
+    def __iter__(self):
+        return iter(tuple(self._rules.values()))
+
+    def __len__(self):
+        return len(self._rules)
+
+    def names(self):
+        return list(self._rules)
+
+    def violations(self, values):
+        """``[(rule name, reason)]`` of every rule ``values`` (name -> value) break."""
+        out = []
+        for rule in self:
+            reason = rule.judge(values)
+            if reason:
+                out.append((rule.name, reason))
+        return out
+
+    def first(self, values):
+        """``'rule NAME: reason'`` of the first rule ``values`` break, or None."""
+        found = self.violations(values)
+        return f'rule {found[0][0]}: {found[0][1]}' if found else None
+
+    def markdown(self):
+        """The rules as a Markdown list (``- `name`: statement``), or ''."""
+        return '\n'.join(f'- `{r.name}`: {r.statement}' for r in self)
 
 
 @dataclass(frozen=True)
@@ -234,6 +350,8 @@ class NodeSchema:
         loop-wide agreement check.
     notes : tuple of str
         Further sentences for the docs.
+    envelope : Envelope
+        The node's cross-parameter rules (:class:`Envelope`; empty by default).
     """
 
     node: str
@@ -243,6 +361,7 @@ class NodeSchema:
     variants: dict = field(default_factory=dict)
     inactive: object = None
     notes: tuple = ()
+    envelope: Envelope = field(default_factory=Envelope)
 
     def __post_init__(self):
         seen = set()
@@ -276,6 +395,27 @@ class NodeSchema:
         """name -> static default (derived defaults left out)."""
         return {s.name: s.default for s in self.specs if s.default is not None}
 
+    def values_of(self, obj, variant=None):
+        """``{name: value}`` of every parameter (of ``variant``) that ``obj`` has as an
+        attribute of the same name and not None, each as its parameter's kind (an int
+        for ``'int'``, a float for ``'float'``, an enum's value for ``'str'``): what a
+        parameter file holds for a configuration object, mapped by the schema."""
+        out = {}
+        for name in self.names(variant):
+            value = getattr(obj, name, None)
+            if value is not None:
+                out[name] = as_kind(self.spec(name, variant).kind, value)
+        return out
+
+    def section(self, values, variant=None):
+        """``{'ros__parameters': values}`` for a parameter file, after the schema's
+        check (ValueError naming every rejected value: a file the node would refuse
+        is never written)."""
+        bad = self.check(values, variant)
+        if bad:
+            raise ValueError(f'{self.node}: ' + '; '.join(f'{n} {r}' for n, r in bad))
+        return {'ros__parameters': dict(values)}
+
     def check(self, values, variant=None):
         """``[(name, reason)]`` of the given values that their specs reject (unknown names
         are not judged: ROS passes them through)."""
@@ -289,6 +429,67 @@ class NodeSchema:
             if reason:
                 out.append((name, reason))
         return out
+
+    def with_defaults(self, values, variant=None):
+        """``values`` over the static defaults of ``variant``'s parameters (derived
+        defaults stay unknown: None)."""
+        out = {s.name: s.default for s in self.specs
+               if not s.variant or variant is None or s.variant == variant}
+        out.update(values)
+        return out
+
+    def envelope_violations(self, values, variant=None):
+        """``[(rule name, reason)]`` of the envelope rules that ``values`` (the values
+        given; the rest take their defaults) break."""
+        return self.envelope.violations(self.with_defaults(values, variant))
+
+
+#: The file a node keeps its run-time parameter changes in (declared by every node that has
+#: a :class:`ParameterValidator`; listed with the parameters of every node).
+PARAMETER_STORE = ParamSpec(
+    'parameter_store', 'str', '',
+    'File (YAML) the node writes every parameter set at run time to, and restores them '
+    'from when it starts again (a respawn); every restored value is judged like a set and '
+    "logged. '' = not kept. One file per node; ./skintrace up gives each node one in its log "
+    'directory', read_only=True)
+
+
+def load_store(path):
+    """name -> value of a parameter store file ({} when it does not exist; ValueError
+    when it is not a mapping)."""
+    import yaml
+    try:
+        with open(path, encoding='utf-8') as fh:
+            doc = yaml.safe_load(fh)
+    except FileNotFoundError:
+        return {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f'parameter_store {path}: cannot read it ({exc})') from None
+    if doc is None:
+        return {}
+    if not isinstance(doc, dict):
+        raise ValueError(f'parameter_store {path}: not a mapping of parameter names')
+    return doc
+
+
+def save_store(path, values):
+    """Write ``values`` (name -> value) to ``path`` atomically (a temporary file
+    renamed over it: a kill never leaves half a file)."""
+    import yaml
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    tmp = f'{path}.tmp{os.getpid()}'
+    with open(tmp, 'w', encoding='utf-8') as fh:
+        yaml.safe_dump({k: _storable(v) for k, v in sorted(values.items())}, fh)
+    os.replace(tmp, path)
+
+
+def _storable(v):
+    if hasattr(v, 'tolist'):
+        return v.tolist()
+    if isinstance(v, tuple):
+        return list(v)
+    return v
 
 
 # --- the loop-wide agreement check ------------------------------------------------
@@ -353,6 +554,16 @@ def loop_disagreements(params_by_node, schemas):
         said = ', '.join(f'{node} {name}={_show(v)}' for node, name, v in entries)
         lines.append(f'{key} disagrees: {said}')
     return lines
+
+
+def check_envelope(node, schema):
+    """Raise ValueError (one line naming the rule) when the parameters ``node`` has
+    declared break ``schema``'s envelope; for a node without a
+    :class:`ParameterValidator` (which calls this at its construction)."""
+    values = {n: p.value for n, p in node._parameters.items()}  # noqa: SLF001
+    reason = schema.envelope.first(values)
+    if reason:
+        raise ValueError(f'{schema.node}: the parameters break the safety envelope: {reason}')
 
 
 def check_loop(params_by_node, schemas, where=''):
@@ -484,12 +695,18 @@ class ParameterValidator:
     """The on-set-parameters callback of a node, driven by its schema.
 
     Each parameter in a request is judged by its spec (type, finiteness, range,
-    choices; rclpy has already enforced read-only and the descriptor); then
-    ``cross_check(candidate) -> str | None`` sees the full candidate set
-    (current values updated with the request); ``apply(changes)`` runs only
-    after everything passed and may itself raise ValueError with a reason
-    (e.g. a controller that refuses a retune). A rejected set changes nothing
-    and carries the reason (``'<name>: <reason>'``).
+    choices; rclpy has already enforced read-only and the descriptor); then the
+    schema's :class:`Envelope` and ``cross_check(candidate) -> str | None`` see
+    the full candidate set (current values updated with the request);
+    ``apply(changes)`` runs only after everything passed and may itself raise
+    ValueError with a reason (e.g. a controller that refuses a retune). A
+    rejected set changes nothing and carries the reason (``'<name>: <reason>'``,
+    or ``'rule <rule name>: <reason>'`` for an envelope rule).
+
+    Constructed once the node has declared its parameters: the values it
+    started with are judged by the envelope then, and a start outside it is a
+    ValueError (one line naming the rule; :func:`skintrace_infra.node_main.run_node`
+    makes it exit code 2).
     """
 
     def __init__(self, node, schema, cross_check=None, apply=None, variant=None):
@@ -498,7 +715,17 @@ class ParameterValidator:
         self.variant = variant
         self.cross_check = cross_check
         self.apply = apply
+        check_envelope(node, schema)
+        if node.has_parameter(PARAMETER_STORE.name):
+            self.store_path = node.get_parameter(PARAMETER_STORE.name).value or ''
+        else:
+            self.store_path = declare(node, _STORE_SCHEMA, PARAMETER_STORE.name)
+        self._stored = load_store(self.store_path) if self.store_path else {}
+        self._restoring = False
+        if hasattr(node, 'add_pre_set_parameters_callback'):
+            node.add_pre_set_parameters_callback(self._widen)
         node.add_on_set_parameters_callback(self._on_set)
+        node._skintrace_parameter_validator = self  # noqa: SLF001 - restore_parameters
 
     def current(self):
         return {n: p.value for n, p in self._node._parameters.items()}  # noqa: SLF001
@@ -517,6 +744,9 @@ class ParameterValidator:
                 if reason:
                     return False, f'{name}: {reason}'
             candidate[name] = value
+        reason = self.schema.envelope.first(candidate)
+        if reason:
+            return False, reason
         if self.cross_check is not None:
             reason = self.cross_check(candidate)
             if reason:
@@ -528,7 +758,90 @@ class ParameterValidator:
                 return False, str(exc)
         return True, ''
 
+    def widened(self, name, value):
+        """``value`` for parameter ``name`` with an integer given to a ``'float'``
+        (``'float[]'``) parameter made a float (floats): ``ros2 param set NODE setpoint_c
+        60`` sends an INTEGER, and rclpy refuses a type change of a double parameter.
+        Other values come back unchanged (a wrong type is still refused, by rclpy)."""
+        try:
+            kind = self.schema.spec(name, self.variant).kind
+        except KeyError:
+            return value
+        if kind == 'float' and isinstance(value, int) and not isinstance(value, bool):
+            return float(value)
+        if kind == 'float[]' and isinstance(value, (list, tuple)) and value and all(
+                isinstance(v, int) and not isinstance(v, bool) for v in value):
+            return [float(v) for v in value]
+        return value
+
+    def _widen(self, params):
+        """The pre-set callback: :meth:`widened` applied to each parameter of a set."""
+        from rclpy.parameter import Parameter
+        out = []
+        for p in params:
+            value = self.widened(p.name, p.value)
+            out.append(p if value is p.value else Parameter(p.name, value=value))
+        return out
+
     def _on_set(self, params):
         from rcl_interfaces.msg import SetParametersResult
-        ok, reason = self.judge({p.name: p.value for p in params})
+        changes = {p.name: p.value for p in params}
+        ok, reason = self.judge(changes)
+        if ok and self.store_path and not self._restoring:
+            self._keep(changes)
         return SetParametersResult(successful=ok, reason=reason)
+
+    def _keep(self, changes):
+        """Add the accepted run-time changes of the node's own parameters to the store."""
+        known = {s.name for s in self.schema.specs if not s.read_only}
+        kept = {k: v for k, v in changes.items() if k in known}
+        if not kept:
+            return
+        self._stored.update(kept)
+        try:
+            save_store(self.store_path, self._stored)
+        except OSError as exc:
+            self._node.get_logger().warning(f'parameter_store {self.store_path}: not written '
+                                            f'({exc}); the change holds until a restart')
+
+    def restore(self):
+        """Set the stored run-time values again (each judged like a set); log what was
+        restored and what was refused. Returns ``{name: value}`` restored."""
+        from rclpy.parameter import Parameter
+        if not self._stored:
+            return {}
+        log = self._node.get_logger()
+        done, refused = {}, []
+        self._restoring = True
+        try:
+            for name, value in self._stored.items():
+                if not self._node.has_parameter(name):
+                    refused.append(f'{name} (not a parameter of this node)')
+                    continue
+                try:
+                    res = self._node.set_parameters([Parameter(name, value=value)])[0]
+                except Exception as exc:  # noqa: BLE001 - a stored value of a wrong type
+                    refused.append(f'{name}={value!r} ({exc})')
+                    continue
+                if res.successful:
+                    done[name] = value
+                else:
+                    refused.append(f'{name}={value!r} ({res.reason})')
+        finally:
+            self._restoring = False
+        if done:
+            log.info(f'restored from {self.store_path} the run-time parameters '
+                     + ', '.join(f'{k}={_show(v)}' for k, v in done.items()))
+        if refused:
+            log.warning(f'{self.store_path}: not restored: ' + '; '.join(refused))
+        return done
+
+
+_STORE_SCHEMA = NodeSchema('every node with run-time parameters', '', (PARAMETER_STORE,))
+
+
+def restore_parameters(node):
+    """Restore the stored run-time parameters of ``node`` (after it is fully built;
+    run_node and the node container call it); {} for a node without a store."""
+    validator = getattr(node, '_skintrace_parameter_validator', None)
+    return validator.restore() if validator is not None else {}

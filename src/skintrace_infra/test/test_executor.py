@@ -6,9 +6,7 @@ Each test has its own context and ROS domain; waits have deadlines.
 """
 
 import os
-import sys
 import threading
-import time
 
 import pytest
 
@@ -30,11 +28,7 @@ from skintrace_infra.executor import SampleExecutor, make_executor  # noqa: E402
 KINDS = ('sample', 'single_threaded')
 
 
-def _next_domain():
-    """The graph harness's one allocator (tests/rosgraph.py, SKINTRACE_TEST_DOMAINS)."""
-    sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', '..', '..', 'tests'))
-    from rosgraph import fresh_domain_id
-    return fresh_domain_id()
+from rosgraph import fresh_domain_id as _next_domain, spin_until  # noqa: E402  (the harness)
 
 
 @pytest.fixture
@@ -43,16 +37,6 @@ def ctx():
     rclpy.init(context=c, domain_id=_next_domain())
     yield c
     rclpy.try_shutdown(context=c)
-
-
-def spin_until(ex, predicate, timeout_s=10.0, others=()):
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, 'deadline passed'
-        ex.spin_once(timeout_sec=0.01)
-        for o in others:
-            o.spin_once(timeout_sec=0.0)
-    return True
 
 
 def test_make_executor_kinds(ctx, monkeypatch):

@@ -161,3 +161,157 @@ def test_no_range_is_restated_in_a_node():
         assert 'finite_in' not in text and 'declare_ranged' not in text, path
         assert 'declare_parameter(' not in text, path
     assert not (top / 'src/skintrace_infra/skintrace_infra/rosutil.py').exists()
+
+
+# --- the safety envelope, through the validator (a stand-in node, no ROS) ----------
+
+class _Param:
+    def __init__(self, value):
+        self.value = value
+
+
+class _FakeNode:
+    """What ParameterValidator reads of a node: its parameters and the callback hook."""
+
+    def __init__(self, values):
+        self._parameters = {k: _Param(v) for k, v in dict(values, parameter_store='').items()}
+        self.callbacks = []
+
+    def has_parameter(self, name):
+        return name in self._parameters
+
+    def get_parameter(self, name):
+        return self._parameters[name]
+
+    def add_on_set_parameters_callback(self, cb):
+        self.callbacks.append(cb)
+
+
+def _band_schema():
+    from skintrace_infra.params import Envelope, NodeSchema, ParamSpec, Rule
+    return NodeSchema('n', 'n', (
+        ParamSpec('setpoint_c', 'float', 80.0, 'sp', 'degC', -20.0, 200.0),
+        ParamSpec('trip_c', 'float', 110.0, 'trip', 'degC', -20.0, 300.0),
+    ), envelope=Envelope((Rule('setpoint_below_trip', 'setpoint_c < trip_c',
+                                lambda v: None if v['setpoint_c'] < v['trip_c']
+                                else f"setpoint_c {v['setpoint_c']:g} >= trip_c",
+                                ('setpoint_c', 'trip_c')),)))
+
+
+def test_a_set_that_breaks_the_envelope_is_refused_with_the_rule_name():
+    from skintrace_infra.params import ParameterValidator
+    applied = []
+    v = ParameterValidator(_FakeNode({'setpoint_c': 80.0, 'trip_c': 110.0}), _band_schema(),
+                           apply=applied.append)
+    ok, reason = v.judge({'setpoint_c': 120.0})
+    assert not ok and reason == 'rule setpoint_below_trip: setpoint_c 120 >= trip_c'
+    assert applied == []        # nothing applied: the node keeps its value
+    ok, reason = v.judge({'setpoint_c': 100.0})
+    assert ok and applied == [{'setpoint_c': 100.0}]
+
+
+def test_a_start_outside_the_envelope_is_one_value_error():
+    from skintrace_infra.params import ParameterValidator
+    with pytest.raises(ValueError, match='n: the parameters break the safety envelope: rule '
+                                         'setpoint_below_trip'):
+        ParameterValidator(_FakeNode({'setpoint_c': 120.0, 'trip_c': 110.0}), _band_schema())
+
+
+def test_envelope_names_are_unique_and_removable():
+    from skintrace_infra.params import Envelope, Rule
+    env = Envelope()
+    env.add(Rule('a', 'a', lambda v: None))
+    with pytest.raises(ValueError, match="'a' exists already"):
+        env.add(Rule('a', 'again', lambda v: None))
+    env.remove('a')
+    assert len(env) == 0
+
+
+def test_the_parameter_store_round_trips_and_refuses_a_non_mapping(tmp_path):
+    from skintrace_infra.params import load_store, save_store
+    path = tmp_path / 'sub' / 'ctl.yaml'
+    assert load_store(str(path)) == {}              # none yet: nothing to restore
+    save_store(str(path), {'setpoint_c': 60.0, 'omega_c': 0.5})
+    assert load_store(str(path)) == {'setpoint_c': 60.0, 'omega_c': 0.5}
+    assert [p.name for p in path.parent.iterdir()] == ['ctl.yaml']   # no temporary left
+    path.write_text('- not\n- a mapping\n')
+    with pytest.raises(ValueError, match='not a mapping of parameter names'):
+        load_store(str(path))
+
+
+def test_values_of_maps_a_configuration_by_the_schema_names_and_kinds():
+    """A configuration object's attributes named like the schema's parameters, each as
+    its kind (an enum's value, a numpy scalar as float); None and unknown ones left out."""
+    import enum
+
+    import numpy as np
+
+    class Mode(enum.Enum):
+        REALTIME = 'realtime'
+
+    class Config:
+        sample_period_s = np.float64(5.0)
+        mode = Mode.REALTIME
+        count = np.int64(7)
+        flag = None                 # not set: not written
+        other = 1.0                 # not a parameter
+
+    schema = NodeSchema('n', 'n', (H, MODE, N, FLAG))
+    got = schema.values_of(Config())
+    assert got == {'sample_period_s': 5.0, 'mode': 'realtime', 'count': 7}
+    assert [type(v) for v in got.values()] == [float, str, int]
+
+
+def test_section_refuses_a_value_the_node_would_refuse():
+    schema = NodeSchema('n', 'n', (H, MODE, N))
+    assert schema.section({'count': 3, 'use_sim_time': True}) == {
+        'ros__parameters': {'count': 3, 'use_sim_time': True}}
+    with pytest.raises(ValueError, match=r'n: count must lie in \[1, 1000\], got 0; mode'):
+        schema.section({'count': 0, 'mode': 'fast'})
+
+
+def test_an_integer_given_to_a_float_parameter_is_taken_as_a_float():
+    """``ros2 param set NODE setpoint_c 60`` sends an INTEGER: rclpy alone refuses it
+    ("Wrong parameter type"); the validator widens it and the rules still judge it."""
+    rclpy = pytest.importorskip('rclpy', reason='rclpy (ROS) not installed')
+    from rclpy.parameter import Parameter
+    from skintrace_infra.params import ParameterValidator, declare_all
+    from skintrace_infra.params import ParamSpec as Spec
+    schema = NodeSchema('n', 'n', _band_schema().specs + (
+        Spec('gains_w', 'float[]', [1.0], 'gains', 'W'),
+        Spec('count', 'int', 3, 'count', '', 0, 10)), envelope=_band_schema().envelope)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=0)
+    try:
+        node = rclpy.create_node('widen_test', context=ctx, start_parameter_services=False)
+        declare_all(node, schema)
+        ParameterValidator(node, schema)
+        res = node.set_parameters([Parameter('setpoint_c', value=60)])[0]
+        assert res.successful, res.reason
+        assert node.get_parameter('setpoint_c').type_ == Parameter.Type.DOUBLE
+        assert node.get_parameter('setpoint_c').value == 60.0
+        res = node.set_parameters([Parameter('setpoint_c', value=150)])[0]
+        assert not res.successful and res.reason.startswith('rule setpoint_below_trip')
+        assert node.get_parameter('setpoint_c').value == 60.0
+        res = node.set_parameters([Parameter('gains_w', value=[2, 3])])[0]
+        assert res.successful and list(node.get_parameter('gains_w').value) == [2.0, 3.0]
+        res = node.set_parameters([Parameter('count', value=4)])[0]
+        assert res.successful and node.get_parameter('count').type_ == Parameter.Type.INTEGER
+        res = node.set_parameters([Parameter('setpoint_c', value='hot')])[0]
+        assert not res.successful and 'type' in res.reason
+        assert node.get_parameter('setpoint_c').value == 60.0
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
+
+
+def test_an_integer_range_has_no_tolerance_at_its_ends():
+    """rclpy's IntegerRange is exact: one past the end of an int parameter's range is
+    refused, while a float range keeps rclpy's relative tolerance at its ends."""
+    from skintrace_infra.params import REL_TOL, ParamSpec
+    seed = ParamSpec('noise_seed', 'int', 0, 'seed', '', 0, 2**31 - 1)
+    assert seed.check(2**31 - 1) is None
+    assert 'must lie in' in seed.check(2**31)
+    gain = ParamSpec('gain', 'float', 1.0, 'gain', '', 0.0, 2.0)
+    assert gain.check(2.0 * (1 + 0.5 * REL_TOL)) is None
+    assert 'must lie in' in gain.check(2.0 * (1 + 10 * REL_TOL))

@@ -26,7 +26,6 @@ PKG = os.path.dirname(HERE)
 
 
 def _domain():
-    sys.path.insert(0, os.path.join(HERE, '..', '..', '..', 'tests'))
     from rosgraph import fresh_domain_id
     return fresh_domain_id()
 

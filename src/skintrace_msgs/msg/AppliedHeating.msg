@@ -14,3 +14,11 @@ uint64 command_stamp_ns           # header stamp of that command [ns] (0 when no
 bool command_received             # a FrequencyCommand for this interval (lockstep) or a fresh one (realtime) was applied [-]
 bool limited                      # the converter's own frequency limit clipped the command [-]
 bool watchdog                     # the converter's own command watchdog acted: 0 Hz because commands stopped [-]
+# The converter's electrical readings over the interval, and the limiter's enable it applied
+float64 current_a                 # heater current measured over the interval [A] (NaN when not measured)
+float64 voltage_v                 # heater voltage measured over the interval [V] (NaN when not measured)
+float64 leakage_ma                # earth leakage current measured over the interval [mA] (NaN when not measured)
+bool output_on                    # the converter's output was switched on over the interval [-]
+bool enable_required              # the converter heats only under a limiter's enable lease [-]
+bool enabled                      # the enable lease allowed heating over the interval [-]
+string enable_reason              # why not, when not enabled ('enabled' otherwise)

@@ -11,8 +11,9 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
-from skintrace_msgs.msg import (AppliedHeating, ControllerState, FrequencyCommand,  # noqa: E402
-                                HeatingPower, PlantState)
+from skintrace_msgs.msg import (AppliedHeating, ControllerState, FlowMeasurement,  # noqa: E402
+                                FrequencyCommand, HeatingEnable, HeatingPower, LimiterInputs,
+                                LimiterState, PlantState)
 from skintrace_msgs.srv import ResetTrip  # noqa: E402
 
 
@@ -33,6 +34,10 @@ def sample(cls):
             setattr(m, name, f'value_of_{name}')
         elif kind == 'uint64':
             setattr(m, name, 2**40 + len(name))
+        elif kind == 'uint32':
+            setattr(m, name, 70000 + len(name))
+        elif kind == 'sequence<string>':
+            setattr(m, name, ['ground_fault', 'current_while_off'])
         elif kind == 'sequence<double>':
             setattr(m, name, [0.25, -3.0, 1e6])
         else:  # pragma: no cover - a new field type needs a case here
@@ -40,7 +45,8 @@ def sample(cls):
     return m
 
 
-TYPES = [HeatingPower, FrequencyCommand, ControllerState, PlantState, AppliedHeating]
+TYPES = [HeatingPower, FrequencyCommand, ControllerState, PlantState, AppliedHeating,
+         FlowMeasurement, HeatingEnable, LimiterInputs, LimiterState]
 
 
 @pytest.mark.ros
@@ -79,7 +85,6 @@ PUBLISHER = textwrap.dedent('''
     import sys, time
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
-    sys.path.insert(0, sys.argv[1])
     from test_interfaces import sample, TYPES
     rclpy.init()
     node = rclpy.create_node('interface_publisher')
@@ -97,13 +102,16 @@ PUBLISHER = textwrap.dedent('''
 @pytest.mark.ros
 @pytest.mark.graph
 def test_exchange_between_processes():
-    sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', '..', '..', 'tests'))
     from rosgraph import fresh_domain_id, ros_env, wait_for
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     did = fresh_domain_id()
-    proc = subprocess.Popen([sys.executable, '-c', PUBLISHER, os.path.dirname(__file__)],
-                            env=ros_env(did), stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    # the child imports this module (sample, TYPES) from its folder: PYTHONPATH
+    env = ros_env(did)
+    env['PYTHONPATH'] = os.pathsep.join([os.path.dirname(os.path.abspath(__file__))]
+                                        + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
+    proc = subprocess.Popen([sys.executable, '-c', PUBLISHER], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=did)
     try:

@@ -1,4 +1,5 @@
-"""Faults between the pipe and the controller: what the sensor link delivers.
+"""Faults of a circuit: what the sensor link delivers, and the faults the independent
+protection is there for.
 
 A pure schedule of faults (no rclpy), used by ``skintrace simulate --fault``
 (through :func:`skintrace_control.closed_loop.simulate`) and by the graph test
@@ -21,13 +22,31 @@ lasts to the end of the run; active on samples with
     the measurement reads ``over_temperature_c`` (default: 5 K above the trip
     limit the caller gives), whatever the pipe does.
 
+Faults the temperature limiter answers (they leave the controller's sensor
+alone; :mod:`skintrace_plant.converter` and the in-process wiring act them out):
+
+``controller_runaway``
+    the controller commands ``f_max`` whatever it measures (a controller or
+    commander software fault);
+``limiter_sensor_open``
+    the limiter's own sensor circuit is open (it reads full scale);
+``ground_fault``
+    the circuit's earth leakage rises by the converter's ``ground_fault_ma``;
+``current_while_off``
+    the converter's output switches off and a switch stuck closed keeps a
+    current flowing through the heater.
+
 Temperatures in degC, times in s.
 """
 
 from dataclasses import dataclass
 import math
 
-FAULT_KINDS = ('sensor_nan', 'sensor_stuck', 'link_cut', 'over_temperature')
+SENSOR_FAULT_KINDS = ('sensor_nan', 'sensor_stuck', 'link_cut', 'over_temperature')
+#: Faults the independent limiter answers (they do not change the controller's sensor).
+PROTECTION_FAULT_KINDS = ('controller_runaway', 'limiter_sensor_open', 'ground_fault',
+                          'current_while_off')
+FAULT_KINDS = SENSOR_FAULT_KINDS + PROTECTION_FAULT_KINDS
 _EPS_S = 1e-9
 
 
@@ -134,4 +153,4 @@ class FaultInjector:
         return True, value
 
 
-__all__ = ['FAULT_KINDS', 'Fault', 'FaultInjector', 'parse_fault']
+__all__ = ['FAULT_KINDS', 'SENSOR_FAULT_KINDS', 'PROTECTION_FAULT_KINDS', 'Fault', 'FaultInjector', 'parse_fault']

@@ -27,20 +27,28 @@ F_MAX_HZ = ParamSpec(
 #: agree with each other: that is the loop-wide key ``design_model``.
 PRESET = ParamSpec(
     'preset', 'str', 'paper',
-    'Plant model: a preset name or the path of an identified model YAML file',
+    'Plant model: a preset name, the path of an identified model YAML file, or such a '
+    'model inline as one YAML flow mapping ({type: hammerstein, k0_w_per_hz2: ...})',
     read_only=True)
 
 PIPE_PLANT = NodeSchema('pipe_plant', 'pipe_plant', (
     PRESET,
     SAMPLE_PERIOD_S,
     ParamSpec('flow_velocity_m_s', 'float', None,
-              'Oil flow velocity (changeable at run time; the temperature state is kept)',
-              'm/s', 0.05, 5.0, default_doc="the preset's nominal velocity"),
+              'Oil flow velocity (changeable at run time; the temperature state is kept); '
+              '0 (a shutdown) for a plant that holds at zero flow, at least 0.05 for the '
+              'others (the plant refuses less, with the reason)',
+              'm/s', 0.0, 5.0, default_doc="the preset's nominal velocity"),
     ParamSpec('velocity_step_times_s', 'float[]', [0.0],
               'Sim times of scheduled flow steps (with velocity_step_values_m_s; '
               'a value <= 0 means no step)', 's', read_only=True),
     ParamSpec('velocity_step_values_m_s', 'float[]', [0.0],
               'Flow velocities of the scheduled steps (<= 0: unused entry)', 'm/s',
+              read_only=True),
+    ParamSpec('scenario', 'str', '',
+              'Operating scenario (a YAML path, or a name in config/scenarios/): its flow '
+              'profile (zero flow included, for a plant that holds at it) and initial '
+              "temperature replace flow_velocity_m_s and the velocity steps; '' none",
               read_only=True),
     ParamSpec('disturbance', 'str', 'none',
               "Reading of the paper's D(z) = 1 + 0.5 z^-1: 'input' at the plant input, "
@@ -48,6 +56,9 @@ PIPE_PLANT = NodeSchema('pipe_plant', 'pipe_plant', (
               read_only=True),
     ParamSpec('noise_std_c', 'float', 0.0, 'Standard deviation of the white measurement noise',
               'K', 0.0, 50.0, read_only=True),
+    ParamSpec('resolution_c', 'float', 0.0,
+              'Resolution of the simulated transmitter: the reading (noise included) is '
+              'rounded to a multiple of it; 0: not quantised', 'K', 0.0, 10.0, read_only=True),
     ParamSpec('noise_seed', 'int', 0, 'Seed of the measurement-noise generator', '',
               0, 2**31 - 1, read_only=True),
     ParamSpec('sensor_delay_samples', 'int', 0,
@@ -95,12 +106,40 @@ PIPE_PLANT = NodeSchema('pipe_plant', 'pipe_plant', (
               "converter's reports; with resume_step >= 0): the intervals in flight are "
               'resumed from them instead of resume_power_w; empty: resume_power_w', 'W',
               read_only=True),
+    ParamSpec('enable_lease_beats', 'int', 0,
+              'Heat only under the temperature limiter\'s enable lease (heating/enable): 0 W '
+              'once this many beats are missed (0: no limiter attached, no lease)', 'beats',
+              0, 1000, read_only=True),
+    ParamSpec('enable_wait_s', 'float', 1.0,
+              'Lockstep with an enable lease: wall time the converter waits for the limiter\'s '
+              'beat of a sample before it counts the beat as missed', 's', 0.01, 3600.0),
+    ParamSpec('element_resistance_ohm', 'float', 1.0,
+              'Heating element resistance: the heater current and voltage it reports are '
+              'sqrt(P / R) and sqrt(P R)', 'ohm', 1e-6, 1e6, read_only=True),
+    ParamSpec('leakage_ma', 'float', 2.0,
+              'Earth leakage current of the healthy circuit it reports (changeable at run '
+              'time: a test raises it to the alarm or trip level)', 'mA', 0.0, 10000.0),
+    ParamSpec('ground_fault', 'bool', False,
+              'Fault injection: a ground fault adds ground_fault_ma to the leakage', ''),
+    ParamSpec('ground_fault_ma', 'float', 60.0, 'Leakage a ground fault adds', 'mA',
+              0.0, 10000.0),
+    ParamSpec('current_while_off', 'bool', False,
+              'Fault injection: the output switches off (0 Hz) and a switch stuck closed keeps '
+              'stuck_current_a flowing (reported; its heat is not modelled)', ''),
+    ParamSpec('stuck_current_a', 'float', 5.0, 'Current a stuck switch passes', 'A',
+              0.0, 10000.0),
+    ParamSpec('limiter_sensor_open', 'bool', False,
+              "Fault injection: the limiter's own sensor circuit is open (it reads full scale)",
+              ''),
     ParamSpec('paused', 'bool', False,
-              'Hold the plant: no samples are published and sim time stands still. Start '
-              'with paused:=true and set it false once the graph is discovered, so that no '
-              'subscriber misses the first samples'),
-), summary='The simulated pipe: publishes /clock, /pipe/temperature and /pipe/state, '
-           'applies /heating/frequency.')
+              'Hold the plant: no samples are published and sim time stands still (lockstep, '
+              'once started: the limiter\'s readings of the held sample are re-published, so '
+              'that a pause does not trip its stale watchdog). Start with paused:=true and set '
+              'it false once the graph is discovered, so that no subscriber misses the first '
+              'samples'),
+), summary='The simulated pipe: publishes /clock, /pipe/temperature, /pipe/flow, /pipe/state '
+           "and the limiter's inputs, applies /heating/frequency under the limiter's enable "
+           'lease.')
 
 
 def derived_defaults():

@@ -12,6 +12,8 @@ and which discrete thermal model (for a flow velocity and sample period).
 - a YAML model file (from identification) with the same fields.
 - ``physical`` (:mod:`skintrace_plant.physical_preset`): heat balance from the
   pipe data and ``P = I^2 R_ac(f)``.
+- ``pipeline`` (:mod:`skintrace_plant.pipeline_preset`): the line in finite
+  volumes along its length, advection at the flow (zero included), ``P = 0.67 f^2``.
 
 The registry imports the concrete presets; they import only
 :mod:`skintrace_plant.preset_base`, so no module imports this one back.
@@ -137,7 +139,12 @@ def _physical(*args, **kwargs):
     return PhysicalPreset(*args, **kwargs)
 
 
-_REGISTRY = {'paper': lambda: PAPER, 'physical': _physical}
+def _pipeline(*args, **kwargs):
+    from .pipeline_preset import PipelinePreset
+    return PipelinePreset(*args, **kwargs)
+
+
+_REGISTRY = {'paper': lambda: PAPER, 'physical': _physical, 'pipeline': _pipeline}
 
 
 def register_preset(name, factory):
@@ -158,13 +165,35 @@ def load_model_file(path):
         raise ValueError(f'{path}: not a YAML mapping')
     if 'model' in data and isinstance(data['model'], dict):
         data = data['model']
+    if data.get('type') == 'pipeline':     # the line in finite volumes
+        from .pipeline_preset import PipelinePreset
+        return PipelinePreset.from_dict(data, name=data.get('name', os.path.basename(path)))
     return HammersteinPreset.from_dict(data, name=data.get('name', os.path.basename(path)))
 
 
+def model_inline(preset):
+    """A Hammerstein preset as one flow-style YAML mapping (JSON) that :func:`get_preset`
+    takes back: a parameter file that embeds its model instead of naming a file, and so
+    loads wherever it is copied."""
+    import json
+    return json.dumps(preset.to_dict(), separators=(', ', ': '))
+
+
 def get_preset(name_or_path):
-    """The preset called ``name_or_path``, or the model file at that path."""
+    """The preset called ``name_or_path``, the model file at that path, or a model given
+    inline as one YAML flow mapping (``{type: hammerstein, k0_w_per_hz2: ..., ...}``,
+    what :func:`model_inline` writes)."""
     if name_or_path in _REGISTRY:
         return _REGISTRY[name_or_path]()
+    if isinstance(name_or_path, str) and name_or_path.lstrip().startswith('{'):
+        import yaml
+        try:
+            data = yaml.safe_load(name_or_path)
+        except yaml.YAMLError as exc:
+            raise ValueError(f'inline model is not a YAML mapping: {exc}') from None
+        if not isinstance(data, dict):
+            raise ValueError('inline model is not a YAML mapping')
+        return HammersteinPreset.from_dict(data, name=data.get('name', 'inline'))
     if isinstance(name_or_path, str) and (name_or_path.endswith(('.yaml', '.yml'))
                                           or os.path.sep in name_or_path):
         if not os.path.exists(name_or_path):
@@ -181,4 +210,4 @@ def steady_state_power_w(preset, rise_k, velocity_m_s=None, sample_period_s=None
 
 
 __all__ = ['PlantPreset', 'HammersteinPreset', 'PAPER', 'get_preset', 'register_preset',
-           'preset_names', 'load_model_file', 'steady_state_power_w']
+           'preset_names', 'load_model_file', 'model_inline', 'steady_state_power_w']

@@ -12,6 +12,7 @@ to k + 1::
     y(k+1)  = -a1 y(k) + b1 Pe(k-d)                     thermal link, rise above ambient
     T(k)    = ambient + y(k)
     Tm(k)   = T(k - sensor_delay) + n(k)
+    Tm(k)   = q round(Tm(k) / q)    with resolution_c = q > 0 (the transmitter's resolution)
     n(k)    = e(k)                  white, std noise_std_c  ('none' and 'input')
     n(k)    = e(k) + 0.5 e(k-1)     if disturbance == 'output_noise' (D(z) colouring the noise)
 
@@ -43,8 +44,9 @@ class PlantConfig:
         Preset name (``paper``, ``physical``) or a model YAML path.
     sample_period_s : float > 0
         Sample period h [s].
-    flow_velocity_m_s : float > 0
-        Oil flow velocity at the start [m/s].
+    flow_velocity_m_s : float >= 0
+        Oil flow velocity at the start [m/s]; 0 only for a preset whose
+        ``supports_zero_flow`` is True (checked by :class:`PlantSimulator`).
     velocity_steps : tuple of (time_s, velocity_m_s)
         Step changes of the flow during the run, applied at the first sample
         with ``t_k >= time_s``.
@@ -62,6 +64,9 @@ class PlantConfig:
         Converter frequency limit [Hz]; commands are clipped into [0, f_max].
     initial_rise_k : float
         Initial temperature rise above ambient [K].
+    resolution_c : float >= 0
+        Resolution of the transmitter [K]: the reading (noise included) is rounded to
+        the nearest multiple of it; 0: not quantised.
     """
 
     preset: str = 'paper'
@@ -75,13 +80,15 @@ class PlantConfig:
     ambient_c: float = None
     f_max_hz: float = 300.0
     initial_rise_k: float = 0.0
+    resolution_c: float = 0.0
 
     def __post_init__(self):
         require_positive('sample_period_s', self.sample_period_s)
-        require_positive('flow_velocity_m_s', self.flow_velocity_m_s)
+        require_nonnegative('flow_velocity_m_s', self.flow_velocity_m_s)
         require_nonnegative('noise_std_c', self.noise_std_c)
         require_positive('f_max_hz', self.f_max_hz)
         require_finite('initial_rise_k', self.initial_rise_k)
+        require_nonnegative('resolution_c', self.resolution_c)
         if self.disturbance not in DISTURBANCES:
             raise ValueError(f'disturbance must be one of {DISTURBANCES}, got {self.disturbance!r}')
         if int(self.sensor_delay_samples) != self.sensor_delay_samples or self.sensor_delay_samples < 0:
@@ -92,11 +99,24 @@ class PlantConfig:
             if len(item) != 2:
                 raise ValueError(f'velocity_steps entries are (time_s, velocity_m_s), got {item!r}')
             require_nonnegative('velocity_steps time_s', item[0])
-            require_positive('velocity_steps velocity_m_s', item[1])
+            require_nonnegative('velocity_steps velocity_m_s', item[1])
+        if 0.0 in self.flow_velocities() and isinstance(self.preset, str):
+            try:
+                holds = get_preset(self.preset).supports_zero_flow
+            except ValueError:
+                holds = True        # an unknown preset: the simulator says so when built
+            if not holds:
+                raise ValueError(f'flow_velocity_m_s must be > 0 for the {self.preset!r} plant '
+                                 '(velocity_steps included): its model does not hold at zero '
+                                 "flow; the 'pipeline' plant does")
 
     def with_(self, **changes):
         """A copy with some fields changed."""
         return replace(self, **changes)
+
+    def flow_velocities(self):
+        """Every flow the run uses [m/s] (the start and the scheduled steps)."""
+        return (float(self.flow_velocity_m_s),) + tuple(float(v) for _, v in self.velocity_steps)
 
     @classmethod
     def from_node_parameters(cls, params):
@@ -108,7 +128,10 @@ class PlantConfig:
             Parameter name -> value, names as the node declares them (``preset``,
             ``sample_period_s``, ``flow_velocity_m_s``, ``velocity_step_times_s`` and
             ``velocity_step_values_m_s``, ``disturbance``, ``noise_std_c``,
-            ``noise_seed``, ``sensor_delay_samples``, ``ambient_c``, ``f_max_hz``);
+            ``noise_seed``, ``sensor_delay_samples``, ``ambient_c``, ``f_max_hz``,
+            ``resolution_c``,
+            ``scenario``: a scenario file whose flow profile and initial temperature
+            replace the flow parameters);
             others are ignored, missing ones take the node's defaults (flow velocity
             and ambient from the preset). The node and the in-process reproduction
             of a parameter file (:mod:`skintrace_bringup.scenario`) both use this.
@@ -123,17 +146,28 @@ class PlantConfig:
             params.get('velocity_step_times_s', [0.0]), params.get('velocity_step_values_m_s', [0.0]))
             if v > 0.0)
         ambient = params.get('ambient_c')
+        amb = float(preset.ambient_c if ambient is None else ambient)
+        v0 = float(params.get('flow_velocity_m_s', preset.nominal_velocity_m_s))
+        rise = 0.0
+        if params.get('scenario'):          # the announced flow of an operating scenario
+            from .flow_profile import plant_settings
+            sc = plant_settings(params['scenario'])
+            v0, steps = sc['flow_velocity_m_s'], sc['velocity_steps']
+            if sc['initial_temperature_c'] is not None:
+                rise = sc['initial_temperature_c'] - amb
         return cls(
             preset=params.get('preset', 'paper'),
             sample_period_s=float(params.get('sample_period_s', 10.0)),
-            flow_velocity_m_s=float(params.get('flow_velocity_m_s', preset.nominal_velocity_m_s)),
+            flow_velocity_m_s=v0,
+            initial_rise_k=rise,
             velocity_steps=steps,
             disturbance=params.get('disturbance', 'none'),
             noise_std_c=float(params.get('noise_std_c', 0.0)),
             seed=int(params.get('noise_seed', 0)),
             sensor_delay_samples=int(params.get('sensor_delay_samples', 0)),
-            ambient_c=float(preset.ambient_c if ambient is None else ambient),
-            f_max_hz=float(params.get('f_max_hz', 300.0)))
+            ambient_c=amb,
+            f_max_hz=float(params.get('f_max_hz', 300.0)),
+            resolution_c=float(params.get('resolution_c', 0.0)))
 
 
 @dataclass(frozen=True)
@@ -193,9 +227,16 @@ class PlantSimulator:
                           else float(config.ambient_c))
         self._rng = None   # the noise generator, made on the first draw (numpy.random costs start-up time)
         self._models = {}
-        self.model = self._model_for(config.flow_velocity_m_s)
-        d = self.model.d
+        for v in config.flow_velocities():
+            self._check_flow(v)
         y0 = float(config.initial_rise_k)
+        #: the spatial thermal state (None: the lumped presets, stepped as the discrete FOPDT)
+        self.line = self.preset.distributed_state(self.ambient_c, self.ambient_c + y0)
+        self.model = self._model_for(config.flow_velocity_m_s)
+        # the discrete dead time the simulator holds; a spatial model has its own transport
+        d = self.model.d if self.line is None else 0
+        if self.line is not None:
+            y0 = self.line.sensor_c(self.sensor) - self.ambient_c
         self._s = _State(
             y=y0,
             inputs=deque([0.0] * d, maxlen=max(d, 1)) if d > 0 else deque(maxlen=1),
@@ -207,19 +248,30 @@ class PlantSimulator:
         self._draw_noise()
         self._apply_scheduled_velocity()
 
+    #: the sensor that ``measurement()`` reads on a spatial model (the flow meter's line end)
+    sensor = 'outlet'
+
     # --- model handling ----------------------------------------------------
+    def _check_flow(self, velocity):
+        v = require_nonnegative('flow_velocity_m_s', velocity)
+        if v == 0.0 and not getattr(self.preset, 'supports_zero_flow', False):
+            raise ValueError(f"flow_velocity_m_s must be > 0 for the {self.preset.name!r} plant "
+                             "(its model does not hold at zero flow; the 'pipeline' plant "
+                             "does)")
+        return v
+
     def _model_for(self, velocity):
         key = float(velocity)
         if key not in self._models:
             m = self.preset.discrete_model(key, self.config.sample_period_s)
-            if self._models and m.d != next(iter(self._models.values())).d:
+            if self.line is None and self._models and m.d != next(iter(self._models.values())).d:
                 raise ValueError('a flow change may not change the dead time in samples')
             self._models[key] = m
         return self._models[key]
 
     def set_flow_velocity(self, velocity_m_s):
         """Change the flow from the next sample on; the temperature state is kept."""
-        v = require_positive('flow_velocity_m_s', velocity_m_s)
+        v = self._check_flow(velocity_m_s)
         self.model = self._model_for(v)
         self._s.velocity = v
 
@@ -264,7 +316,9 @@ class PlantSimulator:
         s = self._s
         s.y = t - self.ambient_c
         s.step = k
-        d = self.model.d
+        if self.line is not None:   # a spatial model resumes with the line at temperature_c
+            self.line = self.preset.distributed_state(self.ambient_c, t)
+        d = self.model.d if self.line is None else 0
         # the history the pipe's input went through: p for every interval, or the given
         # powers (the newest d + 1: d in flight and the one before, for D(z))
         raw = [p] * (d + 1)
@@ -303,7 +357,18 @@ class PlantSimulator:
 
     def measurement(self):
         """Sensor reading Tm(k) at t_k [degC]."""
-        return self._s.true_history[0] + self._s.noise_now
+        value = self._s.true_history[0] + self._s.noise_now
+        q = self.config.resolution_c
+        return q * round(value / q) if q else value
+
+    def flow_reading(self):
+        """What the flow meter reads over the current sample: ``velocity_m_s`` [m/s] and
+        ``mass_flow_kg_per_s`` [kg/s] (NaN when the preset has no line data)."""
+        v = float(self._s.velocity)
+        line = getattr(self.preset, 'line', None)
+        return {'velocity_m_s': v,
+                'mass_flow_kg_per_s': (line.mass_flow_kg_per_s(v) if line is not None
+                                       else float('nan'))}
 
     # --- the step -----------------------------------------------------------
     def step(self, frequency_hz):
@@ -334,12 +399,16 @@ class PlantSimulator:
                          commanded_frequency_hz=f_cmd, power_w=p, effective_power_w=pe,
                          flow_velocity_m_s=s.velocity, clipped=clipped)
         m = self.model
-        if m.d > 0:
-            delayed = s.inputs[0]
-            s.inputs.append(pe)
+        if self.line is not None:
+            self.line.step(pe, s.velocity, self.config.sample_period_s)
+            s.y = self.line.sensor_c(self.sensor) - self.ambient_c
         else:
-            delayed = pe
-        s.y = -m.a1 * s.y + m.b1 * delayed
+            if m.d > 0:
+                delayed = s.inputs[0]
+                s.inputs.append(pe)
+            else:
+                delayed = pe
+            s.y = -m.a1 * s.y + m.b1 * delayed
         s.last_power_w = p
         s.step += 1
         s.true_history.append(self.ambient_c + s.y)

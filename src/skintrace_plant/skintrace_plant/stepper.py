@@ -19,9 +19,9 @@ Lockstep (``mode='lockstep'``): sample k is published, then the plant waits
 for the command stamped t_k, applies it over [t_k, t_k + h) and advances;
 commands for later stamps wait in a table (re-ordering), older stamps are
 duplicates and ignored. While it waits it re-publishes sample k every
-``republish_period_s`` of wall time; after ``command_timeout_s`` it warns
-once per sample and keeps holding (sim time stands still), and the step
-that finally advances is recorded with ``timed_out`` True (PlantState
+``republish_period_s`` of wall time (paused: the limiter's readings only); after
+``command_timeout_s`` it warns once per sample and keeps holding (sim time
+stands still), and the step that finally advances is recorded with ``timed_out`` True (PlantState
 ``command_timeout``).
 
 Real time (``mode='realtime'``): :meth:`PlantStepper.tick` (a wall timer,
@@ -42,6 +42,10 @@ MODES = ('lockstep', 'realtime')
 class Emit:
     stamp_ns: int
     measurement_c: float
+    # what the limiter reads at stamp_ns (Converter.limiter_readings; None: no converter model)
+    limiter: tuple = field(default=None, compare=False)
+    # only the limiter's readings (a paused lockstep plant keeps the limiter's sensor alive)
+    limiter_only: bool = field(default=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -52,6 +56,7 @@ class Record:
     # what /heating/applied reports besides the record (not part of the step's identity)
     command_stamp_ns: int = field(default=None, compare=False)   # command applied (None: none)
     watchdog: bool = field(default=False, compare=False)         # its own watchdog held 0 Hz
+    interval: object = field(default=None, compare=False)        # converter.Interval (or None)
 
 
 @dataclass(frozen=True)
@@ -81,10 +86,15 @@ class PlantStepper:
         Real time: sample periods without a new command before 0 Hz.
     max_steps : int or None
         Steps after which the run is finished (None: never).
+    converter : skintrace_plant.converter.Converter, optional
+        The converter's enable lease, electrical readings and faults. With an enable
+        lease, lockstep applies sample k's command once the limiter's beat for t_k is
+        in (or the converter's wait for it ran out: a missed beat).
     """
 
     def __init__(self, sim, sample_period_ns, mode='lockstep', command_timeout_s=5.0,
-                 republish_period_s=0.5, command_watchdog_periods=2.0, max_steps=None):
+                 republish_period_s=0.5, command_watchdog_periods=2.0, max_steps=None,
+                 converter=None):
         if mode not in MODES:
             raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
         self.sim = sim
@@ -94,6 +104,8 @@ class PlantStepper:
         self.republish_period_s = float(republish_period_s)
         self.command_watchdog_periods = float(command_watchdog_periods)
         self.max_steps = max_steps
+        self.converter = converter
+        self._enabled = None              # the lease's state over the newest interval
         self.started = False
         self.paused = False
         self.finished = False
@@ -112,9 +124,11 @@ class PlantStepper:
         return self.sim.step_index * self.h_ns
 
     # --- publishing ---------------------------------------------------------------
-    def _emit(self, wall_ns):
+    def _emit(self, wall_ns, limiter_only=False):
         self._last_publish_ns = wall_ns
-        return Emit(self.stamp_ns(), float(self.sim.measurement()))
+        lim = (None if self.converter is None else
+               self.converter.limiter_readings(self.stamp_ns(), self.sim.true_temperature_c()))
+        return Emit(self.stamp_ns(), float(self.sim.measurement()), lim, limiter_only)
 
     def _sample(self, wall_ns):
         self._waiting_since_ns = wall_ns
@@ -122,10 +136,21 @@ class PlantStepper:
         return self._emit(wall_ns)
 
     def _advance(self, frequency_hz, wall_ns, timed_out, command_stamp_ns=None, watchdog=False):
-        rec = self.sim.step(frequency_hz)
+        out, interval, conv = [], None, self.converter
+        if conv is None:
+            rec = self.sim.step(frequency_hz)
+        else:
+            stamp = self.stamp_ns()
+            f, enabled, reason = conv.frequency_to_apply(stamp, frequency_hz)
+            rec = self.sim.step(f)
+            interval = conv.measure(stamp, frequency_hz, rec.frequency_hz, rec.power_w,
+                                    enabled, reason)
+            if conv.enable_required and enabled != self._enabled:
+                out.append(Log('info' if enabled else 'warn',
+                               f'heating enable at t = {stamp * 1e-9:g} s: {reason}'))
+            self._enabled = enabled
         record = Record(rec, rec.step * self.h_ns, bool(timed_out), command_stamp_ns,
-                        bool(watchdog))
-        out = []
+                        bool(watchdog), interval)
         if rec.clipped:
             out.append(Log('warn', f'command {rec.commanded_frequency_hz:g} Hz clipped to '
                                    f'{rec.frequency_hz:g} Hz', 10.0))
@@ -180,25 +205,57 @@ class PlantStepper:
             if stamp_ns >= current:
                 self.pending[stamp_ns] = frequency_hz
             return []
-        out = []
-        if stamp_ns == current:
-            out += self._advance(frequency_hz, wall_ns, self._warned, stamp_ns)
-            # a command for the next step may already be waiting (re-ordering)
-            while not self.finished and self.stamp_ns() in self.pending:
-                k_ns = self.stamp_ns()
-                out += self._advance(self.pending.pop(k_ns), wall_ns, False, k_ns)
-        elif stamp_ns > current:
+        if stamp_ns >= current:
             self.pending[stamp_ns] = frequency_hz
         # stamps < current are duplicates of answered samples: ignored
+        return self._advance_pending(wall_ns)
+
+    def _ready(self, wall_ns):
+        """Lockstep: the converter may apply the current sample's command now."""
+        return self.converter is None or self.converter.ready(
+            self.stamp_ns(), (wall_ns - self._waiting_since_ns) * 1e-9)
+
+    def _advance_pending(self, wall_ns):
+        """Lockstep: apply the commands waiting for the current sample, in order (a
+        command for the next step may already be waiting: re-ordering)."""
+        out = []
+        first = True
+        while (not self.finished and self.stamp_ns() in self.pending
+               and self._ready(wall_ns)):
+            k_ns = self.stamp_ns()
+            out += self._advance(self.pending.pop(k_ns), wall_ns, first and self._warned, k_ns)
+            first = False
         return out
 
-    def poll(self, wall_ns):
-        """Lockstep wall timer: pending commands, the timeout warning, re-publication."""
-        if self.finished or self.paused or not self.started or self.mode != 'lockstep':
+    def on_beat(self, beat, wall_ns):
+        """A beat of the limiter's enable lease (:class:`~skintrace_infra.enable_lease.Beat`);
+        returns actions (lockstep: the command waiting for it is applied)."""
+        if self.converter is None or not self.converter.on_beat(beat):
             return []
-        if self.stamp_ns() in self.pending:  # arrived while paused
-            k_ns = self.stamp_ns()
-            return self._advance(self.pending.pop(k_ns), wall_ns, self._warned, k_ns)
+        if self.finished or not self.started or self.paused or self.mode != 'lockstep':
+            return []
+        return self._advance_pending(wall_ns)
+
+    def poll(self, wall_ns):
+        """Lockstep wall timer: pending commands, the timeout warning, re-publication.
+
+        Paused: sim time stands still and nothing advances, but the limiter's readings
+        of the held sample are re-published every ``republish_period_s`` (an
+        :class:`Emit` with ``limiter_only``): the limiter's wall-clock watchdog would
+        otherwise trip ``sensor_stale`` on a pause longer than its ``stale_timeout_s``,
+        and the latched trip would take the heating away for the rest of the run.
+        """
+        if self.finished or not self.started or self.mode != 'lockstep':
+            return []
+        if self.paused:
+            if (self.converter is not None and
+                    (wall_ns - self._last_publish_ns) * 1e-9 >= self.republish_period_s):
+                return [self._emit(wall_ns, limiter_only=True)]
+            return []
+        if self.stamp_ns() in self.pending:  # arrived while paused, or waits for its beat
+            out = self._advance_pending(wall_ns)
+            if out:
+                return out
         out = []
         waited_s = (wall_ns - self._waiting_since_ns) * 1e-9
         if waited_s > self.command_timeout_s and not self._warned:

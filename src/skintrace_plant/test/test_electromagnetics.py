@@ -13,17 +13,10 @@ Reference values and where they come from:
 """
 
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
 from scipy import special
-
-try:
-    import skintrace_plant  # noqa: F401
-except ImportError:  # run without the workspace environment: use the source tree
-    sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), '..')))
 
 from skintrace_plant import electromagnetics as em  # noqa: E402
 from skintrace_plant.nonlinearity import PowerNonlinearity  # noqa: E402

@@ -5,16 +5,9 @@ docs/paper.md (C1 and section 2): k0 = 0.67 W/Hz^2, inverse 1.2217 sqrt(P); the 
 """
 
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
-
-try:
-    import skintrace_plant  # noqa: F401
-except ImportError:  # run without the workspace environment: use the source tree
-    sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), '..')))
 
 from skintrace_plant.electromagnetics import PhysicalPower  # noqa: E402
 from skintrace_plant.nonlinearity import (  # noqa: E402

@@ -5,16 +5,9 @@ a1 = -0.2308, b1 = 0.0023, d = 6 at h = 10 s, 0.5 m/s); 80 C on G(z) needs
 26.76 kW, i.e. 199.8 Hz.
 """
 
-import os
-import sys
 
 import pytest
 import yaml
-
-try:
-    import skintrace_plant  # noqa: F401
-except ImportError:  # run without the workspace environment: use the source tree
-    sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), '..')))
 
 from skintrace_plant.electromagnetics import PhysicalPower, PhysicalPreset  # noqa: E402
 from skintrace_plant import presets  # noqa: E402
@@ -130,3 +123,20 @@ def test_physical_preset_other_current_and_validation():
     assert steady_state_power_w(p, 76.0) > p.nonlinearity(300.0).max_power_w   # 80 A too little
     with pytest.raises(ValueError, match='current_a'):
         PhysicalPreset(current_a=0.0)
+
+
+def test_a_model_inline_loads_as_the_file_does(tmp_path):
+    """model_inline writes one flow mapping; get_preset takes it back with the same
+    coefficients and curve as the model file it came from; a broken one is refused."""
+    from skintrace_plant.presets import HammersteinPreset, get_preset, model_inline
+    pre = HammersteinPreset('commissioned', 0.67, -0.7513, 0.001102, 13, ambient_c=-0.32,
+                            power_curve={'type': 'offset_power_law', 'p0_w': 7600.0,
+                                         'c_w': 0.5, 'alpha': 2.1})
+    text = model_inline(pre)
+    assert '\n' not in text and text.startswith('{')
+    back = get_preset(text)
+    assert back.to_dict() == pre.to_dict()
+    assert back.nonlinearity(300.0).power_w(150.0) == pre.nonlinearity(300.0).power_w(150.0)
+    for bad in ('{a1: [', '{type: other}', '{a1: -0.5}'):
+        with pytest.raises(ValueError):
+            get_preset(bad)

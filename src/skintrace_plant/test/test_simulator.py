@@ -7,16 +7,9 @@ colouring of white output noise (lag-1 autocorrelation 0.5 / (1 + 0.5^2) = 0.4),
 C5.
 """
 
-import os
-import sys
 
 import numpy as np
 import pytest
-
-try:
-    import skintrace_plant  # noqa: F401
-except ImportError:  # run without the workspace environment: use the source tree
-    sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), '..')))
 
 from skintrace_plant.presets import PAPER, get_preset  # noqa: E402
 from skintrace_plant.simulator import PlantConfig, PlantSimulator, make_simulator  # noqa: E402
@@ -211,3 +204,18 @@ def test_resume_with_the_powers_in_flight_continues_the_pipe_exactly():
     c = [constant.step(f).true_temperature_c for f in freqs[40:]]
     assert b == a
     assert max(abs(x - y) for x, y in zip(a, c)) > 1.0
+
+
+def test_transmitter_resolution_rounds_the_reading():
+    """resolution_c = 0.1 K: every reading is the unquantised one (same seed) rounded
+    to the nearest 0.1 K; 0 leaves it alone; a negative resolution is refused."""
+    raw = PlantSimulator(PlantConfig(noise_std_c=0.3, seed=4))
+    q = PlantSimulator(PlantConfig(noise_std_c=0.3, seed=4, resolution_c=0.1))
+    for k in range(30):
+        r, m = raw.measurement(), q.measurement()
+        assert abs(m - round(r * 10) / 10) < 1e-9 and abs(m - r) <= 0.05 + 1e-9
+        raw.step(150.0)
+        q.step(150.0)
+    with pytest.raises(ValueError, match='resolution_c'):
+        PlantConfig(resolution_c=-0.1)
+    assert PlantConfig.from_node_parameters({'resolution_c': 0.1}).resolution_c == 0.1

@@ -69,6 +69,30 @@ def test_lockstep_paused_keeps_commands_for_later():
     assert acts[1] == Record(twin.step(80.0), 0, False)
 
 
+def test_lockstep_paused_keeps_the_limiter_sensor_alive():
+    # a pause longer than the limiter's stale timeout must not read as a dead sensor:
+    # the held sample's limiter readings are re-published, nothing else, nothing advances
+    from skintrace_plant.converter import Converter
+    pc = PlantConfig(disturbance='input', noise_std_c=0.2, seed=5)
+    sim = PlantSimulator(pc)
+    st = PlantStepper(sim, H, 'lockstep', republish_period_s=0.5,
+                      converter=Converter(sim.nonlinearity, H, lease_beats=3))
+    st.start(0)
+    st.set_paused(True)
+    assert st.poll(S // 4) == []
+    (again,) = st.poll(S)
+    assert again.limiter_only and again.stamp_ns == 0 and again.limiter is not None
+    assert st.poll(S + S // 4) == []                       # every republish_period_s
+    assert [a.stamp_ns for a in st.poll(20 * S)] == [0] and st.stamp_ns() == 0
+    st.set_paused(False)
+    resumed = st.poll(21 * S)[-1]
+    assert isinstance(resumed, Emit) and not resumed.limiter_only   # the whole sample again
+    unconverted, _ = stepper()
+    unconverted.start(0)
+    unconverted.set_paused(True)
+    assert unconverted.poll(10 * S) == []                  # no converter: no limiter readings
+
+
 def test_realtime_newest_command_and_watchdog():
     st, twin = stepper('realtime', command_watchdog_periods=2.0)
     st.start(0)

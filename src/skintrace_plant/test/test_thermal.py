@@ -7,16 +7,9 @@ G = 0.94 kg/s).
 """
 
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
-
-try:
-    import skintrace_plant  # noqa: F401
-except ImportError:  # run without the workspace environment: use the source tree
-    sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), '..')))
 
 from skintrace_plant.thermal import (  # noqa: E402
     DiscreteFOPDT, PipeThermal, discretize_fopdt, simulate_heat_balance)

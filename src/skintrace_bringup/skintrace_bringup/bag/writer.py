@@ -308,10 +308,6 @@ class BagWriter:
         return self._pending_messages
 
     @property
-    def pending_bytes(self):
-        return self._pending_bytes
-
-    @property
     def chunk_count(self):
         return self._chunks
 

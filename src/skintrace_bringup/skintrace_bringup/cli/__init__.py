@@ -24,6 +24,10 @@ VERBS = {
     'param': ('param', 'list/get/set parameters of a running node; docs, check a parameter file'),
     'bag': ('bag', 'rosbag2 MCAP bags: info, export, plot'),
     'commission': ('commission', 'commission an unknown pipe: excite, record, identify, tune, verify'),
+    'reset-trip': ('reset_trip', "clear a controller's latched over-temperature trip (its service); "
+                   '--limiter: the limiter\'s, with its credential on stdin'),
+    'opcua': ('opcua', 'OPC UA gateway users: add a viewer or operator (salted hash), list them'),
+    'field-sim': ('field_sim', 'simulated field device: converter + temperature inputs over Modbus TCP'),
 }
 
 
@@ -41,6 +45,27 @@ def build_parser():
     return parser
 
 
+def parse_and_validate(verb, argv):
+    """``(module, args)`` of ``skintrace VERB ARGV...``: parsed and every flag checked
+    (:func:`skintrace_bringup.cli.checks.validate`); nothing is started or written.
+
+    Raises
+    ------
+    SystemExit
+        argparse's own usage errors (code 2) and ``--help`` (code 0).
+    ValueError, CliError
+        A flag that is not acceptable (one line).
+    """
+    from .checks import validate
+    module_name, helptext = VERBS[verb]
+    module = importlib.import_module(f'skintrace_bringup.cli.{module_name}')
+    vp = argparse.ArgumentParser(prog=f'skintrace {verb}', description=helptext)
+    module.add_arguments(vp)
+    args = vp.parse_args(argv)
+    validate(verb, vp, args)
+    return module, args
+
+
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
@@ -52,19 +77,22 @@ def main(argv=None):
         parser.print_usage(sys.stderr)
         print(f"skintrace: unknown verb {verb!r}; see 'skintrace --help'", file=sys.stderr)
         return 2
-    module_name, helptext = VERBS[verb]
     try:
-        module = importlib.import_module(f'skintrace_bringup.cli.{module_name}')
+        module, args = parse_and_validate(verb, argv[1:])
     except ImportError as exc:
         print(f'skintrace {verb}: not available ({exc})', file=sys.stderr)
         return 2
-    vp = argparse.ArgumentParser(prog=f'skintrace {verb}', description=helptext)
-    module.add_arguments(vp)
-    args = vp.parse_args(argv[1:])
+    except (CliError, ValueError, FileNotFoundError) as exc:
+        print(f'skintrace {verb}: error: {exc}', file=sys.stderr)
+        return 2
     try:
         return int(module.run(args) or 0)
     except (CliError, ValueError, FileNotFoundError) as exc:
         print(f'skintrace {verb}: error: {exc}', file=sys.stderr)
+        return 2
+    except (OSError, OverflowError, MemoryError) as exc:
+        # a path, a number or an allocation the checks could not foresee: one line
+        print(f'skintrace {verb}: error: {type(exc).__name__}: {exc}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f'skintrace {verb}: interrupted', file=sys.stderr)

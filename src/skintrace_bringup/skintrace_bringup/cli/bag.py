@@ -60,6 +60,9 @@ def add_arguments(parser):
     p = sub.add_parser('plot', help='temperature/setpoint, power, frequency vs time (PNG)')
     p.add_argument('bag', metavar='DIR', help='bag directory (or a .mcap file)')
     p.add_argument('out', metavar='OUT.png', help='image file to write')
+    p.add_argument('--circuit', metavar='NAME', default=None,
+                   help="the circuit (namespace, e.g. circuit_2) of a multi-circuit run's bag "
+                        "(default: the bag's only circuit)")
     p = sub.add_parser('repair', help='copy a cut-short bag into a complete one')
     p.add_argument('bag', metavar='DIR', help='bag directory (or a .mcap file)')
     p.add_argument('out', metavar='OUT_DIR', help='new bag directory (must not exist)')
@@ -245,7 +248,10 @@ def _plot(args):
     parent = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(parent):
         raise ValueError(f'directory does not exist: {parent}')
-    topics = sorted({s[1] for s in PLOT_SERIES} & set(reader.info.topics))
+    from ..bag.samples import circuit_prefix
+    prefix = circuit_prefix(list(reader.info.topics), getattr(args, 'circuit', None), args.bag)
+    series = [(axis, prefix + topic, fld, label) for axis, topic, fld, label in PLOT_SERIES]
+    topics = sorted({s[1] for s in series} & set(reader.info.topics))
     if not topics:
         raise ValueError('nothing to plot: the bag has none of '
                          + ', '.join(sorted({s[1] for s in PLOT_SERIES})))
@@ -256,7 +262,7 @@ def _plot(args):
     fig, axes = plt.subplots(len(AXES), 1, sharex=True, figsize=(9, 8))
     plotted = 0
     for ax, (key, ylabel) in zip(axes, AXES):
-        for axis, topic, fld, label in PLOT_SERIES:
+        for axis, topic, fld, label in series:
             if axis != key or topic not in rows:
                 continue
             # x = the sample time in the header (what the loop means by time); log

@@ -77,13 +77,30 @@ def collect():
     ok, errors = _interfaces()
     source = os.environ.get('SKINTRACE_ROS_SOURCE') or (
         'apt' if os.path.exists('/opt/ros/jazzy/setup.bash') else 'pip')
+    executor = os.environ.get('SKINTRACE_EXECUTOR', 'sample') or 'sample'
+    try:
+        from skintrace_infra.executor import EXECUTORS
+    except Exception:  # noqa: BLE001 - the report works without ROS
+        EXECUTORS = ('sample', 'single_threaded')
+    from ..shm import survey
+    zombies, in_use = survey()
+    problems = []
+    if executor not in EXECUTORS:
+        problems.append(f'SKINTRACE_EXECUTOR={executor!r} is not one of '
+                        f'{", ".join(EXECUTORS)}: every node would refuse to start')
     return {
         'ros_distro': _ros_distro(),
         'rmw_implementation': rmw,
         'discovery_range': os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE'),
         'ros_domain_id': os.environ.get('ROS_DOMAIN_ID', '0'),
         'fastdds_builtin_transports': os.environ.get('FASTDDS_BUILTIN_TRANSPORTS', 'DEFAULT'),
-        'executor': os.environ.get('SKINTRACE_EXECUTOR', 'sample'),
+        'executor': executor,
+        'executor_ok': executor in EXECUTORS,
+        # Fast DDS shared memory: the rmw adds its own SHM transport under LOCALHOST
+        # discovery; files left by killed processes are removed when a run starts
+        'shm_files_in_use': in_use,
+        'shm_stale_groups': len(zombies),
+        'problems': problems,
         'python': platform.python_version(),
         'python_executable': sys.executable,
         'ros_source': source,
@@ -107,9 +124,14 @@ def run(args):
     if args.json:
         print_json(report)
     else:
-        rows = [(k, v, '') for k, v in report.items() if k not in ('packages', 'interface_errors')]
+        rows = [(k, v, '') for k, v in report.items()
+                if k not in ('packages', 'interface_errors', 'problems')]
         rows += [(f'package {k}', v, '') for k, v in report['packages'].items()]
         rows += [('interface error', e, '') for e in report['interface_errors']]
+        rows += [('PROBLEM', p, '') for p in report['problems']]
         print_table(rows)
-    healthy = (report['interfaces_ok'] and report['discovery_range'] == 'LOCALHOST')
+    for p in report['problems']:
+        print(f'skintrace doctor: {p}', file=sys.stderr)
+    healthy = (report['interfaces_ok'] and report['discovery_range'] == 'LOCALHOST'
+               and not report['problems'])
     return 0 if healthy else 1

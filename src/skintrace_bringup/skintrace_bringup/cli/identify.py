@@ -1,7 +1,7 @@
 """``skintrace identify``: Hammerstein identification (auxiliary model + PSO, paper Sec. 4.1).
 
     skintrace identify --synthetic --noise-c 0.2 --seed 1 --json
-    skintrace identify --bag runs/demo_bag --scale measured-power --out model.yaml
+    skintrace identify --bag runs/demo_bag --scale measured-power --start 0 --out model.yaml
 
 Data: ``--synthetic`` simulates the paper plant open loop on a multi-level
 excitation (white measurement noise of std ``--noise-c`` K, a power meter
@@ -12,8 +12,11 @@ with 0.2 % noise); ``--bag`` reads a recorded rosbag2 MCAP bag
 
 JSON keys (a contract): k0, a1, b1, d, product_k0_b1, rmse, seconds, scale,
 plus method, criterion, iterations, evaluations, converged, window,
-n_samples, d_range, pso, k0_source, source, out, and for --synthetic
-``truth`` and ``errors``.
+n_samples, d_range, pso, k0_source, source, out, ``excitation``
+(identifiability, min_identifiability, input_cv, output_std_k, sufficient), ok,
+and for --synthetic ``truth`` and ``errors``. A window without enough
+excitation (identifiability below its minimum: only the steady gain shows in
+it) exits 2 with the reason and writes no model file.
 """
 
 import sys
@@ -26,6 +29,9 @@ def add_arguments(parser):
     src.add_argument('--synthetic', action='store_true',
                      help='simulate the paper plant on a multi-level excitation')
     src.add_argument('--bag', metavar='DIR', help='rosbag2 (MCAP) bag directory to identify from')
+    parser.add_argument('--circuit', metavar='NAME', default=None,
+                        help='bag: the circuit (namespace, e.g. circuit_2) of a multi-circuit '
+                             "run's bag (default: the bag's only circuit)")
     parser.add_argument('--noise-c', type=float, default=0.2, metavar='S',
                         help='synthetic: std of the white temperature noise [K] (default 0.2)')
     parser.add_argument('--seed', type=int, default=0, metavar='N',
@@ -119,7 +125,7 @@ def run(args):
                                   f'seed {args.seed}', **common)
         else:
             from skintrace_bringup.bag.samples import read_bag
-            bag = read_bag(args.bag)
+            bag = read_bag(args.bag, circuit=args.circuit)
             if args.scale == 'measured-power' and bag.power_w is None:
                 raise ValueError(f"--scale measured-power needs a measured power: bag "
                                  f"{args.bag!r} has no complete /pipe/state (applied_power_w)")
@@ -130,12 +136,25 @@ def run(args):
             res = identify(bag.frequency_hz, bag.temperature_c, power_w=bag.power_w,
                            ambient_c=ambient, sample_period_s=bag.sample_period_s, start=start,
                            source=f'bag {args.bag}', **common)
-            extra = {'bag': {'path': args.bag, 'samples': n, 'sample_period_s':
+            extra = {'bag': {'path': args.bag, 'circuit': args.circuit, 'samples': n, 'sample_period_s':
                              bag.sample_period_s, 'held_commands': bag.held_commands,
                              'dropped_samples': bag.dropped_samples, 'topics': bag.topics}}
     finally:
         if progress is not None:
             progress.close()
+    exc = res.excitation or {}
+    if not res.sufficient_excitation:
+        print(f"skintrace identify: error: not enough excitation in the window (samples "
+              f"{res.start + 1}..{res.start + res.window}): identifiability "
+              f"{exc['identifiability']:.3g} < {exc['min_identifiability']:g} (only the steady "
+              "gain shows in it; record a step or a multi-level experiment, or move --start); "
+              "no model written", file=sys.stderr)
+        if args.json:
+            out = {'ok': False, 'excitation': exc, 'start': res.start, 'window': res.window,
+                   'out': None, 'source': res.source}
+            out.update(extra)
+            print_json(out)
+        return 2
     if args.out:
         res.write_model(args.out, name=args.name)
     d = res.to_dict()
@@ -147,7 +166,7 @@ def run(args):
            'n_samples': res.n_samples, 'd_range': d['d_range'], 'pso': d['pso'],
            'k0_source': res.k0_source, 'dc_gain_k_per_w': d['dc_gain_k_per_w'],
            'time_constant_s': d['time_constant_s'], 'ambient_c': res.ambient_c,
-           'source': res.source, 'out': args.out}
+           'source': res.source, 'out': args.out, 'excitation': exc, 'ok': True}
     out.update(extra)
     if truth is not None:
         out['truth'] = truth

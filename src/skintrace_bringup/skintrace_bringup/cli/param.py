@@ -66,8 +66,13 @@ def run(args):
             else:
                 print('\n'.join(names))
             return 0
+        if args.action in ('get', 'set', 'describe') \
+                and args.name not in client.describe([args.name]):
+            print(f'skintrace param: {node_name} has no parameter {args.name!r}',
+                  file=sys.stderr)
+            return 1
         if args.action == 'get':
-            value = client.get([args.name])[args.name]
+            value = client.get([args.name]).get(args.name)
             if value is None:
                 print(f'skintrace param: {node_name} has no parameter {args.name!r}', file=sys.stderr)
                 return 1
@@ -78,7 +83,7 @@ def run(args):
             return 0
         if args.action == 'describe':
             d = client.describe([args.name])[args.name]
-            info = {'node': node_name, 'name': d.name, 'type': d.type,
+            info = {'node': node_name, 'name': d.name, 'type': type_name(d.type),
                     'description': d.description, 'read_only': d.read_only,
                     'additional_constraints': d.additional_constraints,
                     'floating_point_range': [(r.from_value, r.to_value) for r in d.floating_point_range],
@@ -109,6 +114,16 @@ def run(args):
         ex.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
+
+
+def type_name(code):
+    """The name of an rcl_interfaces ParameterType code ('double' for 3), as ros2 param
+    describe prints it."""
+    from rcl_interfaces.msg import ParameterType
+    for attr in dir(ParameterType):
+        if attr.startswith('PARAMETER_') and getattr(ParameterType, attr) == code:
+            return attr[len('PARAMETER_'):].lower().replace('_', ' ')
+    return f'unknown ({code})'
 
 
 def _plain(v):

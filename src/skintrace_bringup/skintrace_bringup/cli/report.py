@@ -10,6 +10,10 @@ Runs a fixed set of in-process closed-loop scenarios on the paper plant
 - ``paper_literal.png``: the paper's own controller (Sec. 5 numbers, Eqs. 40-42)
   on the paper's plant: it runs into the frequency limits and never settles;
 - ``dead_time_handling.png``: delayed-input ESO against the Smith predictor;
+- ``scenario_NAME.png`` (with ``--scenario NAME``): an operating scenario on
+  the ``pipeline`` plant, temperatures along the line over time and the
+  coldest point against protection + margin (its summary in ``report.json``
+  under ``operating_scenario``);
 - ``metrics.md``: every scenario's metrics and the targets with pass/fail;
 - ``report.json``: the same as data.
 
@@ -346,6 +350,10 @@ def add_arguments(parser):
     parser.add_argument('outdir', metavar='OUTDIR', help='directory for the figures and metrics.md')
     parser.add_argument('--duration-s', type=float, default=2000.0, help='run length [s] (2000)')
     parser.add_argument('--no-figures', action='store_true', help='only metrics.md and report.json')
+    parser.add_argument('--scenario', metavar='FILE|NAME', default=None,
+                        help='also run this operating scenario (e.g. shutdown.yaml) and write '
+                             'scenario_NAME.png: temperatures along the line over time and the '
+                             'coldest point against protection + margin')
     parser.add_argument('--json', action='store_true', help='print one JSON summary line')
 
 
@@ -360,6 +368,13 @@ def run(args):
         'scenarios': [dict(sc, metrics=(res[sc['id']][1] if res.get(sc['id']) else None))
                       for sc in scs],
     }
+    if getattr(args, 'scenario', None):
+        from .scenario_report import run_named, write_figure
+        sc, tr, ssum = run_named(args.scenario)
+        data['operating_scenario'] = ssum
+        if not args.no_figures:
+            files.append(write_figure(tr, ssum, os.path.join(args.outdir,
+                                                             f'scenario_{sc.name}.png')))
     with open(os.path.join(args.outdir, 'report.json'), 'w', encoding='utf-8') as fh:
         json.dump(data, fh, indent=1, default=float)
     n_pass = sum(t['pass'] for t in data['targets'])

@@ -23,9 +23,12 @@ import signal
 import sys
 import time
 
-from ..launch_file import LaunchError, load, resolve_launch_path
-from ..parameters import check_specs
-from ..runner import ProcessGroup
+from ..field_run import FieldExtension
+from ..graph_session import (GraphSession, build_specs, default_dds_profile, graph_env,
+                             respawn_notice)
+from ..launch_file import resolve_launch_path
+from ..opcua_up import OpcUaExtension
+from ..scenario_up import ScenarioExtension
 from .output import print_json, print_table
 
 _CLI_T0 = time.monotonic()   # when the verb's module was imported (the phases' origin)
@@ -62,12 +65,15 @@ def add_arguments(parser):
                              'ws://127.0.0.1:PORT (default 8765; circuit i of --circuits N on '
                              'PORT + i - 1); needs websockets')
     parser.add_argument('--container', action='store_true',
-                        help='run every node of every circuit in one process on one executor '
-                             '(node_container; same names, topics, parameters and services; '
-                             'a fault stops only its own circuit)')
+                        help='run every node of every circuit in one process, each circuit '
+                             'on an executor (thread) of its own (node_container; same names, '
+                             'topics, parameters and services; a fault stops only its own '
+                             'circuit)')
     parser.add_argument('--json', action='store_true', help='summary as a JSON line')
     parser.add_argument('--csv', metavar='FILE', default=None,
                         help='per-sample ground truth of circuit 1 (from /pipe/state) as CSV')
+    for ext in EXTENSIONS:
+        ext.add_arguments(parser)
 
 
 def parse_launch_args(items):
@@ -80,148 +86,19 @@ def parse_launch_args(items):
     return out
 
 
-def circuit_namespaces(n):
-    if n < 1 or n > 64:
-        raise ValueError(f'--circuits must be between 1 and 64, got {n}')
-    return [''] if n == 1 else [f'/circuit_{i}' for i in range(1, n + 1)]
-
-
-def build_specs(launch_path, launch_args, circuits, record_dir):
-    """Node specs for every circuit; returns (specs, per-circuit info)."""
-    specs, info = [], []
-    for i, ns in enumerate(circuit_namespaces(circuits)):
-        args = dict(launch_args)
-        args['start_paused'] = 'true'
-        if 'foxglove_port' in args:
-            args['foxglove_port'] = str(int(args['foxglove_port']) + i)
-        if record_dir:
-            args['record'] = 'true'
-            args['record_dir'] = os.path.abspath(
-                record_dir if not ns else os.path.join(record_dir, ns.strip('/')))
-        nodes, resolved = load(launch_path, args)
-        check_specs(nodes)   # loop-wide values agree (one line, before any node starts)
-        for spec in nodes:
-            if ns:
-                spec.namespace = ns + spec.namespace
-                spec.remaps.append(('/clock', ns + '/clock'))
-            specs.append(spec)
-        info.append({'namespace': ns, 'args': resolved,
-                     'bag': args.get('record_dir') if record_dir else None,
-                     'recording': any(s.executable == 'bag_recorder' for s in nodes)})
-    return specs, info
-
-
-class Monitor:
-    """The runner's own node: readiness, start gate, data for the summary and status."""
-
-    def __init__(self, circuits_info, watch_commands=False):
-        import rclpy
-        from skintrace_msgs.msg import ControllerState, FrequencyCommand, PlantState
-        from skintrace_infra.qos import COMMAND_QOS
-        from ..graph import STATE_READER_QOS as STATE_QOS
-        self.rclpy = rclpy
-        from rclpy.signals import SignalHandlerOptions
-        self.ctx = rclpy.Context()
-        # the runner handles SIGINT itself (KeyboardInterrupt: stop the nodes in order)
-        rclpy.init(args=[], context=self.ctx, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node(f'skintrace_up_{os.getpid()}', context=self.ctx)
-        # the nodes' lean executor: the monitor takes two messages per sample and
-        # circuit, on the CPUs the loop runs on (rclpy's executor cost it a multiple)
-        # (SampleExecutor whatever SKINTRACE_EXECUTOR says for the nodes: during the run
-        # the monitor takes what has arrived every RUN_PERIOD_S (:meth:`drain`), all of
-        # it at once, instead of waking for every message: take_all)
-        from skintrace_infra.executor import SampleExecutor
-        self.ex = SampleExecutor(context=self.ctx, take_all=True)
-        self.ex.add_node(self.node)
-        self.circuits = []
-        for c in circuits_info:
-            ns = c['namespace']
-            data = {'ns': ns, 'states': {}, 'ctrl': {}, 'last_freq': None, 'powers': 0,
-                    'recording': c['recording']}
-
-            def on_state(m, info, d=data):
-                # the plant's publish time (DDS source timestamp, system clock): the
-                # loop's own pace, whatever the monitor's delay in taking the message
-                sent = info['source_timestamp'] * 1e-9
-                d['first_state_wall'] = min(d.get('first_state_wall', sent), sent)
-                d['last_state_wall'] = max(d.get('last_state_wall', sent), sent)
-                d['states'][m.step] = (m.header.stamp.sec * 1e9 + m.header.stamp.nanosec,
-                                       m.true_temperature_c, m.measured_temperature_c,
-                                       m.frequency_hz, m.applied_power_w, m.command_timeout)
-
-            def on_ctrl(m, d=data):
-                t = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-                d['ctrl'][t] = (m.setpoint_c, m.mode)
-                d['powers'] += 1   # the controller publishes its state with every request
-
-            self.node.create_subscription(PlantState, f'{ns}/pipe/state', on_state, STATE_QOS)
-            self.node.create_subscription(ControllerState, f'{ns}/ladrc_controller/state',
-                                          on_ctrl, STATE_QOS)
-            if watch_commands:
-                # no plant (what-if replay): no PlantState, so the frequency answers are
-                # watched directly. With a plant, PlantState carries frequency and power
-                # and the monitor stays off the command topics (each reliable reader
-                # costs the loop's publishers a delivery per sample).
-                self.node.create_subscription(FrequencyCommand, f'{ns}/heating/frequency',
-                                              lambda m, d=data: d.__setitem__('last_freq', m),
-                                              COMMAND_QOS)
-            self.circuits.append(data)
-
-    def spin(self, timeout_s=0.05):
-        self.ex.spin_once(timeout_sec=timeout_s)
-
-    #: The monitor's pace while the loop runs [s]: it is a fourth process on the CPUs
-    #: the loop's three run on, and woken per message (two per sample and circuit) it
-    #: cost the loop more than its messages (BENCHMARKS.md, "Lockstep throughput").
-    RUN_PERIOD_S = 0.01
-
-    def drain(self):
-        """Take every message that has arrived (the readers keep a deep history), then
-        sleep until the next RUN_PERIOD_S."""
-        t0 = time.monotonic()
-        self.ex.spin_once(timeout_sec=0)
-        time.sleep(max(0.0, self.RUN_PERIOD_S - (time.monotonic() - t0)))
-
-    def ready(self):
-        from ..graph import circuit_expectations, graph_ready
-        return all(graph_ready(self.node, self._expect(c), c['ns'] or '/') for c in self.circuits)
-
-    def missing(self):
-        from ..graph import missing_endpoints
-        out = []
-        for c in self.circuits:
-            out += missing_endpoints(self.node, self._expect(c), c['ns'] or '/')
-        return out
-
-    @staticmethod
-    def _expect(c):
-        from ..graph import circuit_expectations
-        exp = circuit_expectations(recording=c['recording'])
-        # the monitor itself subscribes to the plant's state
-        for topic in ('pipe/state', 'ladrc_controller/state'):
-            pubs, subs = exp[topic]
-            exp[topic] = (pubs, subs + 1)
-        return exp
-
-    def param_client(self, target):
-        from ..graph import ParamClient
-        return ParamClient(self.node, self.ex, target, timeout_s=20.0)
-
-    def close(self):
-        self.ex.shutdown()
-        self.node.destroy_node()
-        self.rclpy.try_shutdown(context=self.ctx)
-
-
 def summarise(data, h):
     """Metrics of one circuit from the monitor's PlantState/ControllerState records."""
     import numpy as np
     from skintrace_control import metrics as m
     steps = sorted(data['states'])
     if not steps:
+        # no plant (the what-if replay): the samples the controller answered are the
+        # run's steps (its ControllerState per answered sample)
         last = data['last_freq']
-        return {'steps': 0, 'power_commands': data['powers'],
-                'final_frequency_hz': last.frequency_hz if last is not None else None}
+        out = {'steps': len(data['ctrl']), 'power_commands': data['powers'],
+               'final_frequency_hz': last.frequency_hz if last is not None else None}
+        out.update(outcome(data))
+        return out
     st = np.array([data['states'][k][:5] for k in steps], dtype=float)
     t = st[:, 0] * 1e-9
     true_c, freq, power = st[:, 1], st[:, 3], st[:, 4]
@@ -243,6 +120,7 @@ def summarise(data, h):
         out['iae'] = m.iae(t, true_c, sp)
         out['itae'] = m.itae(t, true_c, sp)
     known = sp[~np.isnan(sp)]
+    out.update(outcome(data))
     out.update({
         'steps': len(steps),
         'complete': steps == list(range(steps[0], steps[0] + len(steps))),
@@ -253,6 +131,44 @@ def summarise(data, h):
         'command_timeouts': int(sum(1 for k in steps if data['states'][k][5])),
         'sim_time_s': float(t[-1] + h),
     })
+    return out
+
+
+#: The alarms of ControllerState, by the index of its flag in the monitor's records.
+ALARMS = (('low_temperature', 2), ('high_temperature', 3), ('sensor_failure', 4))
+
+
+def outcome(data):
+    """What the supervision did in one circuit, from the monitor's records (stamp order).
+
+    Returns
+    -------
+    dict
+        ``trips`` (times the trip latched), ``alarms`` (alarm -> times it was raised),
+        ``max_temperature_c`` (highest true pipe temperature, None without PlantState),
+        ``lost_samples`` (steps missing between the first and the last PlantState) and
+        ``last_sample_answered`` (the controller answered the run's last sample: it is
+        in the loop at the end, also after a restart; None without PlantState).
+    """
+    ctrl = [data['ctrl'][t] for t in sorted(data['ctrl'])]
+    trips = 0
+    raised = {name: 0 for name, _ in ALARMS}
+    before = None
+    for rec in ctrl:
+        flags = tuple(bool(rec[i]) if len(rec) > i else False for i in range(2, 6))
+        was = before or (False,) * 4
+        trips += flags[3] and not was[3]
+        for name, i in ALARMS:
+            raised[name] += flags[i - 2] and not was[i - 2]
+        before = flags
+    steps = sorted(data['states'])
+    states = data['states']
+    out = {'trips': int(trips), 'alarms': {k: int(v) for k, v in raised.items()},
+           'max_temperature_c': (float(max(states[k][1] for k in steps)) if steps else None),
+           'lost_samples': (int(steps[-1] - steps[0] + 1 - len(steps)) if steps else 0),
+           'last_sample_answered': None}
+    if steps:
+        out['last_sample_answered'] = int(round(states[steps[-1]][0])) in data['ctrl']
     return out
 
 
@@ -300,39 +216,77 @@ def run(args):
     if args.json:
         print_json(summary)
     else:
-        print_table([
+        rows = [
             ('final temperature', first.get('final_temperature_c'), 'degC'),
             ('settling time (2%)', first.get('settling_time_s'), 's'),
             ('overshoot', first.get('overshoot_pct'), '%'),
             ('IAE', first.get('iae'), 'K s'),
             ('final frequency', first.get('final_frequency_hz'), 'Hz'),
             ('energy', first.get('energy_kwh'), 'kWh'),
+            ('highest temperature', summary['max_temperature_c'], 'degC'),
+            ('trips', summary['trips'], ''),
+            ('alarms raised', ', '.join(f'{k} {v}' for k, v in summary['alarms'].items()
+                                        if v) or 'none', ''),
+            ('restarts', ', '.join(f'{k} {v}' for k, v in summary['restarts'].items())
+             or 'none', ''),
             ('steps', summary['steps'], ''),
             ('steps per wall second', summary['steps_per_s'], '1/s'),
             ('bag', summary['bag'], ''),
             ('logs', summary['logs'], ''),
-        ])
+        ]
+        for ext in EXTENSIONS:
+            rows += list(ext.table_rows(summary))
+        print_table(rows)
         for k, v in summary['exit_codes'].items():
             print(f'exit code {k}: {v}')
     if summary['error']:
         print(f"skintrace up: {summary['error']}", file=sys.stderr)
+    for problem in summary['problems']:
+        print(f'skintrace up: not ok: {problem}', file=sys.stderr)
     if interrupted:
         return 130
     return 0 if summary['ok'] else 1
 
 
-def _respawn_notice(proc):
-    """True (and one line on stderr) when ``proc`` died and is due to be respawned."""
-    if not proc.respawning:
-        return False
-    print(f'skintrace up: {proc.spec.label} exited with code {proc.returncode}; '
-          f'respawning in {proc.spec.respawn_delay_s:g} s (respawn: true)',
-          file=sys.stderr, flush=True)
-    return True
+class UpExtension:
+    """A hook into ``up``: more arguments, more processes, a summary section.
+
+    Subclass it and add an instance to :data:`EXTENSIONS`; every method is optional.
+    """
+
+    def add_arguments(self, parser):
+        """Add this extension's command-line arguments."""
+
+    def launch_args(self, args, launch_path, largs):
+        """Change the launch arguments ``largs`` (name -> text) in place before the
+        launch file is read."""
+
+    def configure_specs(self, args, specs, info):
+        """Change the launch file's node specs in place (parameters) before any starts;
+        ValueError (one line) refuses the run."""
+
+    def extra_specs(self, args, info):
+        """More processes (NodeSpec) to start beside the launch file's nodes."""
+        return []
+
+    def attach(self, args, session):
+        """Before the graph starts: add ``session.tick_hooks`` / ``exit_hooks``."""
+
+    def summary(self, args, session):
+        """After the stop: keys merged into the summary (e.g. ``{'field': {...}}``)."""
+        return {}
+
+    def table_rows(self, summary):
+        """Rows ``(name, value, unit)`` for the summary table (without ``--json``)."""
+        return []
 
 
-def execute(args):
-    """Run the graph; returns (summary dict, per-circuit metrics, interrupted)."""
+#: The extensions ``up`` runs with, in order.
+EXTENSIONS = [FieldExtension(), OpcUaExtension(), ScenarioExtension()]
+
+
+def _launch_args(args):
+    """The launch file and its arguments from ``up``'s flags (ValueError on a bad one)."""
     launch_path = resolve_launch_path(args.launch)
     largs = parse_launch_args(args.arg)
     if 'container' in largs:
@@ -356,224 +310,301 @@ def execute(args):
         largs['real_time_factor'] = repr(float(args.real_time_factor))
     if args.mode:
         largs['mode'] = args.mode
+    for ext in EXTENSIONS:
+        adjust = getattr(ext, 'launch_args', None)
+        if adjust is not None:
+            adjust(args, launch_path, largs)
     if args.foxglove is not None:
         if not 0 < args.foxglove < 65536:
             raise ValueError(f'--foxglove takes a port 1..65535, got {args.foxglove}')
         largs['foxglove'] = 'true'
         largs['foxglove_port'] = str(args.foxglove)
-    specs, info = build_specs(launch_path, largs, args.circuits, args.record)
-    if args.record and os.path.exists(args.record) and os.listdir(args.record):
-        raise ValueError(f'--record {args.record!r} exists and is not empty; choose a new directory')
-    if args.record:
-        os.makedirs(os.path.dirname(os.path.abspath(args.record)) or '.', exist_ok=True)
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')   # as scripts/env.sh
-    _default_dds_profile(env)
-    env['PYTHONUNBUFFERED'] = '1'
-    log_dir = args.log_dir or os.path.join('runs', 'logs', time.strftime('%Y%m%d-%H%M%S'))
+    return launch_path, largs
+
+
+def _prepare_record_dir(record):
+    if record and os.path.exists(record) and os.listdir(record):
+        raise ValueError(f'--record {record!r} exists and is not empty; choose a new directory')
+    if record:
+        os.makedirs(os.path.dirname(os.path.abspath(record)) or '.', exist_ok=True)
+
+
+def _session(args, specs, info, log_dir):
+    """The graph session of this run (the container of ``--container`` included)."""
+    for ext in EXTENSIONS:
+        configure = getattr(ext, 'configure_specs', None)
+        if configure is not None:
+            configure(args, specs, info)
+    for ext in EXTENSIONS:
+        specs = specs + list(ext.extra_specs(args, info))
     container = None
     if getattr(args, 'container', False):
         from ..containerize import containerize
         specs, container = containerize(specs, log_dir)
-    group = ProcessGroup(specs, env, log_dir)
-    tty = sys.stderr.isatty()
-    marks = {'cli_start': _CLI_T0}
-    marks['specs'] = time.monotonic()
-    mon = None
-    t0 = time.monotonic()
-    failure = None
-    interrupted = False
-    h = 10.0
-    expected = None
-    old_handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    env = graph_env()
+    default_dds_profile(env)
+    session = GraphSession(specs, info, log_dir, env=env, container=container,
+                           on_respawn=respawn_notice)
+    session.failed_circuits = {}
+    if container is None and len(info) > 1:
+        # process mode isolates circuits as the container does: a node that dies (and
+        # is not respawned) stops its own circuit, the others run on
+        session.exit_hooks.append(isolate_circuit)
+    for ext in EXTENSIONS:
+        ext.attach(args, session)
+    return session
 
-    # SIGINT and SIGTERM handled explicitly, as ros2 launch does: a runner started with
-    # SIGINT ignored (a background job of a non-interactive shell inherits SIG_IGN, and
-    # Python then installs no handler of its own) still stops its nodes on SIGINT.
-    # The first signal ends the run; any later one is noted, and does not break off the
-    # orderly stop (whose own escalation bounds it), as a second Ctrl-C under ros2 launch
-    signals = {'stopping': False}
 
-    def on_signal(signum, frame):
-        if signals['stopping']:
+def isolate_circuit(session, proc):
+    """Exit hook of a multi-circuit run in process mode: a died node of circuit NS (not
+    respawning, not a plant's normal end) stops every other node of NS (SIGINT, no
+    respawn) and is booked in ``session.failed_circuits``; True: the exit is taken and
+    the other circuits run on. A node outside any circuit is not taken."""
+    ns = proc.spec.namespace.strip('/')
+    if not ns or proc.respawning or 'released' not in session.marks:
+        return False           # outside a circuit, respawning, or still starting: as before
+    if ns in session.failed_circuits:
+        return True            # the rest of a circuit already being stopped
+    if proc in session.finite and proc.returncode == 0:
+        return False           # the plant's normal end
+    session.failed_circuits[ns] = session.describe_exit(proc)
+    print(f'skintrace up: circuit {ns} stopped: {proc.spec.label} exited with code '
+          f'{proc.returncode}; the other circuits run on', file=sys.stderr, flush=True)
+    for p in session.group.procs:
+        if p.spec.namespace.strip('/') == ns and p is not proc:
+            p.spec.respawn = False
+            p.respawn_at = None
+            if p.popen.poll() is None:
+                p.popen.send_signal(signal.SIGINT)
+    return True
+
+
+class _StopSignals:
+    """SIGINT and SIGTERM handled explicitly, as ros2 launch does: a runner started with
+    SIGINT ignored (a background job of a non-interactive shell inherits SIG_IGN, and
+    Python then installs no handler of its own) still stops its nodes on SIGINT.
+    The first signal ends the run (KeyboardInterrupt); any later one is noted, and
+    does not break off the orderly stop (whose own escalation bounds it), as a second
+    Ctrl-C under ros2 launch."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.stopping = False
+        self.old = {}
+
+    def _on_signal(self, signum, frame):
+        if self.stopping:
             print(f'skintrace: {signal.Signals(signum).name} again while stopping: the '
                   'nodes are being stopped (SIGINT, then SIGTERM, then SIGKILL)',
                   file=sys.stderr, flush=True)
             return
-        signals['stopping'] = True
+        self.stopping = True
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    try:
-        group.start()
-        marks['spawned'] = time.monotonic()
-        # the monitor's rclpy start-up overlaps the nodes' (they start paused: it
-        # misses nothing)
-        mon = Monitor(info, watch_commands=not any(sp.executable == 'pipe_plant'
-                                                   for sp in _all_specs(specs, container)))
-        marks['monitor'] = time.monotonic()
-        plants = [p for p in group.procs if p.spec.executable == 'pipe_plant'
-                  or (container is not None and p.spec is container.spec
-                      and container.has_plants)]
-        # the processes whose exit ends the run: those marked on_exit: shutdown (as
-        # under ros2 launch); in a file without any, the plants (duration reached) or,
-        # in a graph without a plant (what-if replay), the bag players
-        finite = [p for p in group.procs if getattr(p.spec, 'on_exit', None) == 'shutdown']
-        finite = finite or plants or [p for p in group.procs if p.spec.executable == 'bag_player']
-        if not finite:
-            raise RuntimeError('the launch file has no node with on_exit: shutdown, no '
-                               'pipe_plant and no bag_player: nothing would end the run')
-        plant_names = [f"{c['namespace']}/pipe_plant" for c in info] if plants else []
-        deadline = time.monotonic() + args.ready_timeout_s
-        while plants and not mon.ready():
-            if time.monotonic() > deadline:
-                raise TimeoutError('graph not discovered within --ready-timeout-s: '
-                                   + '; '.join(mon.missing()))
-            dead = [p for p in group.poll() if not _respawn_notice(p)]
-            if dead:
-                p = dead[0]
-                raise RuntimeError(f'{p.spec.label} exited with code {p.returncode} during start-up:\n'
-                                   + group.tail(p))
-            mon.spin()
-        t_ready = time.monotonic() - t0
-        marks['discovered'] = time.monotonic()
-        for name in plant_names:
-            client = mon.param_client(name)
-            got = client.get(['sample_period_s', 'duration_s'])
-            h = float(got['sample_period_s'])
-            expected = int(round(float(got['duration_s']) / h)) if got['duration_s'] else None
-            temp_subs = 1 + (1 if info[plant_names.index(name)]['recording'] else 0)
-            # one request, applied in this order (set_parameters, not atomic): the
-            # subscriber count first, then the release
-            res = client.set({'min_temperature_subscribers': temp_subs, 'paused': False})
-            if not res['min_temperature_subscribers'][0]:
-                raise RuntimeError(f'{name}: {res["min_temperature_subscribers"][1]}')
-            if not res['paused'][0]:
-                raise RuntimeError(f'{name} refused paused:=false: {res["paused"][1]}')
-        t_start = time.monotonic()
-        marks['released'] = t_start
-        last_status = 0.0
-        while True:
-            mon.drain()
-            for p in group.poll():
-                if p in finite and p.returncode == 0:
-                    continue
-                if _respawn_notice(p):
-                    continue
-                failure = (f'{p.spec.label} exited with code {p.returncode}; stopping the rest\n'
-                           + group.tail(p))
-                break
-            if failure:
-                break
-            if all(p.returncode is not None for p in finite):
-                break
-            if args.timeout_s and time.monotonic() - t0 > args.timeout_s:
-                failure = f'wall-clock timeout of {args.timeout_s:g} s reached'
-                break
-            if tty and time.monotonic() - last_status > 0.2:
-                sys.stderr.write(_status_line(mon, t0))
-                sys.stderr.flush()
-                last_status = time.monotonic()
-        t_run = time.monotonic() - t_start
-        marks['finished'] = time.monotonic()
-        # let the monitor drain what is in flight (deadline, not a fixed sleep)
-        drain = time.monotonic() + (10.0 if plants else 1.0)
-        while time.monotonic() < drain:
-            mon.spin(0.02)
-            if plants and all(c['states'] and len(c['states']) == max(c['states']) + 1 and
-                   (expected is None or len(c['states']) >= expected) and
-                   len(c['ctrl']) >= len(c['states']) for c in mon.circuits):
-                break
-    except KeyboardInterrupt:
-        interrupted = True
-        t_ready = t_run = None
-    except (TimeoutError, RuntimeError) as exc:
-        failure = str(exc)
-        t_ready = t_run = None
-    finally:
-        signals['stopping'] = True
-        if tty:
-            sys.stderr.write('\n')
-        marks['drained'] = time.monotonic()
-        codes = group.stop()
-        marks['stopped'] = time.monotonic()
-        for s, hnd in old_handlers.items():
+    def __enter__(self):
+        self.old = {s: signal.getsignal(s) for s in self.SIGNALS}
+        for s in self.SIGNALS:
+            signal.signal(s, self._on_signal)
+        return self
+
+    def __exit__(self, *exc):
+        for s, hnd in self.old.items():
             signal.signal(s, hnd)
-    if container is not None:
-        codes = container.exit_codes(codes)
+        return False
+
+
+def _status_hook(t0):
+    """A tick hook that rewrites the status line on a terminal every 0.2 s."""
+    last = [0.0]
+
+    def tick(session):
+        if time.monotonic() - last[0] > 0.2:
+            sys.stderr.write(_status_line(session.monitor, t0))
+            sys.stderr.flush()
+            last[0] = time.monotonic()
+    return tick
+
+
+def _run_graph(args, session):
+    """Start, wait until ready, release, run until done, drain, stop. Returns
+    (failure text or None, interrupted, ready wall time [s], run wall time [s])."""
+    tty = sys.stderr.isatty()
+    failure, interrupted, t_ready, t_run = None, False, None, None
+    with _StopSignals() as signals:
+        try:
+            session.start()
+            session.wait_ready(args.ready_timeout_s, what='--ready-timeout-s')
+            t_ready = session.marks['discovered'] - session.marks['start']
+            session.release()
+            if tty:
+                session.tick_hooks.append(_status_hook(session.marks['start']))
+            failure = session.run_until_done(args.timeout_s)
+            t_run = session.marks['finished'] - session.marks['released']
+            session.drain_in_flight()
+        except KeyboardInterrupt:
+            interrupted = True
+            t_ready = t_run = None
+        except (TimeoutError, RuntimeError) as exc:
+            t_ready = t_run = None
+            if signals.stopping:
+                # the signal's KeyboardInterrupt, raised while rclpy's C++ layer was
+                # calling back into Python, arrives as pybind11's RuntimeError ("Unable
+                # to convert call argument"): an interruption all the same
+                interrupted = True
+            else:
+                failure = str(exc)
+        finally:
+            signals.stopping = True
+            if tty:
+                sys.stderr.write('\n')
+            session.stop()
+    return failure, interrupted, t_ready, t_run
+
+
+#: The nodes with parameters an operator sets at run time: each keeps them in a store
+#: (parameter_store) that a respawn restores.
+RUN_TIME_TUNED = ('pipe_plant', 'ladrc_controller', 'frequency_commander')
+
+
+def give_parameter_stores(specs, log_dir):
+    """Give every run-time tuned node without one a ``parameter_store`` in
+    ``LOG_DIR/parameters/`` (emptied first: a new run starts from its parameter files;
+    only a respawn within the run restores)."""
+    folder = os.path.abspath(os.path.join(log_dir, 'parameters'))
+    for spec in specs:
+        if spec.executable not in RUN_TIME_TUNED or 'parameter_store' in spec.params:
+            continue
+        path = os.path.join(folder, spec.label.replace('/', '__') + '.yaml')
+        if os.path.exists(path):
+            os.remove(path)
+        spec.params['parameter_store'] = path
+
+
+def execute(args):
+    """Run the graph; returns (summary dict, per-circuit metrics, interrupted)."""
+    launch_path, largs = _launch_args(args)
+    specs, info = build_specs(launch_path, largs, args.circuits, args.record)
+    _prepare_record_dir(args.record)
+    log_dir = args.log_dir or os.path.join('runs', 'logs', time.strftime('%Y%m%d-%H%M%S'))
+    give_parameter_stores(specs, log_dir)
+    session = _session(args, specs, info, log_dir)
+    failure, interrupted, t_ready, t_run = _run_graph(args, session)
     try:
-        circuits = [summarise(c, h) for c in mon.circuits] if mon is not None else []
+        circuits = [summarise(c, session.sample_period_s) for c in session.circuits]
     finally:
-        if mon is not None:
-            mon.close()
+        session.close()
+    marks = {'cli_start': _CLI_T0, 'specs': session.marks.get('start')}
+    marks.update((k, v) for k, v in session.marks.items() if k != 'start')
     marks['summarised'] = time.monotonic()
+    timing = {'ready_s': t_ready, 'run_wall_s': t_run, 'phases_s': _phases(marks)}
+    summary = _summary(args, launch_path, info, session, circuits, timing,
+                       failure, interrupted, log_dir)
+    for ext in EXTENSIONS:
+        summary.update(ext.summary(args, session))
+    return summary, circuits, interrupted
+
+
+def _summary(args, launch_path, info, session, circuits, timing, failure, interrupted,
+             log_dir):
+    """The run's summary (the ``--json`` line) from the per-circuit metrics."""
+    codes = session.codes
+    mon = session.circuits
     bad = {k: v for k, v in codes.items() if v not in (0, None)}
     first = circuits[0] if circuits else {}
     steps = sum(c.get('steps', 0) for c in circuits)
-    summary = {
-        'final_temperature_c': first.get('final_temperature_c'),
-        'settling_time_s': first.get('settling_time_s'),
-        'overshoot_pct': first.get('overshoot_pct'),
-        'iae': first.get('iae'),
-        'energy_kwh': first.get('energy_kwh'),
-        'final_frequency_hz': first.get('final_frequency_hz'),
-        'steady_state_frequency_hz': first.get('steady_state_frequency_hz'),
-        'command_timeouts': first.get('command_timeouts'),
-        'setpoint_unknown': first.get('setpoint_unknown'),
+    t_run = timing['run_wall_s']
+    summary = {key: first.get(key) for key in (
+        'final_temperature_c', 'settling_time_s', 'overshoot_pct', 'iae', 'energy_kwh',
+        'final_frequency_hz', 'steady_state_frequency_hz', 'command_timeouts',
+        'setpoint_unknown')}
+    trips = sum(c.get('trips', 0) for c in circuits)
+    lost = sum(c.get('lost_samples', 0) for c in circuits)
+    alarms = {}
+    for c in circuits:
+        for k, v in (c.get('alarms') or {}).items():
+            alarms[k] = alarms.get(k, 0) + v
+    peaks = [c['max_temperature_c'] for c in circuits if c.get('max_temperature_c') is not None]
+    # a node that died and was started again must be back in the loop at the end: the
+    # controller answered the last sample (a restart on purpose, a fault campaign, is
+    # reported in 'restarts' and is no failure by itself)
+    restarted = session.group.restarts()
+    unanswered = [info[i]['namespace'] or '/' for i, c in enumerate(circuits)
+                  if restarted and not failure and c.get('last_sample_answered') is False]
+    problems = []
+    if trips:
+        problems.append(f'{trips} over-temperature trip(s) latched')
+    if lost:
+        problems.append(f'{lost} sample(s) lost')
+    if unanswered:
+        problems.append('the controller did not answer the last sample in '
+                        + ', '.join(unanswered) + ' (not back in the loop)')
+    for ns, text in sorted(getattr(session, 'failed_circuits', {}).items()):
+        problems.append(f'circuit {ns} stopped: ' + text.splitlines()[0])
+    summary.update({
+        'trips': trips,
+        'max_temperature_c': max(peaks) if peaks else None,
+        'alarms': alarms,
+        'lost_samples': lost,
+        'problems': problems,
+    })
+    summary.update({
         'bag': os.path.abspath(args.record) if args.record else None,
+        # every part of the recording: a respawned recorder goes on in DIR.1, DIR.2 ...
+        'bag_parts': bag_parts(info) if args.record else [],
         'launch': launch_path,
         'config': (info[0]['args'].get('config') if info else None),
         'circuits': len(circuits),
         'steps': steps,
-        'power_commands': sum(c['powers'] for c in mon.circuits) if mon else 0,
-        'ready_s': t_ready,
+        'power_commands': sum(c['powers'] for c in mon),
+        'ready_s': timing['ready_s'],
         'run_wall_s': t_run,
         'steps_per_s': (steps / t_run) if t_run else None,
         # the loop alone: first to last PlantState as published (no start-up, no
         # shutdown), circuit 1
-        'loop_steps_per_s': _loop_rate(mon.circuits[0]) if mon and mon.circuits else None,
+        'loop_steps_per_s': _loop_rate(mon[0]) if mon else None,
         # all circuits: first PlantState of any to the last of any, as published
-        'loop_wall_s': _loop_wall(mon.circuits) if mon else None,
-        'container': container is not None,
+        'loop_wall_s': _loop_wall(mon) if mon else None,
+        'container': session.container is not None,
         'exit_codes': codes,
         # wall time of each start-up/shutdown phase [s] (bench/bench_startup.py): from
         # the CLI module's import to each mark, in order
-        'phases_s': _phases(marks),
+        'phases_s': timing['phases_s'],
         # {label: times started again} of the nodes that died and were respawned
-        'restarts': group.restarts(),
+        'restarts': session.group.restarts(),
+        # {label: failed starts in a row} of the nodes whose starts kept failing before
+        # they acted on a sample (respawned with a growing delay)
+        'crash_looping': session.crash_looping(),
         'logs': os.path.abspath(log_dir),
-        'ok': not failure and not bad and not interrupted,
+        'ok': not failure and not bad and not interrupted and not problems,
         'error': failure,
-    }
+    })
     if len(circuits) > 1:
         summary['per_circuit'] = [{'namespace': c['namespace'], **s} for c, s in zip(info, circuits)]
-    if args.csv and mon and mon.circuits:
-        write_csv(args.csv, mon.circuits[0])
+    if args.csv and mon:
+        write_csv(args.csv, mon[0])
         summary['csv'] = os.path.abspath(args.csv)
     if args.record and summary['ok']:
         summary['plot'] = _plot_bag(args.record, info)
-    return summary, circuits, interrupted
+    return summary
 
 
-def _all_specs(specs, container):
-    return list(specs) + (list(container.members) if container is not None else [])
-
-
-def _default_dds_profile(env):
-    """FASTRTPS_DEFAULT_PROFILES_FILE -> the installed config/fastdds.xml (a 50 ms
-    heartbeat, see that file), unless set."""
-    if 'FASTRTPS_DEFAULT_PROFILES_FILE' in env:
-        return
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = os.path.join(get_package_share_directory('skintrace_bringup'), 'config',
-                            'fastdds.xml')
-    except Exception:  # noqa: BLE001 - without the profile Fast DDS keeps its defaults
-        return
-    if os.path.exists(path):
-        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = path
+def bag_parts(info):
+    """The bag directories a run recorded into, per circuit in order: each circuit's
+    record dir and the ``.1``, ``.2`` ... a respawned recorder went on in."""
+    out = []
+    for c in info:
+        d = c.get('bag')
+        if not d:
+            continue
+        d = os.path.abspath(d.rstrip('/'))
+        if os.path.isdir(d):
+            out.append(d)
+        n = 1
+        while os.path.isdir(f'{d}.{n}'):
+            out.append(f'{d}.{n}')
+            n += 1
+    return out
 
 
 def _phases(marks):

@@ -241,13 +241,6 @@ class FoxgloveServer:
         self._call(self._add_service, entry)
         return sid
 
-    def broadcast_status(self, level, message, status_id=None):
-        self._call(self._broadcast_control, fp.dumps(fp.status(level, message, status_id)))
-
-    @property
-    def client_count(self):
-        return len(self._conns)
-
     # --- loop-thread side -----------------------------------------------------------
     def _broadcast_control(self, text):
         for conn in self._conns:

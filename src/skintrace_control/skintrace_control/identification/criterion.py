@@ -116,13 +116,11 @@ class AuxiliaryModelCriterion:
         # IDX[d, l] = max(k_l - d, 0); window sums become G @ Ymat and (G*G) @ Cmat
         idx = np.maximum(self.k[None, :] - self.d_values[:, None], 0)
         nd = self.d_values.size
-        self._idx = idx
         self._ymat = np.zeros((jmax + 1, nd))
         self._cmat = np.zeros((jmax + 1, nd))
         for i in range(nd):
             np.add.at(self._ymat[:, i], idx[i], self.y_window)
             np.add.at(self._cmat[:, i], idx[i], 1.0)
-        self._jmax = jmax
         # U[m, j] = u(j-1-m) for m < j: x = V @ U with V[:, m] = p^m
         m = np.arange(jmax + 1)
         lag = m[None, :] - 1 - m[:, None]
@@ -189,6 +187,28 @@ class AuxiliaryModelCriterion:
         """J for one candidate and one delay."""
         r = self.residuals(a1, c, d)
         return float(r @ r)
+
+    def identifiability(self, a1, c, d):
+        """How well the window separates a1 from c at one candidate, in [0, 1].
+
+        The smallest singular value of the output sensitivities ``d ya / d a1`` and
+        ``d ya / d c`` over the window, each scaled to unit length (central
+        differences): 1 when the two move the model output in orthogonal ways, 0
+        when only one combination of them (the steady gain ``c / (1 + a1)``, a
+        record that holds one level) shows in the data. It measures the excitation
+        the record carries for the model structure, independent of the noise (the
+        auxiliary model's output does not contain it).
+        """
+        a1, c, d = float(a1), float(c), int(d)
+        ea = 1e-6 * max(1e-3, abs(a1))
+        ec = 1e-6 * max(1e-12, abs(c))
+        cols = [(self.simulate(a1 + ea, c, d) - self.simulate(a1 - ea, c, d)) / (2 * ea),
+                (self.simulate(a1, c + ec, d) - self.simulate(a1, c - ec, d)) / (2 * ec)]
+        jac = np.column_stack(cols)
+        norms = np.linalg.norm(jac, axis=0)
+        if not np.all(np.isfinite(jac)) or np.any(norms <= 0.0):
+            return 0.0
+        return float(np.linalg.svd(jac / norms, compute_uv=False)[-1])
 
     def best_gain(self, a1, d):
         """The c that minimises J for a fixed (a1, d): linear least squares."""

@@ -44,6 +44,10 @@ DEFAULT_A1_BOUNDS = (-0.995, -0.001)
 DEFAULT_D_RANGE = (0, 15)
 #: Upper bound of the input coefficient as a multiple of the data scale std(y)/std(u).
 GAIN_BOUND_FACTOR = 4.0
+#: Smallest identifiability (AuxiliaryModelCriterion.identifiability) of a window with
+#: enough excitation: a multi-level experiment gives about 0.3, a cold start's rise 0.06,
+#: a settled closed loop below 0.003 (and a model with the wrong dead time).
+MIN_IDENTIFIABILITY = 0.02
 
 
 @dataclass
@@ -77,6 +81,13 @@ class IdentificationResult:
     nominal_velocity_m_s: float = 0.5
     name: str = 'identified'
     source: str = ''
+    #: the excitation the window carried (:func:`excitation_report`)
+    excitation: dict = None
+
+    @property
+    def sufficient_excitation(self):
+        """False when the window's excitation was too small to trust the model."""
+        return bool((self.excitation or {}).get('sufficient', True))
 
     @property
     def dc_gain_k_per_w(self):
@@ -151,6 +162,106 @@ def estimate_k0(frequency_hz, power_w):
     return k0, rms
 
 
+def _checked_record(scale, method, frequency_hz, temperature_c, ambient_c, sample_period_s):
+    """The options and the record checked: (frequency [Hz], temperature [degC]) arrays."""
+    if scale not in SCALES:
+        raise ValueError(f'scale must be one of {", ".join(SCALES)}, got {scale!r}')
+    if method not in METHODS:
+        raise ValueError(f'method must be one of {", ".join(METHODS)}, got {method!r}')
+    f = _finite_array('frequency', frequency_hz)
+    y = _finite_array('temperature', temperature_c)
+    if not math.isfinite(float(ambient_c)):
+        raise ValueError(f'ambient_c must be finite, got {ambient_c!r}')
+    if not (math.isfinite(float(sample_period_s)) and sample_period_s > 0):
+        raise ValueError(f'sample_period_s must be > 0, got {sample_period_s!r}')
+    if f.size < y.size - 1:
+        raise ValueError(f'too few frequency samples: {f.size} for {y.size} temperature samples '
+                         f'(need at least N - 1)')
+    return f, y
+
+
+def _model_input(scale, f, y, power_w, k0, power_input):
+    """The model input u(k) of the scale: (u, k0 [W/Hz^2], how k0 was fixed)."""
+    f2 = np.where(f > 0, f * f, 0.0)          # Eq. 24: P = 0 for f <= 0
+    if scale == 'fixed-k0':
+        k0 = float(k0)
+        if not (math.isfinite(k0) and k0 > 0):
+            raise ValueError(f'k0 must be > 0 for the fixed-k0 scale, got {k0!r}')
+        u = k0 * f2
+        k0_source = f'fixed k0 = {k0:g} W/Hz^2'
+    elif scale == 'measured-power':
+        if power_w is None:
+            raise ValueError("scale 'measured-power' needs a measured power signal (power_w)")
+        p = _finite_array('power', power_w)
+        if p.size < y.size - 1:
+            raise ValueError(f'too few power samples: {p.size} for {y.size} temperature samples')
+        if power_input not in ('measured', 'fitted'):
+            raise ValueError(f"power_input must be 'measured' or 'fitted', got {power_input!r}")
+        k0, rms = estimate_k0(f, p)
+        u = p if power_input == 'measured' else k0 * f2
+        k0_source = (f'least squares P = k0 f^2 on the measured power (rms residual {rms:.4g} W);'
+                     f' linear part from y against the {power_input} power')
+    else:
+        u = f2
+        k0_source = 'normalised: b1 := 1, k0 := k0*b1 (only the product is identifiable)'
+    return u, k0, k0_source
+
+
+def _criterion(u, y, start, warmup, window, ambient_c, d_range, y_init):
+    """The auxiliary-model criterion of the window after ``start`` (checked): (criterion,
+    start)."""
+    start, warmup = int(start), int(warmup)
+    if start < 0 or warmup < 0:
+        raise ValueError(f'start and warmup must be >= 0, got {start}, {warmup}')
+    if y.size < start + int(window) + 1:
+        raise ValueError(f'too few samples: window L={int(window)} after start={start} needs '
+                         f'{start + int(window) + 1} temperature samples, got {y.size}')
+    s0 = max(0, start - warmup)
+    crit = AuxiliaryModelCriterion(u[s0:], y[s0:] - float(ambient_c), window=window,
+                                   start=start - s0, d_range=d_range, y_init=y_init)
+    return crit, start
+
+
+def _search_box(crit, a1_bounds, gain_bounds):
+    """The checked search box (a1 lower, a1 upper, gain lower, gain upper)."""
+    a_lo, a_hi = (float(v) for v in a1_bounds)
+    if not (-1.0 < a_lo < a_hi < 0.0):
+        raise ValueError(f'a1_bounds must satisfy -1 < lower < upper < 0, got {a1_bounds!r}')
+    if gain_bounds is None:
+        g_hi = GAIN_BOUND_FACTOR * crit.gain_scale()
+        gain_bounds = (1e-6 * g_hi, g_hi)
+    g_lo, g_hi = (float(v) for v in gain_bounds)
+    if not (0.0 <= g_lo < g_hi):
+        raise ValueError(f'gain_bounds must satisfy 0 <= lower < upper, got {gain_bounds!r}')
+    return a_lo, a_hi, g_lo, g_hi
+
+
+def _minimise(method, crit, lower, upper, pso, seed, progress):
+    """Minimise the criterion over the box by ``method``: (a1, gain, d, cost, iterations,
+    evaluations, converged, criterion by delay, the PSO settings or None)."""
+    settings = None
+    if method == 'pso':
+        settings = pso_settings(pso)
+
+        def objective(x):
+            return crit.profile(x[:, 0], x[:, 1])[0]
+
+        res = pso_minimise(objective, lower, upper, settings, seed=seed, progress=progress,
+                           cost_scale=lambda j: j / crit.window)
+        a1, c = (float(v) for v in res.x)
+        j_by_d = crit.evaluate([a1], [c])[0]
+        d = int(crit.d_values[int(np.argmin(j_by_d))])
+        cost = float(j_by_d.min())
+        iterations, evaluations, converged = res.iterations, res.evaluations, res.converged
+        by_delay = dict(zip(crit.d_values.tolist(), j_by_d.tolist()))
+    else:
+        res = lsq_minimise(crit, lower, upper)
+        (a1, c), d, cost = (float(v) for v in res.x), res.d, res.cost
+        iterations, evaluations, converged = 0, res.evaluations, True
+        by_delay = dict(res.profile)
+    return a1, c, d, cost, iterations, evaluations, converged, by_delay, settings
+
+
 def identify(frequency_hz, temperature_c, *, power_w=None, scale='fixed-k0', k0=DEFAULT_K0,
              method='pso', window=100, start=0, warmup=100, d_range=DEFAULT_D_RANGE, pso='paper',
              power_input='measured', seed=0, ambient_c=0.0, sample_period_s=10.0, y_init='auto',
@@ -215,84 +326,19 @@ def identify(frequency_hz, temperature_c, *, power_w=None, scale='fixed-k0', k0=
         a missing power signal for 'measured-power'.
     """
     t0 = time.perf_counter()
-    if scale not in SCALES:
-        raise ValueError(f'scale must be one of {", ".join(SCALES)}, got {scale!r}')
-    if method not in METHODS:
-        raise ValueError(f'method must be one of {", ".join(METHODS)}, got {method!r}')
-    f = _finite_array('frequency', frequency_hz)
-    y = _finite_array('temperature', temperature_c)
-    if not math.isfinite(float(ambient_c)):
-        raise ValueError(f'ambient_c must be finite, got {ambient_c!r}')
-    if not (math.isfinite(float(sample_period_s)) and sample_period_s > 0):
-        raise ValueError(f'sample_period_s must be > 0, got {sample_period_s!r}')
-    if f.size < y.size - 1:
-        raise ValueError(f'too few frequency samples: {f.size} for {y.size} temperature samples '
-                         f'(need at least N - 1)')
-    f2 = np.where(f > 0, f * f, 0.0)          # Eq. 24: P = 0 for f <= 0
-    if scale == 'fixed-k0':
-        k0 = float(k0)
-        if not (math.isfinite(k0) and k0 > 0):
-            raise ValueError(f'k0 must be > 0 for the fixed-k0 scale, got {k0!r}')
-        u = k0 * f2
-        k0_source = f'fixed k0 = {k0:g} W/Hz^2'
-    elif scale == 'measured-power':
-        if power_w is None:
-            raise ValueError("scale 'measured-power' needs a measured power signal (power_w)")
-        p = _finite_array('power', power_w)
-        if p.size < y.size - 1:
-            raise ValueError(f'too few power samples: {p.size} for {y.size} temperature samples')
-        if power_input not in ('measured', 'fitted'):
-            raise ValueError(f"power_input must be 'measured' or 'fitted', got {power_input!r}")
-        k0, rms = estimate_k0(f, p)
-        u = p if power_input == 'measured' else k0 * f2
-        k0_source = (f'least squares P = k0 f^2 on the measured power (rms residual {rms:.4g} W);'
-                     f' linear part from y against the {power_input} power')
-    else:
-        u = f2
-        k0_source = 'normalised: b1 := 1, k0 := k0*b1 (only the product is identifiable)'
-    start, warmup = int(start), int(warmup)
-    if start < 0 or warmup < 0:
-        raise ValueError(f'start and warmup must be >= 0, got {start}, {warmup}')
-    if y.size < start + int(window) + 1:
-        raise ValueError(f'too few samples: window L={int(window)} after start={start} needs '
-                         f'{start + int(window) + 1} temperature samples, got {y.size}')
-    s0 = max(0, start - warmup)
-    crit = AuxiliaryModelCriterion(u[s0:], y[s0:] - float(ambient_c), window=window,
-                                   start=start - s0, d_range=d_range, y_init=y_init)
-    a_lo, a_hi = (float(v) for v in a1_bounds)
-    if not (-1.0 < a_lo < a_hi < 0.0):
-        raise ValueError(f'a1_bounds must satisfy -1 < lower < upper < 0, got {a1_bounds!r}')
-    if gain_bounds is None:
-        g_hi = GAIN_BOUND_FACTOR * crit.gain_scale()
-        gain_bounds = (1e-6 * g_hi, g_hi)
-    g_lo, g_hi = (float(v) for v in gain_bounds)
-    if not (0.0 <= g_lo < g_hi):
-        raise ValueError(f'gain_bounds must satisfy 0 <= lower < upper, got {gain_bounds!r}')
+    f, y = _checked_record(scale, method, frequency_hz, temperature_c, ambient_c,
+                           sample_period_s)
+    u, k0, k0_source = _model_input(scale, f, y, power_w, k0, power_input)
+    crit, start = _criterion(u, y, start, warmup, window, ambient_c, d_range, y_init)
+    a_lo, a_hi, g_lo, g_hi = _search_box(crit, a1_bounds, gain_bounds)
     lower, upper = np.array([a_lo, g_lo]), np.array([a_hi, g_hi])
 
-    settings = None
-    if method == 'pso':
-        settings = pso_settings(pso)
-
-        def objective(x):
-            return crit.profile(x[:, 0], x[:, 1])[0]
-
-        res = pso_minimise(objective, lower, upper, settings, seed=seed, progress=progress,
-                           cost_scale=lambda j: j / crit.window)
-        a1, c = (float(v) for v in res.x)
-        j_by_d = crit.evaluate([a1], [c])[0]
-        d = int(crit.d_values[int(np.argmin(j_by_d))])
-        cost = float(j_by_d.min())
-        iterations, evaluations, converged = res.iterations, res.evaluations, res.converged
-        by_delay = dict(zip(crit.d_values.tolist(), j_by_d.tolist()))
-    else:
-        res = lsq_minimise(crit, lower, upper)
-        (a1, c), d, cost = (float(v) for v in res.x), res.d, res.cost
-        iterations, evaluations, converged = 0, res.evaluations, True
-        by_delay = dict(res.profile)
+    (a1, c, d, cost, iterations, evaluations, converged, by_delay,
+     settings) = _minimise(method, crit, lower, upper, pso, seed, progress)
     if c <= 0:
         raise ValueError('identification found no positive input gain: the temperature does not '
                          'respond to the frequency in this record')
+    excitation = excitation_report(crit, a1, c, d)
     if scale == 'normalised':
         k0_out, b1_out = c, 1.0
     else:
@@ -308,7 +354,28 @@ def identify(frequency_hz, temperature_c, *, power_w=None, scale='fixed-k0', k0=
         bounds={'a1': [a_lo, a_hi], 'gain': [g_lo, g_hi]},
         pso=settings.to_dict() if isinstance(settings, PSOSettings) else None,
         criterion_by_delay=by_delay, nominal_velocity_m_s=float(nominal_velocity_m_s),
-        name=name, source=source)
+        name=name, source=source, excitation=excitation)
+
+
+def excitation_report(crit, a1, c, d):
+    """The excitation of the criterion's window at the estimate (a1, c, d).
+
+    Returns
+    -------
+    dict
+        ``identifiability`` (:meth:`AuxiliaryModelCriterion.identifiability`, 0..1),
+        ``min_identifiability`` (:data:`MIN_IDENTIFIABILITY`), ``input_cv`` (std / mean
+        of the absolute input over the samples that reach the window), ``output_std_k``
+        (std of the temperature over the window [K]) and ``sufficient``.
+    """
+    ident = crit.identifiability(a1, c, d)
+    lo = max(0, crit.start - int(crit.d_values[-1]))
+    seen = np.abs(crit.u[lo:])
+    mean = float(np.mean(seen)) if seen.size else 0.0
+    return {'identifiability': ident, 'min_identifiability': MIN_IDENTIFIABILITY,
+            'input_cv': float(np.std(seen) / mean) if mean > 0 else 0.0,
+            'output_std_k': float(np.std(crit.y_window)),
+            'sufficient': bool(ident >= MIN_IDENTIFIABILITY)}
 
 
 # --- synthetic experiments ---------------------------------------------------

@@ -123,6 +123,19 @@ class PSOResult:
     history: np.ndarray      # best cost after each iteration (index 0: initial swarm)
 
 
+def _scale_function(cost_scale):
+    """The precision stop's unit as a function of the best cost (see :func:`pso_minimise`)."""
+    if cost_scale is None:
+        def scale_of(g):
+            return abs(g)
+    elif callable(cost_scale):
+        scale_of = cost_scale
+    else:
+        def scale_of(g, _s=float(cost_scale)):
+            return _s
+    return scale_of
+
+
 def pso_minimise(objective, lower, upper, settings=PAPER_PSO, seed=0, progress=None,
                  cost_scale=None):
     """Minimise ``objective`` over the box ``[lower, upper]`` with the standard PSO.
@@ -175,14 +188,7 @@ def pso_minimise(objective, lower, upper, settings=PAPER_PSO, seed=0, progress=N
     history = np.empty(n_max + 1)
     history[0] = gcost
     converged = False
-    if cost_scale is None:
-        def scale_of(g):
-            return abs(g)
-    elif callable(cost_scale):
-        scale_of = cost_scale
-    else:
-        def scale_of(g, _s=float(cost_scale)):
-            return _s
+    scale_of = _scale_function(cost_scale)
     d1 = np.empty((n, dim))
     d2 = np.empty((n, dim))
     block = 128

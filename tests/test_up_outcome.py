@@ -1,0 +1,37 @@
+"""`up` says how the run went: a latched trip makes it exit 1 with "ok": false, and the
+summary has the trips, the highest temperature and the alarms raised."""
+
+import pytest
+import yaml
+
+pytest.importorskip('rclpy', reason='rclpy (ROS 2) is not installed: up outcome tests NOT RUN')
+
+from rosgraph import TOP, fresh_domain_id, ros_env, run_cli  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.graph]
+
+
+def test_a_run_that_trips_is_not_ok(tmp_path):
+    # the pipe starts at 115 C (resumed there), above trip_c = 110 C: the first sample trips
+    doc = yaml.safe_load(open(f'{TOP}/config/paper.yaml', encoding='utf-8'))
+    doc['/**/pipe_plant']['ros__parameters'].update(
+        {'resume_step': 0, 'resume_temperature_c': 115.0, 'resume_power_w': 0.0})
+    cfg = tmp_path / 'hot.yaml'
+    cfg.write_text(yaml.safe_dump(doc))
+    res, summary = run_cli(['up', '--arg', f'config:={cfg}', '--duration-s', '100', '--json',
+                            '--log-dir', str(tmp_path / 'logs')], ros_env(fresh_domain_id()))
+    assert res.returncode == 1, res.stdout[-2000:] + res.stderr[-2000:]
+    assert summary['ok'] is False and summary['trips'] == 1
+    assert summary['max_temperature_c'] == pytest.approx(115.0)
+    assert summary['alarms']['high_temperature'] >= 1
+    assert summary['problems'] == ['1 over-temperature trip(s) latched']
+    assert summary['restarts'] == {} and set(summary['exit_codes'].values()) == {0}
+    assert 'not ok: 1 over-temperature trip(s) latched' in res.stderr
+
+
+def test_a_clean_run_is_ok_with_the_same_keys(tmp_path):
+    res, summary = run_cli(['up', '--duration-s', '200', '--json', '--log-dir',
+                            str(tmp_path / 'logs')], ros_env(fresh_domain_id()))
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    assert summary['ok'] is True and summary['trips'] == 0 and summary['problems'] == []
+    assert summary['lost_samples'] == 0 and summary['max_temperature_c'] < 110.0
