@@ -1,12 +1,17 @@
 #!/usr/bin/env python3
 """Lockstep throughput of one circuit against its two floors, in one run.
 
-Measured interleaved (REPEATS rounds; each round runs every item once, so all
-items see the same machine load), medians:
+Measured interleaved (REPEATS rounds, default 5; each round runs every item once,
+so all items see the same machine load; the floor varies by about 15 % from run to
+run), medians:
 
+- ``ring``: the floor the targets are ratios to: three bare rclpy processes pass one
+  ``std_msgs/Float64`` sample round a ring (a -> b -> c -> a; reliable, keep-last
+  10; rclpy's default executor, SingleThreadedExecutor); trips per wall second;
 - ``up``: ``./skintrace up --duration-s 20000 --json`` (the paper scenario,
   2000 samples, three node processes and the runner's monitor), its
-  ``loop_steps_per_s``: what a user gets;
+  ``loop_steps_per_s``: what a user gets; ``up --container`` (the nodes in one
+  process) beside it;
 - ``ping-pong``: a bare rclpy loop of three processes with the same hops per
   step, the same message types and the same QoS as the graph: the "plant"
   publishes the applied report of interval k-1 (AppliedHeating, reliable) and
@@ -14,18 +19,17 @@ items see the same machine load), medians:
   answers with HeatingPower k once it holds both; the "commander" answers with
   FrequencyCommand k; the plant steps on the command stamped k (lockstep). No
   /clock, no state topics, no diagnostics, no parameter services, no
-  computation: the floor of the transport and rclpy for this hop count. Once
-  with skintrace's executor (SampleExecutor) and once with rclpy's
+  computation: what four messages of the loop's types cost over the ring's
+  three. Once with skintrace's executor (SampleExecutor) and once with rclpy's
   SingleThreadedExecutor;
 - ``in-process``: :func:`skintrace_control.closed_loop.simulate` of the same
   scenario (2000 samples, supervised as the node is), no ROS: the computation
   alone.
 
-Target: ``up`` >= 1000 steps/s; the ratio to the ping-pong floor is
-reported. Exit code 1 when the target is missed. The results go to
+Targets (issue contract): ``up`` >= 0.8x and ``up --container`` >= 1.0x the ring
+floor (medians). Exit code 1 when a target is missed. The results go to
 ``bench/results/bench_lockstep.json`` (``--update`` also renders BENCHMARKS.md).
 ``--repeats N``.
-``up --container`` (the nodes in one process) is measured beside it.
 """
 
 import json
@@ -38,7 +42,8 @@ import time
 
 TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SKINTRACE = os.path.join(TOP, 'skintrace')
-REPEATS = 3
+REPEATS = 5
+RING_TRIPS = 2000
 STEPS = 2000
 WARMUP = 100
 HEADING = '## Lockstep throughput (bench/bench_lockstep.py)'
@@ -151,6 +156,66 @@ if role != 'plant':
 '''
 
 
+# one process of the bare Float64 ring; argv: role trips warmup (role a starts and counts)
+RING = r'''
+import json, sys, time
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+from std_msgs.msg import Float64
+
+role, trips, warmup = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+nxt = {'a': 'b', 'b': 'c', 'c': 'a'}[role]
+rclpy.init()
+node = rclpy.create_node('ring_' + role)
+ex = SingleThreadedExecutor()
+ex.add_node(node)
+qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                 history=HistoryPolicy.KEEP_LAST)
+pub = node.create_publisher(Float64, 'ring_' + nxt, qos)
+state = {'n': 0, 't_warm': None, 'done': False}
+
+def on_msg(msg):
+    if role != 'a':
+        pub.publish(msg)
+        return
+    state['n'] += 1
+    if state['n'] == warmup:
+        state['t_warm'] = time.perf_counter()
+    if state['n'] > trips:
+        state['done'] = True
+        return
+    out = Float64()
+    out.data = float(state['n'])
+    pub.publish(out)
+node.create_subscription(Float64, 'ring_' + role, on_msg, qos)
+if role == 'a':
+    deadline = time.monotonic() + 60
+    while pub.get_subscription_count() < 1 or node.count_publishers('ring_a') < 1:
+        ex.spin_once(timeout_sec=0.01)
+        if time.monotonic() > deadline:
+            sys.exit('ring a: the ring did not close')
+    time.sleep(0.5)   # let every reliable pair finish matching both ways
+    first = Float64()
+    pub.publish(first)
+    last = (time.monotonic(), 0)
+    while not state['done']:
+        ex.spin_once(timeout_sec=0.5)
+        if state['n'] == last[1] and time.monotonic() - last[0] > 2.0:
+            pub.publish(Float64())   # the first sample was sent before a hop matched
+        if state['n'] != last[1]:
+            last = (time.monotonic(), state['n'])
+    dt = time.perf_counter() - state['t_warm']
+    print(json.dumps({'trips_per_s': (trips - warmup) / dt}), flush=True)
+else:
+    try:
+        while True:
+            ex.spin_once(timeout_sec=0.5)
+    except BaseException:
+        pass
+'''
+
+
 def env_for(domain):
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
     env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
@@ -169,6 +234,28 @@ def pingpong(domain, kind):
         if plant.returncode != 0:
             raise RuntimeError(f'ping-pong plant failed: {plant.stderr[-1500:]}')
         return json.loads(plant.stdout.strip().splitlines()[-1])['steps_per_s']
+    finally:
+        for p in others:
+            p.terminate()
+        for p in others:
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def ring(domain):
+    """Trips per wall second of the bare three-process Float64 ring (after WARMUP)."""
+    env = env_for(domain)
+    others = [subprocess.Popen([sys.executable, '-c', RING, role, str(RING_TRIPS),
+                                str(WARMUP)], env=env, stdout=subprocess.DEVNULL)
+              for role in ('b', 'c')]
+    try:
+        a = subprocess.run([sys.executable, '-c', RING, 'a', str(RING_TRIPS), str(WARMUP)],
+                           env=env, capture_output=True, text=True, timeout=300)
+        if a.returncode != 0:
+            raise RuntimeError(f'ring failed: {a.stderr[-1500:]}')
+        return json.loads(a.stdout.strip().splitlines()[-1])['trips_per_s']
     finally:
         for p in others:
             p.terminate()
@@ -222,49 +309,56 @@ def main(argv):
     lo, n = domain_range()
     if n < 3:
         raise SystemExit('bench_lockstep needs 3 domains (SKINTRACE_TEST_DOMAINS)')
-    items = {k: [] for k in ('up', 'up_container', 'pingpong_sample', 'pingpong_rclpy',
+    items = {k: [] for k in ('ring', 'up', 'up_container', 'pingpong_sample', 'pingpong_rclpy',
                              'in_process')}
     load = []
     domains = iter(lo + i % n for i in range(10 ** 6))   # a fresh domain for every run
     for r in range(repeats):
         load.append(os.getloadavg()[0])
-        items['pingpong_sample'].append(pingpong(next(domains), 'sample'))
+        # the floor alternates with what is measured against it
+        items['ring'].append(ring(next(domains)))
         items['up'].append(up(next(domains)))
+        items['ring'].append(ring(next(domains)))
         items['up_container'].append(up(next(domains), container=True))
+        items['pingpong_sample'].append(pingpong(next(domains), 'sample'))
         items['pingpong_rclpy'].append(pingpong(next(domains), 'single_threaded'))
         items['in_process'].append(in_process())
     m = {k: statistics.median(v) for k, v in items.items()}
-    floor = m['pingpong_sample']
-    target = m['up'] >= 1000.0
+    floor = m['ring']
+    ratio_up, ratio_container = m['up'] / floor, m['up_container'] / floor
+    targets = {'up >= 0.8x ring': ratio_up >= 0.8,
+               'up --container >= 1.0x ring': ratio_container >= 1.0}
+    verdict = lambda key: 'met' if targets[key] else 'MISSED'  # noqa: E731
     runs = lambda k: ', '.join(f'{x:.0f}' for x in items[k])  # noqa: E731
     section = f'''{HEADING}
 
 One circuit, the paper scenario, {STEPS} samples per run; {repeats} interleaved rounds in
-one run, medians [steps per wall second]; the 1-minute load average at the start of each
-round was {", ".join(f"{x:.1f}" for x in load)} on {os.cpu_count()} CPUs (the machine was shared
-while this ran: compare the ratios, not the absolute rates).
+one run (the ring twice a round, before `up` and before `up --container`), medians [steps
+or trips per wall second]; the 1-minute load average at the start of each round was
+{", ".join(f"{x:.1f}" for x in load)} on {os.cpu_count()} CPUs.
 
-| item | median [steps/s] | runs | ratio to the floor | target |
+| item | median [1/s] | runs | ratio to the ring | target |
 | --- | --- | --- | --- | --- |
-| floor: bare rclpy ping-pong, same hops, types and QoS, SampleExecutor | {floor:.0f} | {runs("pingpong_sample")} | 1 | |
+| floor: three bare rclpy processes, one `std_msgs/Float64` round a ring, reliable, keep-last 10, SingleThreadedExecutor | {floor:.0f} | {runs("ring")} | 1 | |
+| `./skintrace up --duration-s 20000 --json`: `loop_steps_per_s` | {m["up"]:.0f} | {runs("up")} | {ratio_up:.2f} | >= 0.8: {verdict("up >= 0.8x ring")} |
+| the same with `--container` (the three nodes in one process) | {m["up_container"]:.0f} | {runs("up_container")} | {ratio_container:.2f} | >= 1.0: {verdict("up --container >= 1.0x ring")} |
+| bare ping-pong, the loop's four messages, types and QoS, SampleExecutor | {m["pingpong_sample"]:.0f} | {runs("pingpong_sample")} | {m["pingpong_sample"] / floor:.2f} | |
 | the same ping-pong with rclpy's SingleThreadedExecutor | {m["pingpong_rclpy"]:.0f} | {runs("pingpong_rclpy")} | {m["pingpong_rclpy"] / floor:.2f} | |
-| `./skintrace up --duration-s 20000 --json`: `loop_steps_per_s` | {m["up"]:.0f} | {runs("up")} | {m["up"] / floor:.2f} | >= 1000: {"met" if target else "MISSED"} |
-| the same with `--container` (the three nodes in one process) | {m["up_container"]:.0f} | {runs("up_container")} | {m["up_container"] / floor:.2f} | |
 | in-process `closed_loop.simulate` (no ROS) | {m["in_process"]:.0f} | {runs("in_process")} | {m["in_process"] / floor:.1f} | |
 
-Per step the ping-pong sends the four messages of the loop's critical path
-(temperature and the applied report plant -> controller, power controller ->
-commander, frequency commander -> plant) and nothing else; `up` also carries what
-the graph has besides: /clock and the sim-time clocks of the controller and the
-commander, /pipe/state and ~/state (read by the runner's monitor, a fourth process,
-for the summary), the frequency echo to the controller, the applied report to the
-commander, the supervision and the controller's computation.'''
+A ring trip is three hops of one small message. A lockstep step of the ping-pong is
+four messages on the loop's critical path (temperature and the applied report plant ->
+controller, power controller -> commander, frequency commander -> plant) with the
+loop's types and QoS; `up` also carries what the graph has besides: /clock and the
+sim-time clocks of the controller and the commander, /pipe/state and ~/state (read by
+the runner's monitor, a fourth process, for the summary), the frequency echo to the
+controller, the applied report to the commander, the supervision and the controller's
+computation.'''
     print(section)
-    print(json.dumps({'median_steps_per_s': m, 'runs_steps_per_s': items,
-                      'ratio_up_to_pingpong': m['up'] / floor,
-                      'load_average_1min': load, 'targets_met': {'up >= 1000 steps/s': target}}))
-    return 0 if target else 1
-
+    print(json.dumps({'median_per_s': m, 'runs_per_s': items,
+                      'ratio_up_to_ring': ratio_up, 'ratio_container_to_ring': ratio_container,
+                      'load_average_1min': load, 'targets_met': targets}))
+    return 0 if all(targets.values()) else 1
 
 if __name__ == '__main__':
     import benchlib

@@ -31,16 +31,19 @@ def _shm_files_of(pid):
     return out
 
 
+def _own_locks(pid):
+    return [p for p in _shm_files_of(pid) if p.endswith(('_el', '_sl')) and 'port' not in p]
+
+
 def test_a_killed_node_leaves_shm_files_the_next_start_removes(tmp_path):
     node = NodeProcess('skintrace_control', 'frequency_commander', ros_env(fresh_domain_id()),
                        tmp_path)
     try:
-        wait_for(lambda: _shm_files_of(node.proc.pid), 30.0,
-                 what='the node to open its shared-memory files')
-        locks = {p for p in _shm_files_of(node.proc.pid) if p.endswith(('_el', '_sl'))}
-        # its own segment's lock (fastrtps_<16 hex>_el: one per participant)
-        own = [p for p in locks if 'port' not in p]
-        assert own, locks
+        # its own segment's lock (fastrtps_<16 hex>_el: one per participant), which the
+        # rmw opens a moment after its port files
+        wait_for(lambda: _own_locks(node.proc.pid), 30.0,
+                 what="the node to open its own segment's lock file")
+        own = _own_locks(node.proc.pid)
     finally:
         node.stop(signal.SIGKILL)
     # the files of this test's node only are aged past the cleaner's grace (a file

@@ -276,6 +276,11 @@ async function phaseMain() {
         return waitFor(async () => ((await read(op.session, ids.Tripped)).value.value === false ? true : null), 10);
     }, opt.reset_timeout_s, 1000);
     const trippedEnd = (await read(op.session, ids.Tripped)).value.value;
+    // the clearing event comes with a later publish than the Tripped value a read sees
+    if (cleared) {
+        await waitFor(() => events.find((e) => e.ConditionName === 'over_temperature_trip'
+            && e['ActiveState.Id'] === false), 20, 100);
+    }
     const lastError3 = (await read(op.session, ids.LastError)).value.value;
     out('trip', { tripEvent, trippedAfter, viewerReset, operatorReset, cleared: !!cleared, trippedEnd, lastError3,
         events: events.slice(-50) });
