@@ -10,16 +10,18 @@ export FASTDDS_BUILTIN_TRANSPORTS ?= UDPv4
 unexport PYTHONDONTWRITEBYTECODE
 TOP := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 ENV := set +u; source $(TOP)/scripts/env.sh; set -u;
-# the test suite on both cores, three workers (pytest-xdist; each worker its own slice
+# the test suite on both cores, four workers (pytest-xdist; each worker its own slice
 # of the test ROS domains, tests/rosgraph.py); PYTEST_ARGS= runs it in one process.
-# Three workers on two cores: many graph tests wait (sim time paced in real time, node
-# start-ups, discovery) and the third fills those waits (measured on this 2-core machine,
-# same commit, back to back: pytest phase 178 s with -n 3, 219 s with -n 2; bench/bench_suite.py).
+# Four workers on two cores: many graph tests wait (sim time paced in real time, node
+# start-ups, discovery, the field tests' Modbus polling) and the extra workers fill
+# those waits (this 2-core machine, a fresh clone with the upstream tools, same tests, one
+# run each, back to back: pytest phase 528 s with -n 3, 430 s with -n 4, where vmstat
+# still showed the CPUs half idle while the long paced files ran side by side).
 # --dist loadfile: a worker takes the next test file when it is nearly idle, a file's
 # tests stay together (a module-scoped start-up happens once); --no-loadscope-reorder:
 # the files in the order conftest.py sorts them (longest first, by the measured seconds
 # in tests/durations.json), so that the workers end together
-PYTEST_ARGS ?= -n 3 --dist loadfile --no-loadscope-reorder
+PYTEST_ARGS ?= -n 4 --dist loadfile --no-loadscope-reorder
 # A folder with the upstream ROS 2 tools' sources and their install.sh (ros2 launch,
 # launch_testing, ros2 param/topic/node): `make test UPSTREAM_ROS=DIR` installs them into
 # build/upstream-ros (scripts/upstream-ros.sh) and runs the tests with them, so the

@@ -70,7 +70,7 @@ def pytest_runtest_makereport(item, call):
 
 #: measured wall seconds (set-up + call + tear-down) of the tests that take more than a
 #: fraction of a second (``python bench/bench_suite.py --update-durations``: a make test
-#: -n 3, where the upstream ROS tools' tests keep the figures of a run with them); only the order of
+#: -n 4, where the upstream ROS tools' tests keep the figures of a run with them); only the order of
 #: the tests under pytest-xdist depends on it (nothing is asserted from it)
 _DURATIONS = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'tests', 'durations.json')
 
@@ -92,7 +92,7 @@ def plain_nodeid(nodeid):
 
 #: Reruns of a failed ``graph`` test (pytest-rerunfailures' ``flaky`` marker):
 #: ``SKINTRACE_GRAPH_RERUNS`` (1 unless set; 0: none). A graph test starts processes
-#: that run in wall time on a shared machine (make test: three workers on two cores),
+#: that run in wall time on a shared machine (make test: four workers on two cores),
 #: where a scheduling stall of seconds can make a sample late; as ROS 2's own CI does
 #: (colcon test --retest-until-pass), such a test passes if one of its runs passes.
 #: Every rerun is named in the 'graph tests rerun' section of the summary, and a
@@ -130,7 +130,7 @@ def pytest_runtest_logreport(report):
 
 @pytest.hookimpl(trylast=True)
 def pytest_collection_modifyitems(items):
-    """Under pytest-xdist (``make test``: ``-n 3 --dist loadfile --no-loadscope-reorder``):
+    """Under pytest-xdist (``make test``: ``-n 4 --dist loadfile --no-loadscope-reorder``):
     the test files in the order of their measured seconds, longest first
     (tests/durations.json; a test not listed counts 10 s if marked ``slow``, 3 s if
     ``graph``, else 0.05 s), each file's tests together in pytest's order. loadfile

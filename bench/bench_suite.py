@@ -6,7 +6,7 @@
     python bench/bench_suite.py --clone --baseline REV   # and the same for REV, same run
     python bench/bench_suite.py --update-durations       # also rewrite tests/durations.json
 
-The pytest phase runs as ``make test`` runs it (``-n 3 --dist loadfile
+The pytest phase runs as ``make test`` runs it (``-n 4 --dist loadfile
 --no-loadscope-reorder``) with ``SKINTRACE_TEST_TIMELINE`` (root conftest.py: one line
 per test, worker, start, end, CPU seconds), so the report has each file's seconds, each worker's busy
 seconds and how long a worker sat idle at the end. ``--clone`` times what CI pays in a
@@ -30,7 +30,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 TOP = os.path.dirname(HERE)
 #: the pytest phase of ``make test`` in a fresh clone [s] (exit 1 when a --clone run misses it)
 PYTEST_TARGET_S = 210.0
-PYTEST_ARGS = '-n 3 --dist loadfile --no-loadscope-reorder -q -p no:randomly'
+PYTEST_ARGS = '-n 4 --dist loadfile --no-loadscope-reorder -q -p no:randomly'
 
 
 def load1():
