@@ -41,11 +41,11 @@ SETS = {
 
 #: wall time [s] of a default-set script whose results file holds none (figures carried
 #: over from a run that did not record it), from the script's own structure on the 2-core
-#: machine: lockstep 3 rounds of about 50 s (up, up --container, two ping-pongs of 2000
-#: samples); startup 3 rounds of about 30 s (floor 5 s, up 9.5 s twice, the small starts);
+#: machine: lockstep 5 rounds of about 45 s (two Float64 rings, up, up --container, two
+#: ping-pongs of 2000 samples); startup 3 rounds of about 30 s (floor 5 s, up 9.5 s twice, the small starts);
 #: stop 10 cycles (its default) of start-up, 4 s of loop and the stop, about 10 s each;
 #: opcua 2 cases of 15 s (its default) and their start-ups
-ESTIMATED_WALL_S = {'bench_lockstep.py': 150.0, 'bench_startup.py': 90.0,
+ESTIMATED_WALL_S = {'bench_lockstep.py': 225.0, 'bench_startup.py': 90.0,
                     'bench_stop.py': 100.0, 'bench_opcua.py': 80.0}
 
 
