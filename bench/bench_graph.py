@@ -152,9 +152,20 @@ def main():
     med_exit = {k: statistics.median(v) for k, v in gate_to_exit.items()}
     default = next(iter(CONFIGS))
     circuit_runs = {n: [] for n in (1, 2, 5, 10)}
+    # a run whose graph did not start (up's first-sample deadline: a circuit the
+    # middleware never connected) is counted and run once more, never hidden
+    not_started = []
     for _ in range(REPEATS):
         for n in circuit_runs:
-            s = up(['--duration-s', repr(500 * 10.0), '--circuits', str(n)], 172 + n)
+            for attempt in range(2):
+                try:
+                    s = up(['--duration-s', repr(500 * 10.0), '--circuits', str(n),
+                            '--timeout-s', '300'], 172 + n)
+                    break
+                except RuntimeError as exc:
+                    not_started.append({'circuits': n, 'why': str(exc)[-400:]})
+                    if attempt:
+                        raise
             circuit_runs[n].append(s['loop_wall_s'] / (500 * n))   # the loops only
     circuits = {n: statistics.median(v) for n, v in circuit_runs.items()}
     lat = realtime_latency(extra_env=CONFIGS[default])
@@ -182,7 +193,8 @@ acknowledged and its exit, 0.2-3 s per run here) the median is {med_exit[default
 | --- | --- | --- | --- |
 {lock_rows}
 
-Circuits: median of {REPEATS} interleaved runs of 500 samples each.
+Circuits: median of {REPEATS} interleaved runs of 500 samples each ({len(not_started)} more
+run(s) did not start and were run again: {"; ".join(f"{r['circuits']} circuits" for r in not_started) or "none"}).
 
 | circuits | wall ms per circuit-step | relative to 1 circuit |
 | --- | --- | --- |
@@ -207,6 +219,7 @@ machine (two wake-ups, controller and commander, sit on the measured path).''')
                       'lockstep_gate_to_exit_steps_per_s': med_exit[default],
                       'in_process_steps_per_s': base,
                       'circuit_step_ms': {str(k): v * 1e3 for k, v in circuits.items()},
+                      'circuit_runs_not_started': not_started,
                       'latency_ms': lat, 'latency_ms_rclpy_executor': lat_rclpy,
                       'latency_ms_sched_fifo': lat_rt,
                       'sleep_jitter_ms': jitter, 'compute_per_step_ms': step_ms,

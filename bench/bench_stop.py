@@ -66,15 +66,16 @@ def one_cycle(k, args, env, out_dir):
     """Start the circuit, run ``args.run_s``, SIGINT every node; what each did."""
     from bench_faults import Circuit
     work = tempfile.mkdtemp(prefix=f'stop{k}_', dir=out_dir)
-    circ = Circuit(args.mode, args.rtf, env, work)
-    circ.specs['pipe_plant'].params['paused'] = False
-    for exe in ORDER:
-        circ.start(exe)
+    circ = Circuit(args.mode, args.rtf, env, work, args.domain)
+    circ.session.start()
+    circ.session.wait_ready(120.0)
+    circ.session.release()
     time.sleep(args.run_s)   # the loop runs: a wall-clock span is what is measured here
+    procs = circ.procs
     t0 = time.monotonic()
-    for exe in ORDER:
-        if circ.procs[exe].poll() is None:
-            circ.procs[exe].send_signal(signal.SIGINT)
+    for exe in procs:    # every node at once, as ros2 launch does at Ctrl-C
+        if procs[exe].poll() is None:
+            procs[exe].send_signal(signal.SIGINT)
     probes, result = {}, {}
 
     def watch(exe, p):
@@ -92,11 +93,13 @@ def one_cycle(k, args, env, out_dir):
             p.wait(5)
             result[exe] = (float('inf'), p.returncode)
 
-    threads = [threading.Thread(target=watch, args=(e, circ.procs[e])) for e in ORDER]
+    threads = [threading.Thread(target=watch, args=(e, procs[e])) for e in ORDER]
     for t in threads:
         t.start()
     for t in threads:
         t.join()
+    circ.session.stop()      # the graph's other processes (the limiter), and its own node
+    circ.session.close()
     result = {e: result[e] for e in ORDER}
     keep = bool(probes) or any(code != 0 for _, code in result.values())
     for exe, text in probes.items():

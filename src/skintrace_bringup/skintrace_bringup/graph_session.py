@@ -496,6 +496,8 @@ class GraphSession:
                 break
             for hook in self.tick_hooks:
                 hook(self)
+            if failure is None:
+                failure = self.first_sample_overdue()
             if failure is not None:
                 break
             if (ended and self.end_on_first) or all(p.returncode is not None for p in finite):
@@ -504,6 +506,40 @@ class GraphSession:
                 failure = f'wall-clock timeout of {timeout_s:g} s reached'
         self.marks['finished'] = time.monotonic()
         return failure
+
+    #: Wall seconds after the release (or after the newest start of one of its
+    #: processes) within which every circuit's plant must have published its first
+    #: sample. A plant publishes sample 0 once its temperature has its subscribers
+    #: (and, with an enable lease, the limiter listens): a circuit still silent after
+    #: this never starts, and the run ends with that reason instead of waiting for
+    #: ever (lockstep waits for every answer; no sample never times out by itself).
+    FIRST_SAMPLE_TIMEOUT_S = 60.0
+
+    def first_sample_overdue(self, now=None):
+        """The failure text of the first circuit whose plant has not published a
+        sample within :attr:`FIRST_SAMPLE_TIMEOUT_S` of the release, or None (before the
+        release, without a plant, or without the monitor's records)."""
+        released = self.marks.get('released')
+        if released is None or not self.plants or self.monitor is None or not self.watch:
+            return None
+        now = time.monotonic() if now is None else now
+        limit = self.FIRST_SAMPLE_TIMEOUT_S
+        if now - released <= limit:
+            return None
+        for c in self.monitor.circuits:
+            if c['states']:
+                continue
+            ns = c['ns'].rstrip('/')
+            mine = [p for p in self.group.procs
+                    if not ns or p.spec.namespace.rstrip('/') == ns]
+            newest = max([released] + [p.started_at for p in mine] +
+                         [p.respawn_at for p in mine if getattr(p, 'respawn_at', None)])
+            if now - newest > limit:
+                return (f'{ns or "the circuit"}: no sample within {limit:g} s of the release: '
+                        'its plant publishes sample 0 once its temperature has its '
+                        'subscribers (and, with an enable lease, the limiter listens), and '
+                        'the middleware has not connected them; its nodes\' logs say more')
+        return None
 
     def complete(self):
         """Every circuit's samples are in, gap-free, up to the expected count, each

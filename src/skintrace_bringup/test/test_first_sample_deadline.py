@@ -1,0 +1,72 @@
+"""A released circuit that never publishes its first sample ends the run with that
+reason (GraphSession.first_sample_overdue; pure: no processes, no ROS). Lockstep
+waits for every answer, so without this deadline a plant that the middleware never
+connected to its subscribers kept ``up`` waiting for ever."""
+
+from types import SimpleNamespace
+
+from skintrace_bringup.graph_session import GraphSession
+from skintrace_bringup.launch_file import NodeSpec
+from skintrace_bringup.runner import Proc
+
+LIMIT = GraphSession.FIRST_SAMPLE_TIMEOUT_S
+
+
+def _proc(executable, ns, started_at, respawn_at=None):
+    spec = NodeSpec(package='p', executable=executable, namespace=ns)
+    return Proc(spec=spec, popen=None, log_path='', started_at=started_at,
+                respawn_at=respawn_at)
+
+
+def _session(procs, circuits, released=100.0, watch=True):
+    s = GraphSession.__new__(GraphSession)
+    s.marks = {} if released is None else {'released': released}
+    s.container = None
+    s.watch = watch
+    s.group = SimpleNamespace(procs=procs)
+    s.monitor = SimpleNamespace(circuits=circuits)
+    return s
+
+
+def _circuits(*spec):
+    return [{'ns': ns, 'states': {0: ()} if seen else {}} for ns, seen in spec]
+
+
+def _two_circuits(started_at=50.0, respawn_at=None):
+    procs = [_proc('pipe_plant', '/circuit_1', 50.0), _proc('ladrc_controller', '/circuit_1', 50.0),
+             _proc('pipe_plant', '/circuit_2', started_at, respawn_at),
+             _proc('ladrc_controller', '/circuit_2', 50.0)]
+    return procs
+
+
+def test_a_silent_circuit_is_named_once_the_deadline_has_passed():
+    s = _session(_two_circuits(), _circuits(('/circuit_1', True), ('/circuit_2', False)))
+    assert s.first_sample_overdue(now=100.0 + LIMIT) is None        # at the deadline
+    text = s.first_sample_overdue(now=100.0 + LIMIT + 0.1)
+    assert text is not None and text.startswith('/circuit_2: no sample within')
+
+
+def test_every_circuit_with_a_sample_is_never_overdue():
+    s = _session(_two_circuits(), _circuits(('/circuit_1', True), ('/circuit_2', True)))
+    assert s.first_sample_overdue(now=100.0 + 10 * LIMIT) is None
+
+
+def test_a_restarted_or_respawning_process_moves_its_circuits_deadline():
+    restarted = _session(_two_circuits(started_at=150.0),
+                         _circuits(('/circuit_1', True), ('/circuit_2', False)))
+    assert restarted.first_sample_overdue(now=150.0 + LIMIT) is None
+    assert restarted.first_sample_overdue(now=150.0 + LIMIT + 0.1) is not None
+    due = _session(_two_circuits(respawn_at=170.0),
+                   _circuits(('/circuit_1', True), ('/circuit_2', False)))
+    assert due.first_sample_overdue(now=170.0 + LIMIT) is None
+
+
+def test_no_deadline_before_the_release_or_without_a_plant_or_monitor():
+    circuits = _circuits(('', False))
+    plant = [_proc('pipe_plant', '', 0.0)]
+    assert _session(plant, circuits, released=None).first_sample_overdue(now=1e6) is None
+    assert _session([_proc('bag_player', '', 0.0)], circuits).first_sample_overdue(
+        now=1e6) is None
+    assert _session(plant, circuits, watch=False).first_sample_overdue(now=1e6) is None
+    one = _session(plant, circuits).first_sample_overdue(now=1e6)
+    assert one.startswith('the circuit: no sample within')
