@@ -25,12 +25,24 @@
   allowlist: LOCALHOST discovery keeps discovery on loopback, and
   tests/test_distributed.py runs nodes in separate network namespaces, which an
   allowlist of 127.0.0.1 cut off.)
+
+  Participants on one host: LOCALHOST discovery has no multicast. The rmw gives its
+  UDPv4 transport maxInitialPeersRange 32 and 127.0.0.1 as the only initial peer, so
+  a participant announces itself to the discovery ports of participant indices 0-31
+  and to those that announced themselves to it; Fast DDS allocates the indices
+  host-wide (across domains), and two participants that both hold an index of 32 or
+  more never meet. A 10-circuit graph (41 participants with the runner) never
+  connected the last circuits' plants to their limiters. Initial peers are expanded
+  per transport, so this transport's 64 is the range (GraphSession refuses a graph of
+  more participants: graph_session.LOCALHOST_PARTICIPANTS). The cost is one small
+  announcement per index every announcement period.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>
       <transport_id>skintrace_udpv4</transport_id>
       <type>UDPv4</type>
+      <maxInitialPeersRange>64</maxInitialPeersRange>
     </transport_descriptor>
   </transport_descriptors>
   <participant profile_name="skintrace_participant" is_default_profile="true">

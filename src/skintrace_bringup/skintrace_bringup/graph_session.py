@@ -30,6 +30,13 @@ import time
 from .runner import ProcessGroup
 
 
+#: DDS participants that can discover each other on one host under
+#: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST: the maxInitialPeersRange of the UDPv4
+#: transport in config/fastdds.xml (the rmw's own is 32; there is no multicast, so two
+#: participants whose host-wide indices are both beyond the range never meet).
+LOCALHOST_PARTICIPANTS = 64
+
+
 class GraphFailure(RuntimeError):
     """The graph could not run: the message is one reason (a node's exit with its
     log's tail, a discovery timeout, a refused release)."""
@@ -359,6 +366,13 @@ class GraphSession:
         """Start the processes, then the monitor (its rclpy start-up overlaps the
         nodes'; they start paused, so it misses nothing)."""
         self.marks['start'] = time.monotonic()
+        participants = len(self.specs) + 1      # a process each, and the monitor
+        if participants > LOCALHOST_PARTICIPANTS:
+            raise GraphFailure(
+                f'{participants} DDS participants ({len(self.specs)} node processes and the '
+                f'runner) are more than the {LOCALHOST_PARTICIPANTS} that can discover each '
+                'other on one host under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST '
+                '(config/fastdds.xml): run fewer circuits, or --container (one process)')
         from .shm import clean
         # the shared-memory files a killed run left (the rmw's own SHM transport): freed
         # before the new participants open theirs

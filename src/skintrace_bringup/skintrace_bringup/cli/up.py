@@ -43,7 +43,9 @@ def add_arguments(parser):
     parser.add_argument('--record', metavar='DIR', default=None,
                         help='record a rosbag2 MCAP bag into DIR')
     parser.add_argument('--circuits', type=int, default=1,
-                        help='run N copies of the graph under /circuit_<i>')
+                        help='run N copies of the graph under /circuit_<i> (as node '
+                             'processes, 4 or more a circuit: at most 64 DDS participants '
+                             'discover each other on one host; many circuits: --container)')
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default=None,
                         help='lockstep: the plant waits for each command and runs flat out '
                              '(deterministic, the default of paper.launch.yaml); realtime: the '

@@ -1,7 +1,9 @@
-"""A released circuit that never publishes its first sample ends the run with that
-reason (GraphSession.first_sample_overdue; pure: no processes, no ROS). Lockstep
-waits for every answer, so without this deadline a plant that the middleware never
-connected to its subscribers kept ``up`` waiting for ever."""
+"""The graph session's start-up limits (pure: no processes, no ROS): a released
+circuit that never publishes its first sample ends the run with that reason
+(GraphSession.first_sample_overdue; lockstep waits for every answer, so without the
+deadline a plant that the middleware never connected to its subscribers kept ``up``
+waiting for ever), and a graph of more DDS participants than LOCALHOST discovery
+reaches is refused before it starts."""
 
 from types import SimpleNamespace
 
@@ -70,3 +72,17 @@ def test_no_deadline_before_the_release_or_without_a_plant_or_monitor():
     assert _session(plant, circuits, watch=False).first_sample_overdue(now=1e6) is None
     one = _session(plant, circuits).first_sample_overdue(now=1e6)
     assert one.startswith('the circuit: no sample within')
+
+
+def test_a_graph_of_more_participants_than_localhost_discovery_reaches_is_refused():
+    """Under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST only LOCALHOST_PARTICIPANTS can
+    discover each other: a larger graph is refused before any process starts."""
+    import pytest
+    from skintrace_bringup.graph_session import GraphFailure, LOCALHOST_PARTICIPANTS
+    s = GraphSession.__new__(GraphSession)
+    s.marks = {}
+    s.specs = [NodeSpec(package='p', executable='n', namespace=f'/c{i}')
+               for i in range(LOCALHOST_PARTICIPANTS)]       # and the runner's own
+    s.group = None      # start() must not get as far as the processes
+    with pytest.raises(GraphFailure, match='--container'):
+        s.start()
