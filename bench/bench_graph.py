@@ -152,29 +152,37 @@ def main():
     med_exit = {k: statistics.median(v) for k, v in gate_to_exit.items()}
     default = next(iter(CONFIGS))
     circuit_runs = {n: [] for n in (1, 2, 5, 10)}
-    # a run whose graph did not start (up's first-sample deadline: a circuit the
-    # middleware never connected) is counted and run once more, never hidden
-    not_started = []
+    # a failed run (a node's exit, up's first-sample deadline) is counted with its
+    # reason and run once more; a count of circuits that fails twice in a round is
+    # reported as failed in its row, never hidden and never averaged in
+    failed_runs = []
     for _ in range(REPEATS):
         for n in circuit_runs:
             for attempt in range(2):
                 try:
                     s = up(['--duration-s', repr(500 * 10.0), '--circuits', str(n),
                             '--timeout-s', '300'], 172 + n)
-                    break
                 except RuntimeError as exc:
-                    not_started.append({'circuits': n, 'why': str(exc)[-400:]})
-                    if attempt:
-                        raise
-            circuit_runs[n].append(s['loop_wall_s'] / (500 * n))   # the loops only
-    circuits = {n: statistics.median(v) for n, v in circuit_runs.items()}
+                    why = [ln for ln in str(exc).splitlines() if ln.startswith('skintrace up')]
+                    failed_runs.append({'circuits': n, 'why': (why or [str(exc)[-300:]])[-1]})
+                    continue
+                circuit_runs[n].append(s['loop_wall_s'] / (500 * n))   # the loops only
+                break
+    circuits = {n: statistics.median(v) for n, v in circuit_runs.items() if v}
     lat = realtime_latency(extra_env=CONFIGS[default])
     lat_rclpy = realtime_latency(domain=82, extra_env=CONFIGS["rclpy SingleThreadedExecutor, UDPv4"])
     lat_rt = realtime_latency(domain=83, extra_env=CONFIGS[default], rt_priority=RT_PRIORITY)
     jitter = sleep_jitter_ms()
     step_ms = compute_per_step_ms()
-    rows = '\n'.join(f'| {n} | {circuits[n] * 1e3:.3f} | {circuits[n] / circuits[1]:.2f} |'
-                     for n in circuits)
+    def row(n):
+        fails = sum(1 for r in failed_runs if r['circuits'] == n)
+        note = f' ({fails} failed run(s))' if fails else ''
+        if n not in circuits:
+            return f'| {n} | every run failed{note} | |'
+        rel = f'{circuits[n] / circuits[1]:.2f}' if 1 in circuits else ''
+        return f'| {n} | {circuits[n] * 1e3:.3f}{note} | {rel} |'
+    rows = '\n'.join(row(n) for n in circuit_runs)
+    reasons = sorted({f"{r['circuits']} circuits: {r['why']}" for r in failed_runs})
     lock_rows = '\n'.join(
         f'| {k} | {med[k]:.0f} | {", ".join(f"{x:.0f}" for x in runs[k])} | '
         f'{med[k] / med[default]:.2f} |' for k in CONFIGS)
@@ -193,8 +201,9 @@ acknowledged and its exit, 0.2-3 s per run here) the median is {med_exit[default
 | --- | --- | --- | --- |
 {lock_rows}
 
-Circuits: median of {REPEATS} interleaved runs of 500 samples each ({len(not_started)} more
-run(s) did not start and were run again: {"; ".join(f"{r['circuits']} circuits" for r in not_started) or "none"}).
+Circuits: median of {REPEATS} interleaved runs of 500 samples each, the node processes
+of every circuit side by side (four a circuit with the limiter); a failed run was run once
+more, and its reason is listed here: {"; ".join(reasons) or "none failed"}.
 
 | circuits | wall ms per circuit-step | relative to 1 circuit |
 | --- | --- | --- |
@@ -212,14 +221,15 @@ floor under any latency here: a thread sleeping 2 ms wakes late by p50
 {jitter["p50_ms"]:.2f} ms, p99 {jitter["p99_ms"]:.2f} ms, max {jitter["max_ms"]:.1f} ms on this
 machine (two wake-ups, controller and commander, sit on the measured path).''')
     targets = {'lockstep_ge_500_steps_per_s': med[default] >= 500.0,
-               'realtime_p99_le_5_ms': lat['p99_ms'] <= 5.0}
+               'realtime_p99_le_5_ms': lat['p99_ms'] <= 5.0,
+               'every_circuit_count_ran': all(circuit_runs.values())}
     print('\ntargets: ' + ', '.join(f'{k} {"met" if v else "MISSED"}' for k, v in targets.items()))
     print(json.dumps({'lockstep_steps_per_s': med[default],
                       'lockstep_runs': runs,
                       'lockstep_gate_to_exit_steps_per_s': med_exit[default],
                       'in_process_steps_per_s': base,
                       'circuit_step_ms': {str(k): v * 1e3 for k, v in circuits.items()},
-                      'circuit_runs_not_started': not_started,
+                      'circuit_runs_failed': failed_runs,
                       'latency_ms': lat, 'latency_ms_rclpy_executor': lat_rclpy,
                       'latency_ms_sched_fifo': lat_rt,
                       'sleep_jitter_ms': jitter, 'compute_per_step_ms': step_ms,

@@ -222,18 +222,18 @@ def env_for(domain):
     return env
 
 
-def pingpong(domain, kind):
-    """Steps per wall second of the bare three-process loop (after WARMUP steps)."""
+def three_processes(domain, program, helpers, leader, args, key):
+    """Run ``program`` as two ``helpers`` roles in the background and the ``leader``
+    role to its end; the ``key`` of the leader's last JSON line."""
     env = env_for(domain)
-    others = [subprocess.Popen([sys.executable, '-c', PINGPONG, role, kind, str(STEPS),
-                                str(WARMUP)], env=env, stdout=subprocess.PIPE, text=True)
-              for role in ('controller', 'commander')]
+    others = [subprocess.Popen([sys.executable, '-c', program, role, *args], env=env,
+                               stdout=subprocess.DEVNULL) for role in helpers]
     try:
-        plant = subprocess.run([sys.executable, '-c', PINGPONG, 'plant', kind, str(STEPS),
-                                str(WARMUP)], env=env, capture_output=True, text=True, timeout=300)
-        if plant.returncode != 0:
-            raise RuntimeError(f'ping-pong plant failed: {plant.stderr[-1500:]}')
-        return json.loads(plant.stdout.strip().splitlines()[-1])['steps_per_s']
+        lead = subprocess.run([sys.executable, '-c', program, leader, *args], env=env,
+                              capture_output=True, text=True, timeout=300)
+        if lead.returncode != 0:
+            raise RuntimeError(f'{leader} failed: {lead.stderr[-1500:]}')
+        return json.loads(lead.stdout.strip().splitlines()[-1])[key]
     finally:
         for p in others:
             p.terminate()
@@ -242,28 +242,18 @@ def pingpong(domain, kind):
                 p.wait(10)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+def pingpong(domain, kind):
+    """Steps per wall second of the bare three-process loop (after WARMUP steps)."""
+    return three_processes(domain, PINGPONG, ('controller', 'commander'), 'plant',
+                           (kind, str(STEPS), str(WARMUP)), 'steps_per_s')
 
 
 def ring(domain):
     """Trips per wall second of the bare three-process Float64 ring (after WARMUP)."""
-    env = env_for(domain)
-    others = [subprocess.Popen([sys.executable, '-c', RING, role, str(RING_TRIPS),
-                                str(WARMUP)], env=env, stdout=subprocess.DEVNULL)
-              for role in ('b', 'c')]
-    try:
-        a = subprocess.run([sys.executable, '-c', RING, 'a', str(RING_TRIPS), str(WARMUP)],
-                           env=env, capture_output=True, text=True, timeout=300)
-        if a.returncode != 0:
-            raise RuntimeError(f'ring failed: {a.stderr[-1500:]}')
-        return json.loads(a.stdout.strip().splitlines()[-1])['trips_per_s']
-    finally:
-        for p in others:
-            p.terminate()
-        for p in others:
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+    return three_processes(domain, RING, ('b', 'c'), 'a', (str(RING_TRIPS), str(WARMUP)),
+                           'trips_per_s')
 
 
 def up(domain, container=False):
