@@ -7,7 +7,7 @@
   (SampleExecutor, Fast DDS on loopback UDP) interleaved with rclpy's
   SingleThreadedExecutor and with Fast DDS's default transports (SHM + UDP),
   medians of 3 runs each.
-- circuits: the same with N = 1, 2, 5, 10 circuits (500 samples each, median of
+- circuits: the same with N = 1, 2, 5 circuits (500 samples each, median of
   3 interleaved runs); wall
   time of the loops (first to last PlantState of any circuit) per circuit-step,
   relative to N = 1 (linear scaling means a ratio near 1 or below).
@@ -151,7 +151,10 @@ def main():
     med = {k: statistics.median(v) for k, v in runs.items()}
     med_exit = {k: statistics.median(v) for k, v in gate_to_exit.items()}
     default = next(iter(CONFIGS))
-    circuit_runs = {n: [] for n in (1, 2, 5, 10)}
+    # (not 10: 41 node processes on the 2-core machine, where a plant's teardown overran
+    # its stop deadline or the runner's own teardown hung in Fast DDS in most runs;
+    # docs/running.md; many circuits: bench_container.py)
+    circuit_runs = {n: [] for n in (1, 2, 5)}
     # a failed run (a node's exit, up's first-sample deadline) is counted with its
     # reason and run once more; a count of circuits that fails twice in a round is
     # reported as failed in its row, never hidden and never averaged in
