@@ -71,7 +71,11 @@ def commit():
         return subprocess.run(['git', '-C', TOP, *args], capture_output=True,
                               text=True).stdout.strip()
     head = git('rev-parse', '--short=10', 'HEAD') or 'unknown'
-    dirty = git('status', '--porcelain', '--untracked-files=no')
+    # (what the benchmarks themselves write does not count: a set's later scripts
+    # run beside the results files its earlier ones rewrote)
+    dirty = git('status', '--porcelain', '--untracked-files=no', '--', '.',
+                ':(exclude)bench/results', ':(exclude)BENCHMARKS.md',
+                ':(exclude)bench/commission_sweep.json')
     return head + ('+changes' if dirty else '')
 
 
