@@ -60,10 +60,9 @@ GAIN_RANGE = (0.5, 2.0)
 #: a check that fits a second tap above this share of the first (a pipe of another shape
 #: than the first-order model's: an input filter, a fractional delay) finishes the plan
 #: with lags of at least one sample each. The plan's inverse uses the identified pole, which
-#: is a compromise on such a pipe, and a fast re-plan then wobbles. Measured in-process on
-#: the true plants of the bench run /tmp/bc_ff (same parameter files): the dips of the
-#: D(z) plants went from 3.8-6.0 % to 0.1-0.5 %; their settling went from 3.70-4.60 to
-#: 2.45-5.00 floors; the plants without D(z) were unchanged (their fits have no second tap)
+#: is a compromise on such a pipe, and a fast re-plan then wobbles: the slower lags remove
+#: the dips of the D(z) plants, and plants without one are unchanged (their fits have no
+#: second tap; docs/commissioning.md, "Design choices inside the model reference")
 SECOND_TAP_SLOW = 0.15
 #: the second tap may lie between -0.5 and 0.9 times the first (the plan inverts the
 #: input filter g0 + g1 z^-1: its zero -g1/g0 must lie inside the unit circle)
