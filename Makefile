@@ -16,7 +16,8 @@ ENV := set +u; source $(TOP)/scripts/env.sh; set -u;
 # start-ups, discovery, the field tests' Modbus polling) and the extra workers fill
 # those waits (this 2-core machine, a fresh clone with the upstream tools, same tests, one
 # run each, back to back: pytest phase 528 s with -n 3, 430 s with -n 4, where vmstat
-# still showed the CPUs half idle while the long paced files ran side by side).
+# still showed the CPUs half idle while the long paced files ran side by side; `make
+# test PYTEST_ARGS='-n 3 --dist loadfile --no-loadscope-reorder'` runs the other way).
 # --dist loadfile: a worker takes the next test file when it is nearly idle, a file's
 # tests stay together (a module-scoped start-up happens once); --no-loadscope-reorder:
 # the files in the order conftest.py sorts them (longest first, by the measured seconds

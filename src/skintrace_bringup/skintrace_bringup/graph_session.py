@@ -547,7 +547,7 @@ class GraphSession:
             mine = [p for p in self.group.procs
                     if not ns or p.spec.namespace.rstrip('/') == ns]
             newest = max([released] + [p.started_at for p in mine] +
-                         [p.respawn_at for p in mine if getattr(p, 'respawn_at', None)])
+                         [p.respawn_at for p in mine if p.respawn_at is not None])
             if now - newest > limit:
                 return (f'{ns or "the circuit"}: no sample within {limit:g} s of the release: '
                         'its plant publishes sample 0 once its temperature has its '

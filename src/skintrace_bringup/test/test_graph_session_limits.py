@@ -25,8 +25,12 @@ def _session(procs, circuits, released=100.0, watch=True):
     s.marks = {} if released is None else {'released': released}
     s.container = None
     s.watch = watch
-    s.group = SimpleNamespace(procs=procs)
-    s.monitor = SimpleNamespace(circuits=circuits)
+    s.group = SimpleNamespace(procs=procs, poll=lambda: [], note_acted=lambda p: None)
+    s.monitor = SimpleNamespace(circuits=circuits, drain=lambda: None)
+    s._records = circuits
+    s._finite_execs = None
+    s.exit_hooks, s.tick_hooks = [], []
+    s.end_on_first = False
     return s
 
 
@@ -86,3 +90,18 @@ def test_a_graph_of_more_participants_than_localhost_discovery_reaches_is_refuse
     s.group = None      # start() must not get as far as the processes
     with pytest.raises(GraphFailure, match='--container'):
         s.start()
+
+
+def test_the_run_loop_ends_with_the_overdue_circuit():
+    """run_until_done itself stops on the deadline (not only the check alone): the
+    plants run on, so nothing else would end this loop."""
+    import time
+    released = time.monotonic() - LIMIT - 1.0
+    procs = _two_circuits(started_at=released - 1.0)
+    for p in procs:
+        p.started_at = min(p.started_at, released - 1.0)
+    s = _session(procs, _circuits(('/circuit_1', True), ('/circuit_2', False)),
+                 released=released)
+    s.marks['start'] = released
+    failure = s.run_until_done(timeout_s=30.0)
+    assert failure is not None and failure.startswith('/circuit_2: no sample within'), failure
