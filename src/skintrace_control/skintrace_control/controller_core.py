@@ -4,8 +4,11 @@ One object, :class:`ControllerCore`, holds the controller's whole life: the link
 converter (:class:`~skintrace_control.converter_link.ConverterLink`), the first start's
 wait for the converter's history (:class:`~skintrace_control.converter_link.FirstStartGate`),
 the supervised loop (:class:`~skintrace_control.supervised_loop.SupervisedLoop`: the
-controller, the supervisor, the applied-power protocol and the heater-gap bridge) and
-the wall-clock stale check. The ``ladrc_controller`` node turns messages and timers into
+controller, the supervisor, the applied-power protocol and the heater-gap bridge of
+:mod:`~skintrace_control.heater_gap`), the one applied-power history both the link and
+the loop keep their reports in
+(:class:`~skintrace_control.applied_history.AppliedHistory`) and the wall-clock stale
+check. The ``ladrc_controller`` node turns messages and timers into
 events and the returned actions into publishes, logs and timers, and nothing else;
 :func:`skintrace_control.closed_loop.simulate`, the tests and the benchmarks feed the
 same events from arrays::
@@ -44,6 +47,7 @@ from types import SimpleNamespace
 from typing import Optional, Protocol, Sequence
 
 from . import controller_states as S
+from .applied_history import AppliedHistory
 from .converter_link import ConverterLink, FirstStartGate
 from .supervised_loop import SupervisedLoop, WallStaleWatch, earliest_ns
 
@@ -354,6 +358,10 @@ class ControllerCore:
         The operating modes.
     """
 
+    #: Intervals the applied-power history keeps: four times the 32 a restart hands the
+    #: controller, so a restart after a long gap still finds the heating before it.
+    HISTORY_INTERVALS = 128
+
     def __init__(self, controller, supervisor, config=CoreConfig(), setpoint_c=80.0,
                  modes=None):
         self.config = config
@@ -361,10 +369,12 @@ class ControllerCore:
         self.setpoint_param_c = float(setpoint_c)
         h = float(config.sample_period_s)
         self.h_ns = int(round(h * 1e9))
-        self.link = ConverterLink(config.converter_feedback, echo_fallback=config.echo_fallback)
+        self.history = AppliedHistory(self.HISTORY_INTERVALS)
+        self.link = ConverterLink(config.converter_feedback, history=self.history,
+                                  echo_fallback=config.echo_fallback)
         self.loop = SupervisedLoop(controller, supervisor, setpoint_c=setpoint_c,
                                    applied_power_timeout_s=config.applied_power_timeout_s,
-                                   sample_period_s=h)
+                                   sample_period_s=h, history=self.history)
         self.controller = controller
         self.supervisor = self.loop.supervisor
         self.gate = FirstStartGate(self.h_ns, config.applied_power_timeout_s)
@@ -388,6 +398,7 @@ class ControllerCore:
         self._armed_ns = None           # the wall deadline the timer is armed for
         self._stale_polling = False
         self.limiter = None             # newest LimiterObserved (None: never heard from)
+        self._bridge_step = ''          # the heater-gap bridge's step in this event's answers
 
     # --- read-outs -----------------------------------------------------------------------
     @property
@@ -402,7 +413,8 @@ class ControllerCore:
     def facts(self):
         return S.Facts(link_ready=self.link.ready,
                        held=not self.started and self.gate.held is not None,
-                       supervisor_mode=self.supervisor.mode, bridging=self.loop.bridging)
+                       supervisor_mode=self.supervisor.mode, bridging=self.loop.bridging,
+                       bridge_step=self._bridge_step)
 
     def status_values(self):
         """Extra (key, value) strings for /diagnostics (the operating modes', the limiter's)."""
@@ -433,6 +445,7 @@ class ControllerCore:
     def handle(self, event):
         """Handle one event; returns the actions (list), in the order to carry them out."""
         out = []
+        self._bridge_step = ''
         getattr(self, '_on_' + event.kind)(event, out)
         self._move(event.kind, out, getattr(event, 'stamp_ns', None))
         return out
@@ -702,10 +715,12 @@ class ControllerCore:
         if not a.notice:
             self._last_power = power
         out.append(power)
+        if a.bridge_step and not (a.bridge_step == S.HELD and self._bridge_step == S.BEGAN):
+            self._bridge_step = a.bridge_step   # (a bridge begun in this event stays begun)
         if not self.config.publish_state:
             return
         facts = S.Facts(link_ready=True, held=False, supervisor_mode=a.mode,
-                        bridging=a.bridging)
+                        bridging=a.bridging, bridge_step=a.bridge_step)
         mode, _ = S.next_state(self.state, S.SAMPLE, facts)
         al = a.verdict.alarms
         extra = {} if o is None else dict(

@@ -14,6 +14,8 @@ two agree).
 
 from dataclasses import dataclass
 
+from .heater_gap import BEGAN, CAP_REACHED, HELD, SETTLED
+
 # --- states -----------------------------------------------------------------------------
 WAIT_LINK = 'wait_link'        # no path to the converter matched both ways: nothing acted on
 WAIT_HISTORY = 'wait_history'  # first start held: the converter's history lags the sample
@@ -61,13 +63,16 @@ class Facts:
     ``link_ready``: the path to the converter is matched both ways; ``held``: a first
     sample waits for the converter's history; ``supervisor_mode``: the supervisor's
     mode ('init', 'run', 'safe_hold', 'safe_zero', 'tripped'); ``bridging``: a heater
-    gap is being bridged.
+    gap is being bridged; ``bridge_step``: what the bridge
+    (:class:`~skintrace_control.heater_gap.GapBridge`) did at the samples this event
+    answered ('', 'began', 'held', 'settled', 'cap_reached': ``heater_gap.STEPS``).
     """
 
     link_ready: bool
     held: bool
     supervisor_mode: str
     bridging: bool
+    bridge_step: str = ''
 
 
 # --- guards: named pure functions of Facts -------------------------------------------------
@@ -96,8 +101,33 @@ def failed_zero(f):
     return f.supervisor_mode == SAFE_ZERO
 
 
+def gap_in_dead_time(f):
+    """A bridge began: a heater gap inside the dead time after steady heating, the pipe
+    settled or in an earlier gap's dip (``heater_gap.gap_in_dead_time``, ``settled``,
+    ``dip_of_a_gap``)."""
+    return f.supervisor_mode == RUN and f.bridge_step == BEGAN
+
+
+def bridge_holds(f):
+    """The bridge goes on: the gap has not shown yet (``heater_gap.gap_shown``), or it has
+    and the pipe is not settled before the cap."""
+    return f.supervisor_mode == RUN and f.bridge_step == HELD
+
+
+def settled(f):
+    """The bridge ended: the gap has shown and the pipe is within 2 % of the setpoint
+    (``heater_gap.gap_shown``, ``heater_gap.settled``)."""
+    return f.supervisor_mode == RUN and f.bridge_step == SETTLED
+
+
+def cap_reached(f):
+    """The bridge ended d + 1 samples after the gap has shown, the pipe not settled
+    (``heater_gap.cap_reached``)."""
+    return f.supervisor_mode == RUN and f.bridge_step == CAP_REACHED
+
+
 def gap_bridged(f):
-    """A heater gap inside the dead time is being bridged (the loop's bridge runs)."""
+    """A bridge runs and this event answered no sample."""
     return f.supervisor_mode == RUN and f.bridging
 
 
@@ -112,7 +142,8 @@ def nothing_seen(f):
 
 
 GUARDS = {g.__name__: g for g in (link_down, history_behind, over_trip, failed_hold,
-                                  failed_zero, gap_bridged, controlling, nothing_seen)}
+                                  failed_zero, gap_in_dead_time, bridge_holds, settled,
+                                  cap_reached, gap_bridged, controlling, nothing_seen)}
 
 
 @dataclass(frozen=True)
@@ -128,17 +159,32 @@ class Transition:
 
 
 # the precedence every sample, report, echo and timer follows once the link is up: trip,
-# then a failed sensor, then a bridge, then control
-_SUPERVISED = (
-    ('over_trip', TRIPPED, '0 W, latched until reset_trip'),
-    ('failed_hold', SAFE_HOLD, 'the last good power; the controller restarts bumplessly on '
-                               'recovery'),
-    ('failed_zero', SAFE_ZERO, '0 W; the controller restarts bumplessly on recovery'),
-    ('gap_bridged', BRIDGING, 'the power before the gap is held; a bumpless restart once the gap '
-                              'has shown and the pipe is in band, or at the cap'),
-    ('controlling', RUN, "the controller's request is sent"),
-    ('nothing_seen', INIT, '0 W'),
+# then a failed sensor, then the heater-gap bridge, then control: (state, guard, next
+# state, effect)
+_FAILED = (
+    ('*', 'over_trip', TRIPPED, '0 W, latched until reset_trip'),
+    ('*', 'failed_hold', SAFE_HOLD, 'the last good power; the controller restarts bumplessly '
+                                    'on recovery'),
+    ('*', 'failed_zero', SAFE_ZERO, '0 W; the controller restarts bumplessly on recovery'),
 )
+# what the bridge did at a sample answered (events that answer samples)
+_BRIDGE = (
+    ('*', 'gap_in_dead_time', BRIDGING, 'a bridge begins: the power before the gap is held'),
+    (BRIDGING, 'bridge_holds', BRIDGING, 'the power before the gap is held'),
+    (BRIDGING, 'settled', RUN, 'the bridge ends: a bumpless restart from the power before '
+                               'the gap'),
+    (BRIDGING, 'cap_reached', RUN, 'the bridge ends at its cap: a bumpless restart from the '
+                                   'power before the gap'),
+)
+_RUN = (
+    ('*', 'gap_bridged', BRIDGING, 'the power before the gap is still held'),
+    ('*', 'controlling', RUN, "the controller's request is sent"),
+)
+_INIT = (('*', 'nothing_seen', INIT, '0 W'),)
+
+
+def _each(event, rows, prefix=''):
+    return [Transition(st, event, g, nxt, prefix + e) for st, g, nxt, e in rows]
 
 
 def _rows():
@@ -150,30 +196,31 @@ def _rows():
                    'held until the report completing the history, at most '
                    'applied_power_timeout_s'),
     ]
-    rows += [Transition('*', SAMPLE, g, s, e) for g, s, e in _SUPERVISED[:5]]
+    rows += _each(SAMPLE, _FAILED + _BRIDGE + _RUN)
     rows += [
         Transition('*', REPORT, 'link_down', WAIT_LINK, 'kept in the applied history'),
         Transition(WAIT_HISTORY, REPORT, 'history_behind', WAIT_HISTORY,
                    'kept; the held sample still waits'),
     ]
-    rows += [Transition('*', REPORT, g, s, 'a held first sample or a buffered sample is '
-                        'released: ' + e) for g, s, e in _SUPERVISED]
-    rows += [Transition('*', ECHO, g, s, 'buffered samples released: ' + e)
-             for g, s, e in _SUPERVISED[:5]]
+    rows += _each(REPORT, _FAILED + _BRIDGE + _RUN + _INIT,
+                  'a held first sample or a buffered sample is released: ')
+    rows += _each(ECHO, _FAILED + _BRIDGE + _RUN, 'buffered samples released: ')
     rows += [
         Transition('*', LINK, 'link_down', WAIT_LINK,
                    'lost: the next sample after it is back restarts the controller'),
         Transition('*', LINK, 'history_behind', WAIT_HISTORY, 'the held sample still waits'),
     ]
-    rows += [Transition('*', LINK, g, s, 'ready: ' + e) for g, s, e in _SUPERVISED]
-    for ev, what in ((WALL_DEADLINE, 'applied-power timeout or wall-clock stale data'),
-                     (SIM_TICK, 'sim-time stale data')):
+    rows += _each(LINK, _FAILED + _BRIDGE + _RUN + _INIT, 'ready: ')
+    for ev, what, rows_ev in (
+            (WALL_DEADLINE, 'applied-power timeout or wall-clock stale data',
+             _FAILED + _BRIDGE + _RUN),
+            (SIM_TICK, 'sim-time stale data', _FAILED + _RUN)):
         rows.append(Transition('*', ev, 'link_down', WAIT_LINK, 'nothing goes stale while the '
                                'link waits'))
         rows.append(Transition('*', ev, 'history_behind', WAIT_HISTORY,
                                'a held first sample waits (released without the history '
                                'at its timeout)'))
-        rows += [Transition('*', ev, g, s, f'{what}: {e}') for g, s, e in _SUPERVISED[:5]]
+        rows += _each(ev, rows_ev, what + ': ')
     rows += [
         Transition(TRIPPED, RESET_TRIP, 'over_trip', TRIPPED,
                    'refused: sensor failed or not below trip_c - hysteresis_c'),

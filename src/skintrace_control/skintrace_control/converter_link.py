@@ -46,6 +46,8 @@ import math
 
 from skintrace_infra.numbers import finite_float
 
+from .applied_history import AppliedHistory
+
 SOURCES = ('auto', 'converter', 'commander')
 
 
@@ -80,8 +82,10 @@ class ConverterLink:
     Parameters
     ----------
     source : {'auto', 'converter', 'commander'}
-    history : int
-        How many reports and echoes are kept (by stamp).
+    history : int or AppliedHistory
+        The applied-power history the reports and echoes go into (the controller
+        core hands the link and the supervised loop the same one), or how many
+        intervals a history of the link's own keeps.
     echo_fallback : bool
         Whether 'auto' may fall back to the commander's echo without a converter (False
         in real time: late answers make the echo say a heater gap was heating).
@@ -92,9 +96,8 @@ class ConverterLink:
             raise ValueError(f'source must be one of {", ".join(SOURCES)}, got {source!r}')
         self.source = source
         self.echo_fallback = bool(echo_fallback)
-        self._history = int(history)
-        self._reports = {}        # stamp_ns -> Report (intervals, sample_period_s > 0)
-        self._echoes = {}         # stamp_ns -> expected power [W]
+        self.history = history if isinstance(history, AppliedHistory) else \
+            AppliedHistory(int(history))
         self._newest = None       # newest Report of any kind (incl. the idle state)
         self._newest_echo = None  # (stamp_ns, power_w)
         self.power_subscribers = 0
@@ -197,8 +200,7 @@ class ConverterLink:
                      command_stamp_ns if isinstance(command_stamp_ns, int) else None,
                      bool(enabled))
         if h > 0.0:
-            self._reports[rep.stamp_ns] = rep
-            self._trim(self._reports)
+            self.history.add_report(rep)
             if rep.watchdog or not rep.command_received or not rep.enabled:
                 # the converter did not apply what was asked
                 if self._restart_ns is None or rep.stamp_ns > self._restart_ns:
@@ -214,8 +216,7 @@ class ConverterLink:
         p = finite_float(expected_power_w)
         if p is None or p < 0.0 or not isinstance(stamp_ns, int):
             return False
-        self._echoes[int(stamp_ns)] = p
-        self._trim(self._echoes)
+        self.history.add_echo(int(stamp_ns), p)
         if self._newest_echo is None or stamp_ns >= self._newest_echo[0]:
             self._newest_echo = (int(stamp_ns), p)
         return True
@@ -230,17 +231,13 @@ class ConverterLink:
         self._restart_ns = None
         return r is not None and (since_ns is None or r >= since_ns)
 
-    def _trim(self, table):
-        while len(table) > self._history:
-            del table[min(table)]
-
     def applied_w(self, stamp_ns):
         """Power applied over the interval starting at ``stamp_ns`` from the source
         in use, or None when it has not been reported (yet)."""
         if self.using_converter:
-            rep = self._reports.get(stamp_ns)
+            rep = self.history.report(stamp_ns)
             return None if rep is None else rep.power_w
-        return self._echoes.get(stamp_ns)
+        return self.history.echo_w(stamp_ns)
 
     def observer_power_w(self, rep):
         """The power the controller's observer is told was applied over ``rep``'s
@@ -261,7 +258,7 @@ class ConverterLink:
             return rep.power_w
         if rep.command_stamp_ns is not None and rep.command_stamp_ns != rep.stamp_ns:
             return rep.power_w
-        echo = self._echoes.get(rep.stamp_ns)
+        echo = self.history.echo_w(rep.stamp_ns)
         return rep.power_w if echo is None else echo
 
     def history_behind(self, stamp_ns, sample_period_ns):
@@ -280,11 +277,11 @@ class ConverterLink:
     @property
     def newest_interval_ns(self):
         """Stamp [ns] of the newest interval report kept (None before any)."""
-        return max(self._reports) if self._reports else None
+        return self.history.newest_report_ns
 
     def report(self, stamp_ns):
         """The converter's :class:`Report` for the interval at ``stamp_ns`` (or None)."""
-        return self._reports.get(stamp_ns)
+        return self.history.report(stamp_ns)
 
     @property
     def newest(self):

@@ -59,23 +59,15 @@ time (the converter's 0 Hz while the controller was away or the link was
 cut) instead of answering it, d samples later, as a disturbance (docs/safety.md,
 R4).
 
-Heater-gap bridge (docs/safety.md, R5 and R6): when that history shows a gap
-(intervals below half the power before it) still inside the dead time of a
-controller that knows its dead time (``config.delay_samples``), after steady heating
-(the heated intervals before the gap within 20 % of their median) and with the pipe at
-the setpoint (2 % band) at the restart, or below the band only because of an earlier
-gap that has shown in the last d + 1 samples, the loop does not restart the controller
-yet: it holds the power before the gap (answers in mode 'run', ``output`` None,
-``Answer.bridging``; event 'bridge') until the gap has shown in the measurement and
-the pipe is back in the 2 % band (at the latest d + 1 samples later), then restarts it
-bumplessly from that power (:func:`heater_gap`). A sensor failure or a trip ends the
-bridge. The same bridge answers a gap in mid-run: a converter report for the sample
-just answered that is below half the power asked for (:data:`HEATER_GAP_DEFICIT`)
-begins one at the next sample, or extends the running one until that gap too has
-shown; so does a restart asked for while a bridge runs
-(:meth:`SupervisedLoop.request_restart`). Above the band, or below it without such a
-gap (a load change, a cold pipe), the controller answers as before.
-``bench/bench_bridge_sweep.py`` sweeps compound faults against it.
+Heater-gap bridge (docs/safety.md, R5 and R6): a heater gap inside the dead time of
+the history a restart starts from, or reported by the converter in mid-run, is bridged
+(:class:`~skintrace_control.heater_gap.GapBridge`, which holds the bridge's state and
+makes its decisions): the loop holds the power before the gap (answers in mode 'run',
+``output`` None, ``Answer.bridging``; event 'bridge') and then restarts the controller
+bumplessly from it. Every applied power the loop is told goes into the one
+:class:`~skintrace_control.applied_history.AppliedHistory` (shared with the link to the
+converter in the controller core). ``bench/bench_bridge_sweep.py`` sweeps compound
+faults against the bridge.
 
 Events (:attr:`SupervisedLoop.events`, emptied by :meth:`take_events`): every
 supervision edge (alarm set/cleared, sensor failure/recovery, trip latched and
@@ -88,99 +80,20 @@ Units: temperatures degC, power W, stamps and wall times integer ns.
 """
 
 from collections import deque
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 import math
 
 from skintrace_infra.numbers import finite_float, require_finite
 from skintrace_infra.stamps import TIME_BACK_STAMPS, StampOrder
 
+from .applied_history import APPLIED_SOURCES, AppliedHistory
+from .heater_gap import GapBridge, HEATER_GAP_DEFICIT
 from .supervision import SupervisionConfig, Supervisor
-
-#: ``on_applied`` sources, from the least to the most authoritative.
-APPLIED_SOURCES = ('assumed', 'echo', 'converter')
-
-#: A converter report below this share of the power the loop asked for over that
-#: interval is a heater gap (mid-run bridge; :func:`heater_gap` uses the same share).
-HEATER_GAP_DEFICIT = 0.5
-
 
 #: Consecutive samples stamped before the last answered one after which the loop
 #: takes the converter's time to have gone back (it restarted) and follows it
 #: (the commander applies the same rule to the power requests: one constant).
 TIME_BACK_SAMPLES = TIME_BACK_STAMPS
-
-
-def heater_gap(history_w, delay_samples, min_before=3, deficit=HEATER_GAP_DEFICIT,
-               spread=0.2):
-    """A heater gap still inside the dead time, in the applied-power history of a
-    restart: (samples to bridge, power before the gap [W]) or None.
-
-    Parameters
-    ----------
-    history_w : sequence of float
-        Powers applied over the intervals before the restart [W], oldest first,
-        the newest last (the interval just before the restart's sample).
-    delay_samples : int
-        The process dead time d [samples]: an interval's power shows in the
-        measurement d + 1 samples later, so the newest d + 1 intervals are not
-        seen yet.
-    min_before : int
-        Intervals before those d + 1 that must be known. The newest
-        ``max(min_before, d + 1)`` of them are the power before the gap: their
-        median, if they were steady (``spread``).
-    deficit : float
-        An interval is part of a gap when its power is below ``deficit`` times
-        that median.
-    spread : float
-        The intervals before the gap count as steady when their range (max - min)
-        is at most ``spread`` times their median.
-
-    Returns
-    -------
-    (int, float) or None
-        ``n``: samples from the restart's on until the newest gap interval has
-        shown in the measurement (d + 1 samples after it); the power before the
-        gap [W]. None without a gap in the unseen intervals, with fewer than
-        ``min_before`` known intervals before them, or no steady heating before
-        them (a gap while the pipe was heating up or changing is not bridged: the
-        controller answers it). An earlier gap among the intervals before (below
-        ``deficit`` times their median) does not count against steady heating: two
-        gaps a few samples apart are both bridged.
-    """
-    d = int(delay_samples)
-    hist = [float(p) for p in history_w]
-    unseen = d + 1
-    if d <= 0 or len(hist) < unseen + int(min_before):
-        return None
-    def median(xs):
-        xs = sorted(xs)
-        return xs[len(xs) // 2] if len(xs) % 2 else 0.5 * (xs[len(xs) // 2 - 1] + xs[len(xs) // 2])
-
-    want = max(int(min_before), unseen)
-    # an earlier gap among them (already shown in the measurement) is not the heating
-    # the pipe was held at: the steady intervals are the newest others, further back
-    # if need be, at least min_before of them. The first estimate of that heating is the
-    # median of the newest heated intervals (not of the newest intervals: after a long
-    # gap, or two, most of those are 0 W, and their median said "no heating")
-    heated = [p for p in hist[:-unseen] if p > 0.0]
-    if not heated:
-        return None
-    ref = median(heated[-want:])
-    before = sorted([p for p in hist[:-unseen] if p >= deficit * ref][-want:])
-    if len(before) < int(min_before):
-        return None
-    ref = median(before)
-    if not (ref > 0.0 and math.isfinite(ref)) or before[-1] - before[0] > spread * ref:
-        return None
-    window = hist[-unseen:]
-    low = [i for i, p in enumerate(window) if not p >= deficit * ref]
-    if not low:
-        return None
-    newest = low[-1]            # window index, 0 = oldest unseen interval
-    # the interval at window index i was applied over t_(k-unseen+i); it shows in
-    # the sample t_(k-unseen+i+d+1) = t_(k+i): from the restart's sample k on, i + 1
-    # samples until it has been measured once
-    return newest + 1, ref
 
 
 @dataclass(frozen=True)
@@ -224,24 +137,12 @@ class Answer:
     restart_power_w: float = None
     repeated: bool = False
     bridging: bool = False
+    bridge_step: str = ''
     mode_reason: str = ''
     trip_value_c: float = math.nan
     trip_cause: str = ''
     low_alarm_limit_c: float = math.nan
     high_alarm_limit_c: float = math.nan
-
-
-@dataclass(frozen=True)
-class Bridge:
-    """A heater gap being bridged (R5, R6): ``power_w`` [W], the heating before the gap,
-    is held at least until the sample at ``end_ns`` (the gap has shown in the
-    measurement), then until the pipe is back in the band, at most until ``cap_ns``;
-    ``why`` says what began it."""
-
-    end_ns: int
-    cap_ns: int
-    power_w: float
-    why: str
 
 
 @dataclass(frozen=True)
@@ -427,16 +328,21 @@ class SupervisedLoop:
         controller's ``config.sample_period_s`` (None: no history is used).
     history_samples : int >= 1
         Intervals of applied power a restart hands the controller.
+    history : AppliedHistory, optional
+        The applied-power history (the controller core shares its own with the link
+        to the converter); default a new one of ``4 * history_samples`` intervals.
     """
 
     def __init__(self, controller, supervision=None, setpoint_c=80.0,
-                 applied_power_timeout_s=2.0, sample_period_s=None, history_samples=32):
+                 applied_power_timeout_s=2.0, sample_period_s=None, history_samples=32,
+                 history=None):
         self.controller = controller
         if sample_period_s is None:
             sample_period_s = getattr(getattr(controller, 'config', None), 'sample_period_s', None)
         self._h_ns = None if sample_period_s is None else int(round(float(sample_period_s) * 1e9))
         self.history_samples = int(history_samples)
-        self._reported = {}             # stamp -> (rank, power): every applied-power report
+        self.history = history if history is not None else \
+            AppliedHistory(4 * max(self.history_samples, 1))
 
         if isinstance(supervision, (Supervisor, Unsupervised)):
             self.supervisor = supervision
@@ -467,8 +373,8 @@ class SupervisedLoop:
         self.trips = 0
         self.events = []
         self._restart_requested = ''    # request_restart(): the reason, '' when none
-        self._gap_seen = None           # a heater gap reported mid-run: (stamp, W, W asked)
-        self._bridge = None             # the Bridge of a heater gap being bridged, or None
+        self.gap_bridge = GapBridge(self._h_ns, self._delay, lambda message, stamp, power:
+                                    self._event('bridge', 'info', message, stamp, power))
 
     # --- settings ------------------------------------------------------------
     @property
@@ -523,7 +429,7 @@ class SupervisedLoop:
     @property
     def bridging(self):
         """True while a heater gap is being bridged (the power before it held)."""
-        return self._bridge is not None
+        return self.gap_bridge.active is not None
 
     @property
     def buffered(self):
@@ -622,13 +528,13 @@ class SupervisedLoop:
         self._last_answer = None
         self._awaiting = None
         self._buffer.clear()
-        self._reported = {}
+        self.history.forget_applied()
         # the newest applied power, re-stamped as the interval just before this sample
         # (the restart starts from it; the new timeline's reports then replace it)
         a = self._applied
         if a.stamp_ns is not None:
             self._applied = _Applied(stamp_ns - (self._h_ns or 1), a.power_w, a.source)
-        self._bridge = None
+        self.gap_bridge.cancel()
         self._stale_since = None
         self.supervisor.restart_time(stamp_ns)
         self.request_restart('the converter\'s time went back')
@@ -642,41 +548,43 @@ class SupervisedLoop:
         self._mark_stale_from(verdict, stamp)
         out = None
         restart = None
+        bridge = self.gap_bridge
         if verdict.use_measurement and self.supervisor.mode == 'run':
-            if self._restart_requested and self._bridge is not None and not verdict.reinit:
+            y = verdict.measurement_c
+            if self._restart_requested and bridge.active is not None and not verdict.reinit:
                 # asked again while bridging (the converter's watchdog report for a gap
                 # interval came a sample late): the bridge goes on, over any new gap; its
                 # end is the bumpless restart. Restarting here, in the gap's dip (out of
                 # the band), would leave the LADRC to answer the dip (R6)
-                self._extend_bridge(stamp, self._restart_requested)
+                power, how = self._restart_power()
+                bridge.extend_for_restart(stamp, self.earlier_power_w(stamp) + [power],
+                                          f'{self._restart_requested}; {how}')
                 self._restart_requested = ''
             if verdict.reinit or self._restart_requested:
-                self._bridge = None
-                self._gap_seen = None
-                plan = self.plan_restart(stamp, verdict.measurement_c,
+                bridge.cancel()
+                plan = self.plan_restart(stamp, y,
                                          asked='' if verdict.reinit else self._restart_requested)
                 self._restart_requested = ''
                 restart = plan.power_w
-                if not self._begin_bridge(plan.bridge, stamp):
-                    self._reset_controller(stamp, verdict.measurement_c, plan.power_w,
-                                           plan.reason, plan.earlier_w)
+                if not bridge.begin(plan.bridge, stamp):
+                    self._reset_controller(stamp, y, plan.power_w, plan.reason, plan.earlier_w)
                 self._stale_since = None
-            elif self._gap_seen is not None and self._gap_seen[0] < stamp:
-                self._bridge_gap(stamp, verdict.measurement_c)
-            if self._bridge is not None and self._bridge_ends(stamp, verdict.measurement_c):
-                b, self._bridge = self._bridge, None
-                self._reset_controller(stamp, verdict.measurement_c, b.power_w,
-                                       f'after bridging a heater gap; {b.why}',
+            elif bridge.gap_pending(stamp):
+                bridge.take_gap(stamp, y, self._setpoint_c, self.earlier_power_w(stamp))
+            ended = bridge.at_sample(stamp, y, self._setpoint_c)
+            if ended is not None:
+                self._reset_controller(stamp, y, ended.power_w,
+                                       f'after bridging a heater gap; {ended.why}',
                                        self.earlier_power_w(stamp))
-                restart = b.power_w
-            if self._bridge is not None:
-                requested = self._bridge.power_w
+                restart = ended.power_w
+            if bridge.active is not None:
+                requested = bridge.active.power_w
             else:
-                out = self.controller.update(verdict.measurement_c, self._setpoint_c)
+                out = self.controller.update(y, self._setpoint_c)
                 requested = out.power_w
         else:
-            self._bridge = None
-            self._gap_seen = None
+            bridge.cancel()
+            bridge.step = ''
             requested = self.last_good_power_w
         power, mode = self.supervisor.power_override(requested, self.last_good_power_w)
         if mode == 'run':
@@ -696,7 +604,8 @@ class SupervisedLoop:
                       verdict=verdict, setpoint_c=self._setpoint_c,
                       applied_power_w=self._applied.power_w, notice=notice,
                       restart_power_w=restart, mode_reason=self.mode_reason,
-                      bridging=self._bridge is not None and not notice,
+                      bridging=self.gap_bridge.active is not None and not notice,
+                      bridge_step='' if notice else self.gap_bridge.step,
                       trip_value_c=sup.trip_value_c, trip_cause=sup.trip_cause,
                       low_alarm_limit_c=low, high_alarm_limit_c=high)
 
@@ -726,61 +635,6 @@ class SupervisedLoop:
 
     def _delay(self):
         return int(getattr(getattr(self.controller, 'config', None), 'delay_samples', 0) or 0)
-
-    def _gap(self, history_w):
-        """:func:`heater_gap` of a restart's history, for a controller with a known dead
-        time (``config.delay_samples``) and a sample period; None otherwise."""
-        if self._h_ns is None or self._delay() <= 0:
-            return None
-        return heater_gap(history_w, self._delay())
-
-    def _bridge_gap(self, stamp, y):
-        """A heater gap the converter reported in mid-run (``_gap_seen``), at the first
-        sample after it: a bridge already running is extended until this gap too has
-        shown; else one begins if the gap qualifies (:meth:`_bridge_for`: steady
-        heating before, the pipe at the setpoint); otherwise the controller goes on, told
-        of the metered power like any other interval."""
-        g, self._gap_seen = self._gap_seen, None
-        gap_s, got_w, asked_w = g[0] * 1e-9, g[1], g[2]
-        why = f'the converter applied {got_w:g} W over t = {gap_s:g} s, {asked_w:g} W asked'
-        if self._bridge is not None:
-            # the sample that gap interval shows in
-            self._hold_until(g[0] + (self._delay() + 1) * self._h_ns, stamp,
-                             f'heater gap at t = {gap_s:g} s while bridging ({why})',
-                             'until it has shown')
-            return
-        self._begin_bridge(self._bridge_for(stamp, float(y), self.earlier_power_w(stamp),
-                                            float(got_w), why), stamp)
-
-    def _hold_until(self, shows_ns, stamp, what, until):
-        """Extend the running bridge to the sample ``shows_ns`` (and its cap d + 1
-        samples later) if that is later than its end; one 'bridge' event when it is."""
-        b = self._bridge
-        if shows_ns <= b.end_ns:
-            return
-        b = self._bridge = replace(b, end_ns=shows_ns, cap_ns=max(
-            b.cap_ns, shows_ns + (self._delay() + 1) * self._h_ns))
-        self._event('bridge', 'info', f'{what}: {b.power_w:g} W held {until}', stamp,
-                    b.power_w)
-
-    def _extend_bridge(self, stamp, why):
-        """A restart asked for while a bridge runs: the bridge is extended until a gap
-        in the newest intervals (the history and the restart power) has shown too."""
-        power, how = self._restart_power()
-        gap = self._gap(self.earlier_power_w(stamp) + [power])
-        if gap is not None:
-            self._hold_until(stamp + gap[0] * self._h_ns, stamp,
-                             f'restart asked at t = {stamp * 1e-9:g} s while bridging '
-                             f'({why}; {how})', 'until the newest gap has shown')
-
-    def _bridge_ends(self, stamp, y):
-        """The bridge ends once the gap has shown in the measurement and the pipe is
-        back within 2 % of the setpoint (at the latest d + 1 samples after that)."""
-        b = self._bridge
-        if stamp < b.end_ns:
-            return False
-        band = max(0.02 * abs(self._setpoint_c), 0.5)
-        return abs(y - self._setpoint_c) <= band or stamp >= b.cap_ns
 
     def request_restart(self, reason):
         """Re-initialise the controller bumplessly on the next valid sample in 'run', from
@@ -819,7 +673,7 @@ class SupervisedLoop:
         if known or source == 'converter':
             # the history of a restart: the converter's every report, echoes only of
             # what this loop sent (not a commander's own watchdog 0 Hz at some stamp)
-            self._note(stamp_ns, p, source)
+            self.history.note(stamp_ns, p, source)
         if math.isfinite(p) and known:
             a = self._applied
             rank, old_rank = APPLIED_SOURCES.index(source), APPLIED_SOURCES.index(a.source)
@@ -837,7 +691,7 @@ class SupervisedLoop:
                 # the converter heated far less than this loop asked for (the commander's
                 # watchdog sent 0 Hz before a late answer, a command lost): a heater gap
                 # in mid-run, bridged like the gap of a restart (module doc)
-                self._gap_seen = (stamp_ns, p, a.power_w)
+                self.gap_bridge.note_report(stamp_ns, p, a.power_w)
         if awaited:
             self._awaiting = None
             return self._release()
@@ -854,22 +708,7 @@ class SupervisedLoop:
             p = float(power_w)
         except (TypeError, ValueError):
             return
-        self._note(stamp_ns, p, source)
-
-    def _note(self, stamp_ns, p, source):
-        if not (isinstance(stamp_ns, int) and math.isfinite(p) and p >= 0.0):
-            return
-        rank = APPLIED_SOURCES.index(source)
-        old = self._reported.get(stamp_ns)
-        if old is None or rank >= old[0]:
-            self._keep(self._reported, stamp_ns, (rank, p))
-
-    def _keep(self, table, stamp_ns, value):
-        table[stamp_ns] = value
-        limit = 4 * max(self.history_samples, 1)
-        if len(table) > limit:
-            for s in sorted(table)[:len(table) - limit]:
-                del table[s]
+        self.history.note(stamp_ns, p, source)
 
     def earlier_power_w(self, stamp_ns):
         """Powers applied over the intervals before the last one ahead of the sample
@@ -878,25 +717,10 @@ class SupervisedLoop:
         interval without a report is taken as 0 W (nothing reached the converter,
         its watchdog held 0 Hz; a report merely late makes the controller expect
         a dip that does not come: it answers with less heating, the safe side).
-        Empty without a sample period or reports."""
-        if self._h_ns is None or not self._reported:
+        Empty without a sample period or reports (:meth:`AppliedHistory.earlier_w`)."""
+        if self._h_ns is None:
             return []
-        h = self._h_ns
-        known = [s for s in self._reported if s < stamp_ns - h // 2]
-        if not known:
-            return []
-        first = min(known)
-        out = []
-        for j in range(self.history_samples, 1, -1):
-            s = stamp_ns - j * h
-            if s < first - h // 2:
-                continue
-            rep = self._reported.get(s)
-            if rep is None:   # stamps are multiples of h; tolerate a rounded stamp
-                near = [t for t in known if abs(t - s) <= h // 2]
-                rep = self._reported[near[0]] if near else None
-            out.append(rep[1] if rep is not None else 0.0)
-        return out
+        return self.history.earlier_w(stamp_ns, self.history_samples, self._h_ns)
 
     def initialise(self, stamp_ns, measurement_c, applied_power_w):
         """First start of the controller at the sample ``stamp_ns`` from ``applied_power_w``
@@ -917,7 +741,7 @@ class SupervisedLoop:
         self.controller.reset(measurement_c, plan.power_w, earlier_power_w=plan.earlier_w)
         # a controller started beside a converter that held 0 Hz while no controller
         # ran (its watchdog): the same heater gap as at a restart, bridged the same way
-        self._begin_bridge(plan.bridge, stamp_ns)
+        self.gap_bridge.begin(plan.bridge, stamp_ns)
 
     def plan_restart(self, stamp_ns, measurement_c, first_start_w=None, asked=''):
         """The one restart planner: the :class:`RestartPlan` of a start or restart at the
@@ -941,69 +765,16 @@ class SupervisedLoop:
             note = ''
             if asked:
                 reason = f'{asked}; {reason}'
-        bridge = self._bridge_for(stamp_ns, float(measurement_c), earlier, float(power), reason)
+        bridge = self.gap_bridge.plan(stamp_ns, measurement_c, self._setpoint_c, earlier,
+                                      float(power), reason)
         return RestartPlan(power, earlier, bridge, reason, note)
 
     def _newest_interval_w(self, stamp_ns, given_w):
         """(power over the interval before ``stamp_ns`` [W], why it is not ``given_w``
         or ''): :meth:`initialise`."""
-        if self._h_ns is None or not self._reported:
+        if self._h_ns is None:
             return float(given_w), ''
-        h = self._h_ns
-        near = [s for s in self._reported if abs(s - (stamp_ns - h)) <= h // 2]
-        if near:
-            return float(self._reported[near[0]][1]), ''
-        older = [s for s in self._reported if s < stamp_ns - h - h // 2]
-        if not older:
-            return float(given_w), ''
-        return 0.0, (f'no report yet for the interval at t = {(stamp_ns - h) * 1e-9:g} s '
-                     f'(the newest is for t = {max(older) * 1e-9:g} s): taken as 0 W, '
-                     f'not {float(given_w):g} W')
-
-    def _bridge_for(self, stamp, y, earlier, newest_w, why):
-        """The :class:`Bridge` of a heater gap in ``earlier`` + the newest interval's
-        ``newest_w`` (:func:`heater_gap`) when there is one and the pipe is at the
-        setpoint (a settled loop), or below it in the dip of an earlier gap; else None."""
-        band = max(0.02 * abs(self._setpoint_c), 0.5)
-        hist = earlier + [newest_w]
-        if not earlier:
-            return None
-        gap = self._gap(hist)
-        if gap is None:
-            return None
-        n, p_before = gap
-        if abs(y - self._setpoint_c) > band and not (
-                y < self._setpoint_c and self._dip_of_a_gap(hist, p_before)):
-            return None
-        return Bridge(stamp + n * self._h_ns, stamp + (n + self._delay() + 1) * self._h_ns,
-                      p_before, why)
-
-    def _begin_bridge(self, bridge, stamp):
-        """Begin bridging (``bridge`` None: nothing); True when it began."""
-        if bridge is None:
-            return False
-        self._bridge = bridge
-        n = (bridge.end_ns - stamp) // self._h_ns
-        self._event('bridge', 'info', (
-            f'heater gap inside the dead time at t = {stamp * 1e-9:g} s ({bridge.why}): '
-            f'{bridge.power_w:g} W, the power before the gap, held for at least {n} samples, '
-            'then a bumpless restart'), stamp, bridge.power_w)
-        return True
-
-    def _dip_of_a_gap(self, history_w, heating_w):
-        """True when the pipe's dip below the band is that of an earlier heater gap: one
-        of the intervals that have shown in the measurement over the last d + 1 samples
-        (this one included) was below :data:`HEATER_GAP_DEFICIT` times ``heating_w``, the
-        steady heating before the gap (:func:`heater_gap`: the pipe was held in band by
-        it, and what is out of the band is the gap's own effect; R5)."""
-        d = self._delay()
-        if d <= 0 or self._h_ns is None:
-            return False
-        unseen = d + 1
-        # the sample at t_k shows the interval at t_k - (d + 1) h (the oldest of the
-        # d + 1 that heater_gap counts as unseen): the last d + 1 samples showed these
-        shown = history_w[-2 * unseen + 1:len(history_w) - unseen + 1]
-        return heating_w > 0.0 and any(p < HEATER_GAP_DEFICIT * heating_w for p in shown)
+        return self.history.interval_before_w(stamp_ns, self._h_ns, given_w)
 
     def _release(self):
         out = []
@@ -1092,5 +863,5 @@ class SupervisedLoop:
 
 
 __all__ = ['SupervisedLoop', 'Unsupervised', 'Answer', 'LoopEvent', 'APPLIED_SOURCES',
-           'Bridge', 'RestartPlan',
+           'RestartPlan', 'HEATER_GAP_DEFICIT',
            'WallStaleWatch', 'earliest_ns']

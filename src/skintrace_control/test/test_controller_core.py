@@ -17,6 +17,7 @@ from skintrace_control.controller_core import (
     LinkCounts, Log, ParameterChange, PublishPower, PublishState, ResetTrip, Sample, SimTick, StateChanged,
     TripResetAnswer, WallDeadline)
 from skintrace_control.controller_setup import configure, echo_only_refusal
+from skintrace_control.heater_gap import STEPS
 from skintrace_control.supervision import SupervisionConfig, Supervisor
 from skintrace_plant.simulator import PlantConfig
 
@@ -183,6 +184,49 @@ def test_R5_a_first_start_beside_a_converter_that_held_0_w_bridges_the_gap():
     assert len(ends) == 1 and set(modes) == {S.BRIDGING, S.RUN}
 
 
+def _state_changes(core, sim, com, ks, gaps=()):
+    """run_plant, collecting the StateChanged actions of the samples and reports."""
+    changes = []
+    for k in ks:
+        acts = core.handle(Sample(k * H, sim.measurement()))
+        (p,) = powers(acts)
+        rec = sim.step(0.0 if k in gaps else com.command(p.power_w).frequency_hz)
+        acts += core.handle(ConverterReport(k * H, rec.power_w, sample_period_s=10.0,
+                                            watchdog=k in gaps))
+        changes += of(acts, StateChanged)
+    return changes
+
+
+def test_R5_a_bridge_begins_and_ends_by_the_guards_the_table_names():
+    core, sim, com = plant_core()
+    changes = _state_changes(core, sim, com, range(100), gaps={70, 71})
+    bridge = [c for c in changes if S.BRIDGING in (c.old, c.new)]
+    assert [(c.old, c.new, c.guard) for c in bridge] == [
+        (S.RUN, S.BRIDGING, 'gap_in_dead_time'), (S.BRIDGING, S.RUN, 'settled')]
+    for c in bridge:   # the row each change names is the table's
+        row = S.TRANSITIONS[c.row - 1]
+        assert (row.guard, row.next_state) == (c.guard, c.new)
+
+
+def test_R5_a_pipe_kept_out_of_the_band_ends_the_bridge_at_its_cap():
+    from skintrace_control.heater_gap import CAP_REACHED, HELD, GapBridge
+    logged = []
+    gb = GapBridge(H, lambda: 2, lambda m, t, p: logged.append((t, p)))
+    steady = [1000.0] * 6
+    bridge = gb.plan(10 * H, 80.0, 80.0, steady + [0.0, 0.0], 0.0, 'test')
+    assert bridge is not None and gb.begin(bridge, 10 * H) and logged == [(10 * H, 1000.0)]
+    steps = []
+    for k in range(10, 20):
+        ended = gb.at_sample(k * H, 70.0, 80.0)      # 10 K below the setpoint throughout
+        steps.append(gb.step)
+        if ended is not None:
+            break
+    # the newest of the three gap intervals shows 3 samples on (t = 13 h); the cap is
+    # d + 1 = 3 samples after that (t = 16 h)
+    assert bridge.end_ns == 13 * H and bridge.cap_ns == 16 * H
+    assert steps == ['began'] + [HELD] * 5 + [CAP_REACHED] and gb.active is None
+
+
 def test_R6_a_converter_report_far_below_the_request_in_mid_run_is_bridged():
     core, sim, com = plant_core()
     modes = []
@@ -319,10 +363,11 @@ def _facts_for(row):
         for held in (False, True):
             for mode in ('init', 'run', 'safe_hold', 'safe_zero', 'tripped'):
                 for bridging in (False, True):
-                    f = S.Facts(link_ready, held, mode, bridging)
-                    state = S.TRIPPED if row.state == '*' else row.state
-                    if S.next_state(state, row.event, f)[1] is row:
-                        return f
+                    for step in STEPS:
+                        f = S.Facts(link_ready, held, mode, bridging, step)
+                        state = S.TRIPPED if row.state == '*' else row.state
+                        if S.next_state(state, row.event, f)[1] is row:
+                            return f
     return None
 
 

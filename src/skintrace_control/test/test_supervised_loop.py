@@ -367,7 +367,7 @@ def test_R4_restart_expects_a_heater_gap_still_inside_the_dead_time(history):
 
 def test_R5_heater_gap_by_hand():
     """heater_gap on hand-made histories (d = 2: the newest 3 intervals are unseen)."""
-    from skintrace_control.supervised_loop import heater_gap
+    from skintrace_control.heater_gap import heater_gap
     steady = [10.0] * 6
     # a gap in the unseen intervals t_(k-3), t_(k-2): the newest low one is window
     # index 1, shown in the measurement at t_(k+1): 2 samples from the restart's on
@@ -608,7 +608,7 @@ def test_R5_no_bridge_out_of_the_band_without_a_gap_that_has_shown():
 def test_R5_heater_gap_two_gaps_apart():
     """heater_gap: an earlier gap among the intervals before the unseen ones (already
     shown) does not count against steady heating, if min_before steady ones remain."""
-    from skintrace_control.supervised_loop import heater_gap
+    from skintrace_control.heater_gap import heater_gap
     assert heater_gap([10.0] * 4 + [0.0] + [10.0] * 2 + [10.0, 0.0, 10.0], 2) == (2, 10.0)
     # too few steady intervals left beside it: not bridged
     assert heater_gap([10.0, 0.0, 0.0, 10.0, 10.0, 0.0, 10.0], 2) is None
