@@ -395,7 +395,7 @@ def test_R13_a_converter_that_restarted_behind_the_loop_is_followed(republished)
     from skintrace_control.supervised_loop import TIME_BACK_SAMPLES
     loop, cmd, twin = pair()
     last = run_samples(loop, cmd, twin, [79.0 + 0.1 * k for k in range(12)])
-    p_last = loop._applied.power_w
+    p_last = loop.applied_power_w
     assert last.stamp_ns == 11 * H
     back = [9 * H] * TIME_BACK_SAMPLES if republished else [
         (7 + i) * H for i in range(TIME_BACK_SAMPLES)]
