@@ -24,7 +24,18 @@ run), medians:
   SingleThreadedExecutor;
 - ``in-process``: :func:`skintrace_control.closed_loop.simulate` of the same
   scenario (2000 samples, supervised as the node is), no ROS: the computation
-  alone.
+  alone;
+- ``up --arg limiter:=false``: the same without the independent temperature limiter
+  (a fourth node process; in lockstep the plant steps on its enable beat as well as
+  on the command, so its two messages a step are on the loop's path): what the limiter
+  costs.
+
+After the rounds, where a step's time goes: two ``up`` runs of different lengths
+(``SPLIT_STEPS``), each process's CPU time read from /proc until it exits; the
+difference over the difference in steps is each process's CPU per step, start-up and
+shutdown cancelling out. Beside the wall time per step it says whether the loop is
+bound by CPU (the processes' CPU per step, summed, against the CPUs the machine has)
+or by waiting.
 
 Targets (issue contract): ``up`` >= 0.8x and ``up --container`` >= 1.0x the ring
 floor (medians). Exit code 1 when a target is missed. The results go to
@@ -147,7 +158,6 @@ else:
         freq_pub.publish(f)
     node.create_subscription(HeatingPower, 'heating/power', on_power, LATEST_QOS)
 if role != 'plant':
-    print('ready', flush=True)
     try:
         while True:
             ex.spin_once(timeout_sec=0.5)
@@ -256,12 +266,12 @@ def ring(domain):
                            'trips_per_s')
 
 
-def up(domain, container=False):
+def up(domain, container=False, extra=()):
     """``loop_steps_per_s`` of ``./skintrace up --duration-s 20000 --json`` (with
-    ``--container``: the three nodes in one process)."""
+    ``--container``: the three nodes in one process; ``extra``: more arguments)."""
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [SKINTRACE, 'up', '--json', '--duration-s', str(STEPS * 10.0), '--log-dir', tmp]
-        cmd += ['--container'] if container else []
+        cmd += (['--container'] if container else []) + list(extra)
         res = subprocess.run(cmd, env=env_for(domain), capture_output=True, text=True,
                              timeout=600, cwd=TOP)
     if res.returncode != 0:
@@ -270,6 +280,115 @@ def up(domain, container=False):
     if s['steps'] != STEPS:
         raise RuntimeError(f'up ran {s["steps"]} steps, not {STEPS}')
     return s['loop_steps_per_s']
+
+
+#: the node executables of the paper launch, by the label the cost split gives them
+NODE_EXECUTABLES = {'pipe_plant': 'plant', 'ladrc_controller': 'controller',
+                    'frequency_commander': 'commander', 'temperature_limiter': 'limiter'}
+#: steps of the two runs whose difference the cost split is taken over
+SPLIT_STEPS = (2000, 12000)
+
+
+def _cpu_s(pid):
+    """User + system CPU time of process ``pid`` [s] (None once it has gone)."""
+    try:
+        with open(f'/proc/{pid}/stat') as fh:
+            fields = fh.read().rsplit(')', 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _label(pid):
+    """The node label of process ``pid`` (None: not one of NODE_EXECUTABLES)."""
+    try:
+        with open(f'/proc/{pid}/cmdline', 'rb') as fh:
+            argv = fh.read().split(b'\0')
+    except OSError:
+        return None
+    for arg in argv:
+        name = os.path.basename(arg.decode(errors='replace'))
+        if name in NODE_EXECUTABLES:
+            return NODE_EXECUTABLES[name]
+    return None
+
+
+def _descendants(pid):
+    kids = {}
+    for d in os.listdir('/proc'):
+        if d.isdigit():
+            try:
+                with open(f'/proc/{d}/stat') as fh:
+                    ppid = int(fh.read().rsplit(')', 1)[1].split()[1])
+                kids.setdefault(ppid, []).append(int(d))
+            except (OSError, IndexError, ValueError):
+                pass
+    out, todo = [], [pid]
+    while todo:
+        for k in kids.get(todo.pop(), []):
+            out.append(k)
+            todo.append(k)
+    return out
+
+
+def up_cpu(domain, steps):
+    """One ``up`` run of ``steps`` samples: ({label: CPU s}, its JSON summary); the runner
+    (``up`` itself, its monitor included) is 'runner'. Each process is read every 0.1 s
+    until it exits (its last reading is kept)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [SKINTRACE, 'up', '--json', '--duration-s', str(steps * 10.0), '--log-dir', tmp]
+        proc = subprocess.Popen(cmd, env=env_for(domain), stdout=subprocess.PIPE,
+                                stderr=subprocess.DEVNULL, text=True, cwd=TOP)
+        last, labels = {}, {proc.pid: 'runner'}
+        while proc.poll() is None:
+            for pid in [proc.pid] + _descendants(proc.pid):
+                if pid not in labels:
+                    labels[pid] = _label(pid)
+                cpu = _cpu_s(pid)
+                if cpu is not None and labels[pid] is not None:
+                    last[pid] = cpu
+            time.sleep(0.1)
+        out = proc.stdout.read()
+    if proc.returncode != 0:
+        raise RuntimeError(f'up: exit {proc.returncode}')
+    summary = json.loads(out.strip().splitlines()[-1])
+    by_label = {}
+    for pid, cpu in last.items():
+        by_label[labels[pid]] = by_label.get(labels[pid], 0.0) + cpu
+    return by_label, summary
+
+
+def cost_split(domain_a, domain_b):
+    """Each process's CPU per step [ms] and the wall time per step [ms] of the loop."""
+    (cpu_a, _), (cpu_b, sum_b) = (up_cpu(d, n) for d, n in zip((domain_a, domain_b),
+                                                               SPLIT_STEPS))
+    dn = SPLIT_STEPS[1] - SPLIT_STEPS[0]
+    per_step = {k: 1e3 * (cpu_b.get(k, 0.0) - cpu_a.get(k, 0.0)) / dn
+                for k in sorted(set(cpu_a) | set(cpu_b))}
+    return {'cpu_ms_per_step': per_step, 'cpu_ms_per_step_total': sum(per_step.values()),
+            'wall_ms_per_step': 1e3 / sum_b['loop_steps_per_s']}
+
+
+def split_section(split, m):
+    """The markdown of the cost split (``m``: the medians, for the limiter's cost)."""
+    wall = split['wall_ms_per_step']
+    rows = ''.join(f'| {k} | {v:.2f} | {v / wall:.0%} |\n'
+                   for k, v in split['cpu_ms_per_step'].items())
+    total = split['cpu_ms_per_step_total']
+    ncpu = os.cpu_count()
+    limiter_ms = 1e3 / m['up'] - 1e3 / m['up_no_limiter']
+    return f'''
+
+Where a step's time goes (`up`: each process's CPU time over {SPLIT_STEPS[1]} steps less
+that over {SPLIT_STEPS[0]}, per step; wall time per step {wall:.2f} ms in the longer run):
+
+| process | CPU per step [ms] | share of the wall time per step |
+| --- | --- | --- |
+{rows}| all | {total:.2f} | {total / wall:.0%} ({ncpu} CPUs: {100 * ncpu}% is every CPU busy) |
+
+Without the limiter a step takes {1e3 / m["up_no_limiter"]:.2f} ms against
+{1e3 / m["up"]:.2f} ms with it (medians above): its process and its two messages a step
+cost {limiter_ms:.2f} ms of wall time per step.'''
 
 
 def in_process():
@@ -300,7 +419,7 @@ def main(argv):
     if n < 3:
         raise SystemExit('bench_lockstep needs 3 domains (SKINTRACE_TEST_DOMAINS)')
     items = {k: [] for k in ('ring', 'up', 'up_container', 'pingpong_sample', 'pingpong_rclpy',
-                             'in_process')}
+                             'in_process', 'up_no_limiter')}
     load = []
     domains = iter(lo + i % n for i in range(10 ** 6))   # a fresh domain for every run
     for r in range(repeats):
@@ -313,6 +432,8 @@ def main(argv):
         items['pingpong_sample'].append(pingpong(next(domains), 'sample'))
         items['pingpong_rclpy'].append(pingpong(next(domains), 'single_threaded'))
         items['in_process'].append(in_process())
+        items['up_no_limiter'].append(up(next(domains), extra=('--arg', 'limiter:=false')))
+    split = cost_split(next(domains), next(domains))
     m = {k: statistics.median(v) for k, v in items.items()}
     floor = m['ring']
     ratio_up, ratio_container = m['up'] / floor, m['up_container'] / floor
@@ -335,6 +456,7 @@ or trips per wall second]; the 1-minute load average at the start of each round 
 | bare ping-pong, the loop's four messages, types and QoS, SampleExecutor | {m["pingpong_sample"]:.0f} | {runs("pingpong_sample")} | {m["pingpong_sample"] / floor:.2f} | |
 | the same ping-pong with rclpy's SingleThreadedExecutor | {m["pingpong_rclpy"]:.0f} | {runs("pingpong_rclpy")} | {m["pingpong_rclpy"] / floor:.2f} | |
 | in-process `closed_loop.simulate` (no ROS) | {m["in_process"]:.0f} | {runs("in_process")} | {m["in_process"] / floor:.1f} | |
+| `up --arg limiter:=false` (without the independent limiter's process and its enable beat) | {m["up_no_limiter"]:.0f} | {runs("up_no_limiter")} | {m["up_no_limiter"] / floor:.2f} | |
 
 A ring trip is three hops of one small message. A lockstep step of the ping-pong is
 four messages on the loop's critical path (temperature and the applied report plant ->
@@ -343,9 +465,9 @@ loop's types and QoS; `up` also carries what the graph has besides: /clock and t
 sim-time clocks of the controller and the commander, /pipe/state and ~/state (read by
 the runner's monitor, a fourth process, for the summary), the frequency echo to the
 controller, the applied report to the commander, the supervision and the controller's
-computation.'''
+computation, and the independent limiter's readings and enable beat.''' + split_section(split, m)
     print(section)
-    print(json.dumps({'median_per_s': m, 'runs_per_s': items,
+    print(json.dumps({'median_per_s': m, 'runs_per_s': items, 'cost_split': split,
                       'ratio_up_to_ring': ratio_up, 'ratio_container_to_ring': ratio_container,
                       'load_average_1min': load, 'targets_met': targets}))
     return 0 if all(targets.values()) else 1

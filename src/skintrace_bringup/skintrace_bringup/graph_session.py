@@ -25,6 +25,7 @@ judges it; the :attr:`monitor`'s node can take more subscriptions once started.
 
 import os
 import sys
+import threading
 import time
 
 from .runner import ProcessGroup
@@ -310,6 +311,8 @@ class GraphSession:
         #: monotonic times of the session's steps (``start``, ``spawned``, ``monitor``,
         #: ``discovered``, ``released``, ``finished``, ``drained``, ``stopped``)
         self.marks = {}
+        self.release_overlap = False   # release(): a staggered release ended late
+        self.close_overran = False     # close(): the monitor's teardown overran its deadline
         #: sample period [s] and expected samples (None: open-ended) of the plants
         self.sample_period_s = 10.0
         self.expected_samples = None
@@ -469,26 +472,52 @@ class GraphSession:
             if acted:
                 self.group.note_acted(p)
 
+    #: Wall seconds between the end of the subscribers' pass and the first plant's first
+    #: sample in a staggered release, beyond the time the second pass is expected to take.
+    RELEASE_MARGIN_S = 0.5
+
     def release(self, temperature_subscribers=None):
-        """Every plant: read its sample period and duration, then one request (applied
-        in this order; set_parameters is not atomic): the subscribers of its
-        temperature to wait for (default: the controller, and the recorder when
-        recording), then ``paused:=false``."""
+        """Every plant: read its sample period, duration and time mode, then set the
+        subscribers of its temperature to wait for (default: the controller, and the
+        recorder when recording), then ``paused:=false``.
+
+        In real time with more than one plant the release is staggered: the second pass
+        gives plant i ``start_delay_s`` such that its first sample comes at T0 + i x (its
+        wall period) / N, T0 after the time the second pass is expected to take (its
+        requests, timed in the first pass, at 1.5 times, plus :attr:`RELEASE_MARGIN_S`).
+        No circuit then answers its first sample while the runner still releases others
+        (in the node container their requests share the circuits' process), and the
+        circuits' samples are spread over the period. :attr:`release_overlap`: the
+        second pass ended after T0 (a first sample may have overlapped it)."""
+        plans = []
         for i, name in enumerate(self.plant_names):
             client = self.monitor.param_client(name)
-            got = client.get(['sample_period_s', 'duration_s'])
+            got = client.get(['sample_period_s', 'duration_s', 'mode', 'real_time_factor'])
             self.sample_period_s = float(got['sample_period_s'])
             self.expected_samples = (int(round(float(got['duration_s']) / self.sample_period_s))
                                      if got['duration_s'] else None)
             subs = temperature_subscribers
             if subs is None:
                 subs = 1 + (1 if self.info[i]['recording'] else 0)
-            res = client.set({'min_temperature_subscribers': subs, 'paused': False})
+            t = time.monotonic()
+            res = client.set({'min_temperature_subscribers': subs})
             if not res['min_temperature_subscribers'][0]:
                 raise GraphFailure(f'{name}: {res["min_temperature_subscribers"][1]}')
+            wall_period_s = (self.sample_period_s / float(got['real_time_factor'])
+                             if got['mode'] == 'realtime' else None)
+            plans.append((name, client, wall_period_s, time.monotonic() - t))
+        staggered = len(plans) > 1 and all(p[2] is not None for p in plans)
+        t0 = time.monotonic() + 1.5 * sum(p[3] for p in plans) + self.RELEASE_MARGIN_S
+        for i, (name, client, wall_period_s, _) in enumerate(plans):
+            change = {'paused': False}
+            if staggered:
+                change = {'start_delay_s': max(t0 + i * wall_period_s / len(plans)
+                                               - time.monotonic(), 0.0), 'paused': False}
+            res = client.set(change)
             if not res['paused'][0]:
                 raise GraphFailure(f'{name} refused paused:=false: {res["paused"][1]}')
         self.marks['released'] = time.monotonic()
+        self.release_overlap = staggered and self.marks['released'] > t0
 
     def run_until_done(self, timeout_s=None, since=None):
         """Take the monitor's messages and watch the processes until the finite ones
@@ -604,11 +633,26 @@ class GraphSession:
         self.codes = codes
         return codes
 
+    #: Wall seconds the monitor's teardown may take; then the session goes on without
+    #: waiting for it (:attr:`close_overran`). Its DDS participant's teardown can block in
+    #: Fast DDS (destroy_publisher) for minutes on a host with many participants.
+    CLOSE_TIMEOUT_S = 10.0
+
     def close(self):
-        """Release the monitor's node (its records stay in :attr:`circuits`)."""
-        if self.monitor is not None:
-            self.monitor.close()
-            self.monitor = None
+        """Release the monitor's node (its records stay in :attr:`circuits`), waiting at
+        most :attr:`CLOSE_TIMEOUT_S`: after that :attr:`close_overran` is True and the
+        teardown goes on in a daemon thread (the caller should then end its process
+        without the interpreter's own ROS shutdown, which would block on it)."""
+        if self.monitor is None:
+            return
+        monitor, self.monitor = self.monitor, None
+        worker = threading.Thread(target=monitor.close, name='monitor-close', daemon=True)
+        worker.start()
+        worker.join(self.CLOSE_TIMEOUT_S)
+        self.close_overran = worker.is_alive()
+        if self.close_overran:
+            print(f'skintrace: the monitor\'s DDS teardown did not end within '
+                  f'{self.CLOSE_TIMEOUT_S:g} s; going on without it', file=sys.stderr, flush=True)
 
     @property
     def circuits(self):

@@ -105,3 +105,74 @@ def test_the_run_loop_ends_with_the_overdue_circuit():
     s.marks['start'] = released
     failure = s.run_until_done(timeout_s=30.0)
     assert failure is not None and failure.startswith('/circuit_2: no sample within'), failure
+
+
+# --- the release of many real-time plants ------------------------------------------------------
+class _FakePlant:
+    """A plant's parameter client: answers get/set, keeps what was set and when."""
+
+    def __init__(self, mode, log, clock):
+        self.got = {'sample_period_s': 10.0, 'duration_s': 0.0, 'mode': mode,
+                    'real_time_factor': 1.0}
+        self.log, self.clock = log, clock
+
+    def get(self, names):
+        return {n: self.got[n] for n in names}
+
+    def set(self, change):
+        self.clock[0] += 0.01                      # every request takes 10 ms
+        self.log.append((self.clock[0], dict(change)))
+        return {n: (True, '') for n in change}
+
+
+class _Released(GraphSession):
+    plant_names = property(lambda self: self.names)
+
+
+def _release(mode, plants=5, monkeypatch=None):
+    clock = [1000.0]
+    monkeypatch.setattr('skintrace_bringup.graph_session.time.monotonic', lambda: clock[0])
+    logs = [[] for _ in range(plants)]
+    clients = {f'/circuit_{i + 1}/pipe_plant': _FakePlant(mode, logs[i], clock)
+               for i in range(plants)}
+    s = _Released.__new__(_Released)
+    s.marks, s.release_overlap, s.names = {}, False, list(clients)
+    s.info = [{'recording': False} for _ in range(plants)]
+    s.monitor = SimpleNamespace(param_client=lambda name: clients[name])
+    s.release()
+    return logs
+
+
+def test_real_time_plants_start_after_the_last_release_spread_over_one_period(monkeypatch):
+    logs = _release('realtime', monkeypatch=monkeypatch)
+    releases = [next(t + c['start_delay_s'] for t, c in log if 'paused' in c) for log in logs]
+    last_request = max(t for log in logs for t, _ in log)
+    # every first sample after the last request; one period (10 s wall at 1x) shared out
+    assert min(releases) > last_request
+    gaps = [b - a for a, b in zip(releases, releases[1:])]
+    assert all(abs(g - 10.0 / 5) < 1e-9 for g in gaps)
+
+
+def test_a_lockstep_plant_or_a_single_one_is_released_at_once(monkeypatch):
+    for mode, n in (('lockstep', 5), ('realtime', 1)):
+        logs = _release(mode, plants=n, monkeypatch=monkeypatch)
+        assert all('start_delay_s' not in c for log in logs for _, c in log)
+
+
+def test_a_monitor_teardown_that_blocks_is_left_behind_after_the_deadline():
+    import threading
+    import time
+    release = threading.Event()
+    s = GraphSession.__new__(GraphSession)
+    s.close_overran = False
+    s.monitor = SimpleNamespace(close=lambda: release.wait(30.0))
+    s.CLOSE_TIMEOUT_S = 0.2
+    t0 = time.monotonic()
+    s.close()
+    assert s.close_overran and s.monitor is None and time.monotonic() - t0 < 5.0
+    release.set()
+    s2 = GraphSession.__new__(GraphSession)
+    s2.close_overran = False
+    s2.monitor = SimpleNamespace(close=lambda: None)
+    s2.close()
+    assert not s2.close_overran

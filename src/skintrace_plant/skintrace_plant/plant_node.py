@@ -39,6 +39,7 @@ from skintrace_infra.params import ParameterValidator, declare, declare_all
 from skintrace_infra.qos import CLOCK_QOS, COMMAND_PUB_QOS, COMMAND_QOS, STATE_QOS
 from skintrace_infra.diagnostics_ros import DiagnosticsPublisher
 from skintrace_infra.enable_lease import Beat
+from skintrace_infra.event_log import log_here
 from skintrace_infra.stamps import ns_to_time, seconds_to_ns, time_to_ns
 
 from . import plant_messages as pm
@@ -63,13 +64,10 @@ class PipePlant(Node):
                         names=[n for n in P.names() if n != 'preset'])
         self.h = v['sample_period_s']
         self.mode = v['mode']
-        self.rtf = v['real_time_factor']
         self.duration_s = v['duration_s']
-        self.min_temp_subs = v['min_temperature_subscribers']
         self.paused = v['paused']
-        self.sensor_nan_samples = v['sensor_nan_samples']
+        self.live = v                       # the parameters' present values (_apply_params)
         self._nan_stamp = None
-
         self.config = PlantConfig.from_node_parameters(dict(v, preset=self.preset_name))
         self.sim = PlantSimulator(self.config, preset=preset)
         if v['resume_step'] >= 0:   # a plant restarted beside a live loop goes on
@@ -100,18 +98,15 @@ class PipePlant(Node):
         self.enable_sub = self.create_subscription(HeatingEnable, 'heating/enable',
                                                    self._on_enable, COMMAND_QOS)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
-        if self.mode == 'lockstep':
-            self.timer = self.create_timer(min(v['republish_period_s'], v['command_timeout_s']) / 2,
-                                           self._timer_tick, clock=self.wall)
-        else:
-            self.timer = self.create_timer(self.h / self.rtf, self._timer_tick, clock=self.wall)
+        self.timer = None
+        self._retime(min(v['republish_period_s'], v['command_timeout_s']) / 2
+                     if self.mode == 'lockstep' else self._period_s())
         if not self.paused:
             self._start()
         self.get_logger().info(
-            f'pipe_plant: preset {self.preset_name}, h {self.h:g} s, mode {self.mode}, '
-            f"disturbance {v['disturbance']}, noise {v['noise_std_c']:g} K (seed "
-            f"{v['noise_seed']}), v {v['flow_velocity_m_s']:g} m/s, enable lease "
-            f"{v['enable_lease_beats'] or 'off'}")
+            f"pipe_plant: preset {self.preset_name}, h {self.h:g} s, mode {self.mode}, disturbance "
+            f"{v['disturbance']}, noise {v['noise_std_c']:g} K (seed {v['noise_seed']}), v "
+            f"{v['flow_velocity_m_s']:g} m/s, enable lease {v['enable_lease_beats'] or 'off'}")
 
     @property
     def finished(self):
@@ -124,7 +119,7 @@ class PipePlant(Node):
         """Publish sample 0, once the temperature publisher has its subscribers."""
         if self.stepper.started:
             return
-        if self.temp_pub.get_subscription_count() < self.min_temp_subs or (
+        if self.temp_pub.get_subscription_count() < self.live['min_temperature_subscribers'] or (
                 self.converter.enable_required and not self.limiter_pub.get_subscription_count()):
             return   # retried by the timer (with a lease: once the limiter listens)
         self._do(self.stepper.start(self._wall_ns()))
@@ -132,18 +127,27 @@ class PipePlant(Node):
     # --- parameters -----------------------------------------------------------
     def _apply_params(self, changes):
         todo = apply_changes(changes, self.stepper, self.converter, self.sim)
-        self.min_temp_subs = int(changes.get('min_temperature_subscribers', self.min_temp_subs))
-        self.sensor_nan_samples = int(changes.get('sensor_nan_samples', self.sensor_nan_samples))
+        self.live.update(changes)
         self.paused = self.stepper.paused
-        self.rtf = float(changes.get('real_time_factor', self.rtf))
-        if 'start' in todo:
+        delay_s, realtime = self.live['start_delay_s'], self.mode == 'realtime'
+        if 'start' in todo and realtime and delay_s > 0 and not self.stepper.started:
+            self._retime(delay_s)   # its tick starts the plant (_timer_tick)
+        elif 'start' in todo:
             self._start()
-        if 'paused' in todo and self.mode == 'lockstep':
+        if 'paused' in todo and not realtime:
             self.get_logger().info('paused')
-        if 'retime' in todo and self.mode == 'realtime':
+        if 'retime' in todo and realtime:
+            self._retime(self._period_s())
+
+    def _period_s(self):
+        return self.h / self.live['real_time_factor']
+
+    def _retime(self, period_s):
+        """The wall timer anew: its first tick one ``period_s`` from now."""
+        if self.timer is not None:
             self.timer.cancel()
             self.destroy_timer(self.timer)
-            self.timer = self.create_timer(self.h / self.rtf, self._timer_tick, clock=self.wall)
+        self.timer = self.create_timer(period_s, self._timer_tick, clock=self.wall)
 
     # --- carrying out the stepper's actions -------------------------------------------
     def stamp_ns(self, step=None):
@@ -157,18 +161,13 @@ class PipePlant(Node):
             elif isinstance(act, Record):
                 self._publish_applied(act, diagnostics=False)
                 records.append(act)
-            elif isinstance(act, Log):   # one call site per severity and throttle (rclpy)
-                log = self.get_logger()
-                if act.throttle_s > 0:
-                    log.warn(act.message, throttle_duration_sec=act.throttle_s)
-                elif act.level == 'warn':
-                    log.warn(act.message)
-                else:
-                    log.info(act.message)
+            elif isinstance(act, Log) and act.throttle_s > 0:   # rclpy keeps its call site
+                self.get_logger().warn(act.message, throttle_duration_sec=act.throttle_s)
+            elif isinstance(act, Log):
+                log_here(self.get_logger(), 'warn' if act.level == 'warn' else 'info', act.message)
             elif isinstance(act, Finished):
                 self.done.set_result(act.steps)
-                self.get_logger().info(f'duration {self.duration_s:g} s reached after '
-                                       f'{act.steps} steps')
+                self.get_logger().info(f'duration {self.duration_s:g} s reached after {act.steps} steps')
         for act in records:
             self.state_pub.publish(pm.plant_state_msg(act, self.sim.ambient_c))
             self.diagnostics.update()
@@ -181,18 +180,17 @@ class PipePlant(Node):
             self.clock_pub.publish(ClockMsg(clock=ns_to_time(act.stamp_ns)))
         self.flow_pub.publish(pm.flow_msg(act.stamp_ns, self.sim.flow_reading()))
         value = act.measurement_c
-        if self.sensor_nan_samples > 0:     # fault injection: a failed sensor
+        if self.live['sensor_nan_samples'] > 0:     # fault injection: a failed sensor
             if act.stamp_ns != self._nan_stamp:
                 self._nan_stamp = act.stamp_ns
-                self.sensor_nan_samples -= 1
+                self.live['sensor_nan_samples'] -= 1
             value = float('nan')
         if act.limiter is not None:         # the limiter's sample first: its beat gates the step
             self.limiter_pub.publish(pm.limiter_inputs_msg(act.stamp_ns, act.limiter))
         self.temp_pub.publish(pm.temperature_msg(act.stamp_ns, value, self.config.noise_std_c))
 
     def _publish_applied(self, act, diagnostics=True):
-        """``/heating/applied`` for the interval a Record covers (None: the idle state
-        before any interval); then the diagnostics (``diagnostics`` False: the caller does)."""
+        """``/heating/applied`` of a Record (None: the idle state), then the diagnostics."""
         if act is None:
             msg = pm.idle_applied_msg(self.stamp_ns(), self.sim.step_index,
                                       self.sim.nonlinearity.power_w(0.0), self.converter)
@@ -230,6 +228,8 @@ class PipePlant(Node):
             return
         if not self.stepper.started:
             self._start()
+            if self.stepper.started and self.mode == 'realtime':
+                self._retime(self._period_s())   # the sample clock runs from sample 0
             return
         wall = self._wall_ns()
         self._do(self.stepper.poll(wall) if self.mode == 'lockstep' else self.stepper.tick(wall))

@@ -131,6 +131,11 @@ PIPE_PLANT = NodeSchema('pipe_plant', 'pipe_plant', (
     ParamSpec('limiter_sensor_open', 'bool', False,
               "Fault injection: the limiter's own sensor circuit is open (it reads full scale)",
               ''),
+    ParamSpec('start_delay_s', 'float', 0.0,
+              'Real-time mode: the first sample comes this much wall time after paused is set '
+              'false, and the sample clock runs from it (the runner spreads many circuits\' '
+              'first samples over one period, after the last release); 0: at once', 's', 0.0,
+              3600.0),
     ParamSpec('paused', 'bool', False,
               'Hold the plant: no samples are published and sim time stands still (lockstep, '
               'once started: the limiter\'s readings of the held sample are re-published, so '

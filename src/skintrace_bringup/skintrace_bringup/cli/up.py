@@ -245,9 +245,14 @@ def run(args):
         print(f"skintrace up: {summary['error']}", file=sys.stderr)
     for problem in summary['problems']:
         print(f'skintrace up: not ok: {problem}', file=sys.stderr)
-    if interrupted:
-        return 130
-    return 0 if summary['ok'] else 1
+    code = 130 if interrupted else (0 if summary['ok'] else 1)
+    if summary['teardown_overran']:
+        # the monitor's DDS teardown still blocks in its thread; the interpreter's own
+        # rclpy shutdown at exit would wait for it: end here, the summary written
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
 
 
 class UpExtension:
@@ -568,6 +573,11 @@ def _summary(args, launch_path, info, session, circuits, timing, failure, interr
         # all circuits: first PlantState of any to the last of any, as published
         'loop_wall_s': _loop_wall(mon) if mon else None,
         'container': session.container is not None,
+        # the monitor's DDS teardown overran GraphSession.CLOSE_TIMEOUT_S (up then exits
+        # without waiting for it)
+        'teardown_overran': session.close_overran,
+        # a staggered real-time release ended after the first plant's first sample was due
+        'release_overlap': session.release_overlap,
         'exit_codes': codes,
         # wall time of each start-up/shutdown phase [s] (bench/bench_startup.py): from
         # the CLI module's import to each mark, in order
