@@ -35,3 +35,30 @@ def test_a_clean_run_is_ok_with_the_same_keys(tmp_path):
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     assert summary['ok'] is True and summary['trips'] == 0 and summary['problems'] == []
     assert summary['lost_samples'] == 0 and summary['max_temperature_c'] < 110.0
+
+
+def test_real_time_at_1x_keeps_the_limiter_armed_and_the_sensor_fresh(tmp_path):
+    """At the real pace (h = 10 s of wall time) the limiter's watchdog (5 s) must hear its
+    sensor between samples and the controller's wall-clock stale check must wait for the
+    next sample: four samples, no limiter trip, no sensor failure, ok."""
+    res, summary = run_cli(['up', '--mode', 'realtime', '--real-time-factor', '1',
+                            '--duration-s', '40', '--json', '--log-dir', str(tmp_path / 'logs')],
+                           ros_env(fresh_domain_id()))
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    assert summary['limiter_trips'] == 0 and summary['alarms']['sensor_failure'] == 0
+    assert summary['ok'] is True and summary['steps'] == 4
+
+
+def test_a_limiter_trip_makes_the_run_not_ok(tmp_path):
+    """The pipe resumed at 125 C, above the limiter's 120 C (and the controller's 110 C
+    trip): the limiter trips on its first reading; the run is not ok and says so."""
+    doc = yaml.safe_load(open(f'{TOP}/config/paper.yaml', encoding='utf-8'))
+    doc['/**/pipe_plant']['ros__parameters'].update(
+        {'resume_step': 0, 'resume_temperature_c': 125.0, 'resume_power_w': 0.0})
+    cfg = tmp_path / 'hot.yaml'
+    cfg.write_text(yaml.safe_dump(doc))
+    res, summary = run_cli(['up', '--arg', f'config:={cfg}', '--duration-s', '100', '--json',
+                            '--log-dir', str(tmp_path / 'logs')], ros_env(fresh_domain_id()))
+    assert res.returncode == 1, res.stdout[-2000:] + res.stderr[-2000:]
+    assert summary['ok'] is False and summary['limiter_trips'] == 1
+    assert '1 trip(s) of the independent temperature limiter (over_limit)' in summary['problems']

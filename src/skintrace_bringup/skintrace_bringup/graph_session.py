@@ -166,10 +166,11 @@ class Monitor:
         def on_ctrl(m, d=data):
             d['ctrl_seen'] = time.monotonic()
             t = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-            # (setpoint, mode, then the alarms: low, high, sensor failure, trip latched)
+            # (setpoint, mode, then the alarms: low, high, sensor failure, trip latched;
+            # then the independent limiter as the controller saw it: tripped, its cause)
             d['ctrl'][t] = (m.setpoint_c, m.mode, m.alarm_low_temperature,
                             m.alarm_high_temperature, m.alarm_sensor_failure,
-                            m.trip_over_temperature)
+                            m.trip_over_temperature, m.limiter_tripped, m.limiter_cause)
             # the operating mode's view (an operating scenario's summary)
             d['modes'][t] = (m.operating_mode, m.coldest_c, m.no_touch_time_s,
                              m.flow_velocity_m_s)

@@ -378,10 +378,13 @@ class ControllerCore:
         self.controller = controller
         self.supervisor = self.loop.supervisor
         self.gate = FirstStartGate(self.h_ns, config.applied_power_timeout_s)
-        self.wall_stale = WallStaleWatch(config.stale_wall_s)
         # the sim-time stale timer fires h/2 after a sample would have been stale (the
         # detection delay of an h/2 poll), then polls every h/2 until data is back
         self.stale_period_ns = self.supervisor.stale_after_ns + self.h_ns // 2
+        # the wall-clock one waits at least as many sample periods at the samples' pace
+        self.wall_stale = WallStaleWatch(config.stale_wall_s,
+                                         periods=self.supervisor.stale_after_ns / self.h_ns,
+                                         sample_period_ns=self.h_ns)
         self.state = S.WAIT_LINK
         self.started = False            # the controller has been initialised once
         self.first_acted_ns = None      # stamp of the first sample it acted on
@@ -459,7 +462,7 @@ class ControllerCore:
 
     # --- samples ------------------------------------------------------------------------------
     def _on_sample(self, ev, out):
-        self.wall_stale.on_sample(ev.wall_ns)
+        self.wall_stale.on_sample(ev.wall_ns, ev.stamp_ns)
         self.frame_id = ev.frame_id
         if self.wants_counts:
             self._take_counts(ev.counts, out)
@@ -606,7 +609,7 @@ class ControllerCore:
         if self.link.ready and self.wall_stale.check(ev.wall_ns):
             # no sample for stale_wall_s of wall time: stale, whatever sim time says
             self._send([self.loop.on_data_stale(
-                f'no temperature sample for {self.wall_stale.stale_wall_s:g} s of wall time',
+                f'no temperature sample for {self.wall_stale.limit_ns * 1e-9:g} s of wall time',
                 now_ns=ev.sim_now_ns)], out)
         self._send(self.loop.poll(ev.wall_ns), out)
 

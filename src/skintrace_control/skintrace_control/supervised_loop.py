@@ -250,25 +250,40 @@ class WallStaleWatch:
     retriggerable deadline: every sample moves it) and asks :meth:`check` when
     the timer fires.
 
-    The check is due ``grace_s`` after the data became stale: a sample due at the very
-    moment the data turns stale (real time at 1x with h = ``stale_wall_s``, the
-    paper's 10 s) must arrive first; a timer at the exact moment loses that race to
-    the sample about every third period (a spurious safe_hold notice each time). The
-    grace (as late as a 50 ms poll would be at most) lets the sample win.
+    The limit is at least ``periods`` times the wall time per sample period the recent
+    samples came at (the shortest of the last :data:`PACE_SAMPLES` intervals, scaled by
+    their stamps): in real time at a slow pace (1x with h = 10 s, a field transmitter)
+    the wall check then waits as many sample periods as the sim-time check does, instead
+    of calling a sample late by a few ms of jitter a failed sensor. In lockstep and fast
+    real time the samples come far faster and ``stale_wall_s`` alone sets it.
+
+    The check is due ``grace_s`` after the data became stale (a timer at the exact
+    moment would lose its race to a sample due then).
 
     Parameters
     ----------
     stale_wall_s : float >= 0
         Wall time without a sample after which the data is stale [s]; 0: off.
     grace_s : float >= 0
-        How much later than that the check is due [s] (default 0.05, the old poll's
-        period).
+        How much later than that the check is due [s] (default 0.05).
+    periods : float >= 0
+        The least limit in sample periods of wall time at the samples' pace (0: none).
+    sample_period_ns : int, optional
+        h [ns], to scale an interval between samples whose stamps are more than one
+        period apart (None: every interval counts as one period).
     """
 
-    def __init__(self, stale_wall_s=0.0, grace_s=0.05):
+    #: Intervals between samples the pace is taken from (the shortest of them).
+    PACE_SAMPLES = 3
+
+    def __init__(self, stale_wall_s=0.0, grace_s=0.05, periods=0.0, sample_period_ns=None):
         self.stale_wall_s = stale_wall_s
         g = require_finite('grace_s', grace_s, minimum=0.0)
         self._grace_ns = int(round(g * 1e9))
+        self.periods = require_finite('periods', periods, minimum=0.0)
+        self._h_ns = sample_period_ns
+        self._pace_ns = deque(maxlen=self.PACE_SAMPLES)   # wall ns per sample period
+        self._last_stamp_ns = None
         #: wall time of the last sample [ns] (None before any)
         self.last_sample_wall_ns = None
         #: wall time of the last stale notice since that sample [ns] (None: none)
@@ -278,14 +293,31 @@ class WallStaleWatch:
     def stale_wall_s(self):
         return self._period_ns * 1e-9
 
+    @property
+    def limit_ns(self):
+        """The wall time without a sample after which the data is stale [ns] (0: off)."""
+        if not self._period_ns:
+            return 0
+        pace = min(self._pace_ns) if self._pace_ns else 0
+        return max(self._period_ns, int(self.periods * pace))
+
     @stale_wall_s.setter
     def stale_wall_s(self, value):
         t = require_finite('stale_wall_s', value, minimum=0.0)
         self._period_ns = int(round(t * 1e9))
 
-    def on_sample(self, wall_ns):
-        """A sample arrived at wall time ``wall_ns`` [ns] (any sample with a stamp:
-        the sensor talks, whatever it says)."""
+    def on_sample(self, wall_ns, stamp_ns=None):
+        """A sample stamped ``stamp_ns`` arrived at wall time ``wall_ns`` [ns] (any sample
+        with a stamp: the sensor talks, whatever it says)."""
+        last, last_stamp = self.last_sample_wall_ns, self._last_stamp_ns
+        if not isinstance(stamp_ns, int):
+            stamp_ns = None
+        if (stamp_ns is not None and last is not None and last_stamp is not None
+                and stamp_ns > last_stamp and wall_ns > last):
+            n = (stamp_ns - last_stamp) / self._h_ns if self._h_ns else 1.0
+            self._pace_ns.append(int((wall_ns - last) / max(n, 1.0)))
+        if stamp_ns is not None and (last_stamp is None or stamp_ns != last_stamp):
+            self._last_stamp_ns = stamp_ns
         self.last_sample_wall_ns = int(wall_ns)
         self.reported_ns = None
 
@@ -296,11 +328,11 @@ class WallStaleWatch:
         if not self._period_ns or self.last_sample_wall_ns is None:
             return None
         since = self.reported_ns if self.reported_ns is not None else self.last_sample_wall_ns
-        return since + self._period_ns + self._grace_ns
+        return since + self.limit_ns + self._grace_ns
 
     def check(self, wall_ns):
         """True when a stale notice is due at ``wall_ns`` [ns] (it is then counted as
-        given: the next one is due ``stale_wall_s`` later); else False."""
+        given: the next one is due :attr:`limit_ns` later); else False."""
         due = self.due_ns()
         if due is None or wall_ns < due:
             return False

@@ -232,6 +232,27 @@ def test_R8_wall_stale_grace_lets_a_sample_due_at_the_same_moment_win():
         WallStaleWatch(1.0, grace_s=-0.1)
 
 
+def test_R8_wall_stale_at_a_slow_pace_waits_as_many_periods_as_the_sim_time_check():
+    """stale_wall_s 10 s, 3 periods: samples 10 s apart (1x, h 10 s) make the limit 30 s;
+    one long gap among them does not stretch it (the shortest of the last 3 intervals);
+    samples 0.5 s apart (20x) leave it at stale_wall_s."""
+    w = WallStaleWatch(10.0, grace_s=0.0, periods=3.0, sample_period_ns=H)
+    for k in range(4):
+        w.on_sample(k * 10_000 * MS, k * H)
+    assert w.limit_ns == 30_000 * MS and w.due_ns() == 60_000 * MS
+    w.on_sample(100_000 * MS, 4 * H)                   # 70 s after the last one
+    assert w.limit_ns == 30_000 * MS
+    w.on_sample(100_500 * MS, 5 * H)
+    w.on_sample(101_000 * MS, 7 * H)                   # two periods in 0.5 s: 0.25 s each
+    assert w.limit_ns == 10_000 * MS
+    fast = WallStaleWatch(10.0, periods=3.0, sample_period_ns=H)
+    for k in range(5):
+        fast.on_sample(k * 500 * MS, k * H)
+    assert fast.limit_ns == 10_000 * MS
+    fast.on_sample(2_500 * MS, 4 * H)                   # a repeated stamp sets no pace
+    assert fast.limit_ns == 10_000 * MS
+
+
 def test_R8_wall_clock_stale_without_a_faked_tick():
     loop, cmd, twin = pair()
     last = run_samples(loop, cmd, twin, [60.0, 61.0])

@@ -140,7 +140,7 @@ class PipePlant(Node):
             self._retime(self._period_s())
 
     def _period_s(self):
-        return self.h / self.live['real_time_factor']
+        return self.stepper.realtime_tick_s(self.h / self.live['real_time_factor'])
 
     def _retime(self, period_s):
         """The wall timer anew: its first tick one ``period_s`` from now."""

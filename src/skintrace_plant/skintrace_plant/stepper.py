@@ -25,12 +25,15 @@ stands still), and the step that finally advances is recorded with ``timed_out``
 ``command_timeout``).
 
 Real time (``mode='realtime'``): :meth:`PlantStepper.tick` (a wall timer,
-every h / real_time_factor) applies the newest command received and
+every h / real_time_factor, split into ticks that re-send the limiter's readings
+at least every ``republish_period_s``: :meth:`PlantStepper.realtime_tick_s`) applies the
+newest command received and
 advances; without a new command for ``command_watchdog_periods`` sample
 periods the converter falls back to 0 Hz (its own safe state), and steps
 without a fresh command are recorded ``timed_out``.
 """
 
+import math
 from dataclasses import dataclass, field
 
 from .simulator import StepRecord
@@ -118,6 +121,8 @@ class PlantStepper:
         self._waiting_since_ns = None
         self._last_publish_ns = None
         self._warned = False
+        self.subticks = 1                 # real time: wall timer ticks per sample period
+        self._subtick = 0
 
     def stamp_ns(self):
         """Stamp of the current sample t_k [ns]."""
@@ -165,6 +170,7 @@ class PlantStepper:
         if self.started or self.finished:
             return []
         self.started = True
+        self._subtick = 0
         return [self._sample(wall_ns)]
 
     def set_paused(self, paused):
@@ -268,10 +274,29 @@ class PlantStepper:
             out.append(self._emit(wall_ns))
         return out
 
+    def realtime_tick_s(self, wall_period_s):
+        """The real-time wall timer's period [s] for a sample period of ``wall_period_s``
+        of wall time: the sample period split into :attr:`subticks` equal ticks, so that
+        the limiter's readings are sent at least every ``republish_period_s`` (a converter
+        with a limiter; else one tick a sample). The limiter reads its own sensor module
+        far faster than the loop samples, and its wall-clock watchdog trips
+        ``sensor_stale`` after its ``stale_timeout_s`` (5 s): at 1x with h = 10 s one
+        reading a sample would trip it between every two samples."""
+        self.subticks = 1
+        if self.converter is not None and self.republish_period_s > 0:
+            self.subticks = max(1, math.ceil(wall_period_s / self.republish_period_s - 1e-9))
+        self._subtick = 0
+        return wall_period_s / self.subticks
+
     def tick(self, wall_ns):
-        """Real-time wall timer: apply the newest command (or 0 Hz) and advance."""
+        """Real-time wall timer: every :attr:`subticks`-th tick applies the newest command
+        (or 0 Hz) and advances; the ticks between re-send the limiter's readings of the
+        present sample (an :class:`Emit` with ``limiter_only``)."""
         if self.finished or self.paused or not self.started or self.mode != 'realtime':
             return []
+        self._subtick = (self._subtick + 1) % self.subticks
+        if self._subtick:
+            return [self._emit(wall_ns, limiter_only=True)] if self.converter is not None else []
         f = 0.0 if self.last_command is None else self.last_command
         stale = self.sim.step_index - self.last_command_step >= self.command_watchdog_periods
         out = []

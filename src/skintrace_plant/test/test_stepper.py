@@ -114,6 +114,31 @@ def test_realtime_newest_command_and_watchdog():
     assert back.level == 'info' and 'back' in back.message
 
 
+def test_realtime_at_a_slow_pace_re_sends_the_limiters_readings_between_samples():
+    """1x, h 10 s, republish 0.5 s: the wall timer ticks 20 times a sample period; 19 of
+    every 20 ticks re-send the limiter's readings of the present sample (its watchdog
+    trips after 5 s of silence), the 20th applies the command and steps."""
+    from skintrace_plant.converter import Converter
+    pc = PlantConfig(disturbance='input')
+    sim = PlantSimulator(pc)
+    conv = Converter(sim.nonlinearity, H)
+    st = PlantStepper(sim, H, 'realtime', republish_period_s=0.5, converter=conv)
+    assert st.realtime_tick_s(10.0) == pytest.approx(0.5) and st.subticks == 20
+    (first,) = st.start(0)
+    assert not first.limiter_only and first.limiter is not None
+    resent = []
+    for i in range(1, 20):
+        (a,) = st.tick(i * S // 2)
+        assert a.limiter_only and a.stamp_ns == 0
+        resent.append(a)
+    acts = st.tick(10 * S)
+    assert kinds(acts) == ['Emit', 'Record'] and acts[0].stamp_ns == H and not acts[0].limiter_only
+    # fast real time and a stepper without a converter: one tick a sample
+    assert st.realtime_tick_s(0.2) == pytest.approx(0.2) and st.subticks == 1
+    bare, _ = stepper('realtime', republish_period_s=0.5)
+    assert bare.realtime_tick_s(10.0) == pytest.approx(10.0) and bare.subticks == 1
+
+
 def test_bad_mode():
     with pytest.raises(ValueError, match='mode'):
         PlantStepper(PlantSimulator(PlantConfig()), H, 'turbo')

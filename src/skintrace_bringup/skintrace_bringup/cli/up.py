@@ -146,7 +146,9 @@ def outcome(data):
     Returns
     -------
     dict
-        ``trips`` (times the trip latched), ``alarms`` (alarm -> times it was raised),
+        ``trips`` (times the trip latched), ``limiter_trips`` (times the independent
+        limiter tripped, as the controller saw it) and ``limiter_causes`` (their
+        causes), ``alarms`` (alarm -> times it was raised),
         ``max_temperature_c`` (highest true pipe temperature, None without PlantState),
         ``lost_samples`` (steps missing between the first and the last PlantState) and
         ``last_sample_answered`` (the controller answered the run's last sample: it is
@@ -156,7 +158,13 @@ def outcome(data):
     trips = 0
     raised = {name: 0 for name, _ in ALARMS}
     before = None
+    limiter_trips, causes, limiter_was = 0, [], False
     for rec in ctrl:
+        limiter = bool(rec[6]) if len(rec) > 6 else False
+        if limiter and not limiter_was:
+            limiter_trips += 1
+            causes.append(str(rec[7]) if len(rec) > 7 else '')
+        limiter_was = limiter
         flags = tuple(bool(rec[i]) if len(rec) > i else False for i in range(2, 6))
         was = before or (False,) * 4
         trips += flags[3] and not was[3]
@@ -165,7 +173,8 @@ def outcome(data):
         before = flags
     steps = sorted(data['states'])
     states = data['states']
-    out = {'trips': int(trips), 'alarms': {k: int(v) for k, v in raised.items()},
+    out = {'trips': int(trips), 'limiter_trips': limiter_trips, 'limiter_causes': causes,
+           'alarms': {k: int(v) for k, v in raised.items()},
            'max_temperature_c': (float(max(states[k][1] for k in steps)) if steps else None),
            'lost_samples': (int(steps[-1] - steps[0] + 1 - len(steps)) if steps else 0),
            'last_sample_answered': None}
@@ -227,6 +236,7 @@ def run(args):
             ('energy', first.get('energy_kwh'), 'kWh'),
             ('highest temperature', summary['max_temperature_c'], 'degC'),
             ('trips', summary['trips'], ''),
+            ('limiter trips', summary['limiter_trips'], ''),
             ('alarms raised', ', '.join(f'{k} {v}' for k, v in summary['alarms'].items()
                                         if v) or 'none', ''),
             ('restarts', ', '.join(f'{k} {v}' for k, v in summary['restarts'].items())
@@ -526,6 +536,8 @@ def _summary(args, launch_path, info, session, circuits, timing, failure, interr
         'final_frequency_hz', 'steady_state_frequency_hz', 'command_timeouts',
         'setpoint_unknown')}
     trips = sum(c.get('trips', 0) for c in circuits)
+    limiter_trips = sum(c.get('limiter_trips', 0) for c in circuits)
+    limiter_causes = sorted({x for c in circuits for x in c.get('limiter_causes', [])})
     lost = sum(c.get('lost_samples', 0) for c in circuits)
     alarms = {}
     for c in circuits:
@@ -541,6 +553,9 @@ def _summary(args, launch_path, info, session, circuits, timing, failure, interr
     problems = []
     if trips:
         problems.append(f'{trips} over-temperature trip(s) latched')
+    if limiter_trips:
+        problems.append(f'{limiter_trips} trip(s) of the independent temperature limiter ('
+                        + (', '.join(limiter_causes) or 'cause unknown') + ')')
     if lost:
         problems.append(f'{lost} sample(s) lost')
     if unanswered:
@@ -550,6 +565,7 @@ def _summary(args, launch_path, info, session, circuits, timing, failure, interr
         problems.append(f'circuit {ns} stopped: ' + text.splitlines()[0])
     summary.update({
         'trips': trips,
+        'limiter_trips': limiter_trips,
         'max_temperature_c': max(peaks) if peaks else None,
         'alarms': alarms,
         'lost_samples': lost,
