@@ -12,7 +12,9 @@ faults run one after the other, each from a settled loop:
 - ``kill_controller`` / ``kill_commander`` / ``kill_plant``: SIGKILL, then the
   process is started again after ``--respawn-delay-s`` (the plant resumes at
   the sample it had reached, with the pipe's temperature: the pipe does not
-  cool to ambient because its converter process died);
+  cool to ambient because its converter process died; the plant also plays the
+  limiter's sensor module, so the campaign gives the limiter a stale timeout of
+  ``LIMITER_STALE_TIMEOUT_S``, longer than a plant's restart);
 - ``link_cut``: the commander is frozen (SIGSTOP) for 60 s of sim time (real
   time; in lockstep sim time stands still while the loop waits, so for 3 s of
   wall time), then continued: no command reaches the converter meanwhile;
@@ -86,6 +88,9 @@ FAULTS = ('kill_controller', 'kill_commander', 'kill_plant', 'link_cut',
 LIMITER_TARGET_PERIODS = {'kill_limiter': 3, 'ground_fault': 1, 'limiter_sensor_open': 0,
                           'current_while_off': 1}
 LIMITER_CREDENTIAL = 'change-me'
+#: The limiter's stale timeout in the campaign [s] (Circuit: a plant kill silences its
+#: sensor for the restart).
+LIMITER_STALE_TIMEOUT_S = 30.0
 
 
 #: Set when the campaign is told to stop (SIGINT/SIGTERM) while circuits run side by
@@ -120,6 +125,13 @@ class Circuit:
         plant.params.update({'resume_step': 0, 'resume_temperature_c': float(SETPOINT_C),
                              'resume_power_w': float(steady_power_w())})
         by_exe['ladrc_controller'].params['converter_feedback'] = 'converter'
+        # the simulated plant also plays the limiter's sensor module: a plant kill silences
+        # the limiter's sensor for as long as the restart takes (the respawn delay, the
+        # wait for the dead plant's last answers, the start-up under the hog: 5-15 s),
+        # which its 5 s stale timeout would take for a failed sensor (latched). In the field
+        # its module is its own; the limiter's faults are tested on their own here
+        # (kill_limiter, limiter_sensor_open, ground_fault)
+        by_exe['temperature_limiter'].params['stale_timeout_s'] = LIMITER_STALE_TIMEOUT_S
         self.session = GraphSession(specs, [{'namespace': '', 'recording': True}], workdir,
                                     env=env, domain_id=domain, cancelled=cancelled)
 

@@ -31,7 +31,7 @@ SETS = {
     'default': ['bench_control_quality.py', 'bench_ladrc_vs_pyadrc.py',
                 'bench_pso_vs_pyswarms.py', 'bench_recorder.py', 'bench_lockstep.py',
                 'bench_startup.py', 'bench_stop.py', 'bench_opcua.py', 'bench_graph.py'],
-    'container': ['bench_container.py'],
+    'container': ['bench_container.py', 'bench_container_tail.py'],
     'faults': ['bench_faults.py', 'bench_bridge_sweep.py'],
     'commission': ['bench_commission.py', 'bench_commission_sweep.py'],
     'suite': ['bench_suite.py --clone'],

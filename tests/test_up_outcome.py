@@ -11,15 +11,21 @@ from rosgraph import TOP, fresh_domain_id, ros_env, run_cli  # noqa: E402
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
 
-def test_a_run_that_trips_is_not_ok(tmp_path):
-    # the pipe starts at 115 C (resumed there), above trip_c = 110 C: the first sample trips
+def up_from(tmp_path, temperature_c):
+    """``up --json`` for 100 s of the paper scenario with the pipe resumed at
+    ``temperature_c`` [degC]: (the completed process, its summary)."""
     doc = yaml.safe_load(open(f'{TOP}/config/paper.yaml', encoding='utf-8'))
     doc['/**/pipe_plant']['ros__parameters'].update(
-        {'resume_step': 0, 'resume_temperature_c': 115.0, 'resume_power_w': 0.0})
+        {'resume_step': 0, 'resume_temperature_c': temperature_c, 'resume_power_w': 0.0})
     cfg = tmp_path / 'hot.yaml'
     cfg.write_text(yaml.safe_dump(doc))
-    res, summary = run_cli(['up', '--arg', f'config:={cfg}', '--duration-s', '100', '--json',
-                            '--log-dir', str(tmp_path / 'logs')], ros_env(fresh_domain_id()))
+    return run_cli(['up', '--arg', f'config:={cfg}', '--duration-s', '100', '--json',
+                    '--log-dir', str(tmp_path / 'logs')], ros_env(fresh_domain_id()))
+
+
+def test_a_run_that_trips_is_not_ok(tmp_path):
+    # the pipe starts at 115 C (resumed there), above trip_c = 110 C: the first sample trips
+    res, summary = up_from(tmp_path, 115.0)
     assert res.returncode == 1, res.stdout[-2000:] + res.stderr[-2000:]
     assert summary['ok'] is False and summary['trips'] == 1
     assert summary['max_temperature_c'] == pytest.approx(115.0)
@@ -52,13 +58,7 @@ def test_real_time_at_1x_keeps_the_limiter_armed_and_the_sensor_fresh(tmp_path):
 def test_a_limiter_trip_makes_the_run_not_ok(tmp_path):
     """The pipe resumed at 125 C, above the limiter's 120 C (and the controller's 110 C
     trip): the limiter trips on its first reading; the run is not ok and says so."""
-    doc = yaml.safe_load(open(f'{TOP}/config/paper.yaml', encoding='utf-8'))
-    doc['/**/pipe_plant']['ros__parameters'].update(
-        {'resume_step': 0, 'resume_temperature_c': 125.0, 'resume_power_w': 0.0})
-    cfg = tmp_path / 'hot.yaml'
-    cfg.write_text(yaml.safe_dump(doc))
-    res, summary = run_cli(['up', '--arg', f'config:={cfg}', '--duration-s', '100', '--json',
-                            '--log-dir', str(tmp_path / 'logs')], ros_env(fresh_domain_id()))
+    res, summary = up_from(tmp_path, 125.0)
     assert res.returncode == 1, res.stdout[-2000:] + res.stderr[-2000:]
     assert summary['ok'] is False and summary['limiter_trips'] == 1
     assert '1 trip(s) of the independent temperature limiter (over_limit)' in summary['problems']
