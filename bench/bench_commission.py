@@ -26,6 +26,8 @@ import time
 
 import numpy as np
 
+from skintrace_plant.preset_base import PlantPreset
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PAPER_GAIN = 0.67 * 0.0023 / (1 - 0.2308)   # K/Hz^2, the paper's static gain
 
@@ -82,8 +84,11 @@ def truth(preset_path, disturbance, v):
     return pre, m, g
 
 
-class Perturbed:
-    """A preset whose discrete model has b1 x gain and d + shift (the perturbed truth)."""
+class Perturbed(PlantPreset):
+    """A preset whose discrete model has b1 x gain and d + shift (the perturbed truth).
+
+    A lumped :class:`~skintrace_plant.preset_base.PlantPreset`: the simulator's other hooks
+    (``distributed_state`` and the rest) are the base class's, a discrete FOPDT."""
 
     def __init__(self, base, gain, shift):
         self.base, self.gain, self.shift = base, gain, shift
