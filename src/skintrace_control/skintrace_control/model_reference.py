@@ -45,8 +45,26 @@ the model's trajectory is recomputed for it (the feedback sees the deviation
 from what *this* plant was expected to do with the power it got), and the plan
 aims at the whole step; when the fit needs a second tap above 0.15 of the
 first (``SECOND_TAP_SLOW``: a pipe whose shape the model does not hold), the rest
-of the plan runs with lags of at least one sample. Once per step; the estimate
-stays until the next step or reset.
+of the plan runs with lags of at least one sample, and the plan model's pole is
+fitted too (the shape check): on such a pipe the identified pole is a compromise
+between the pipe's pole and its input filter, and the two-tap fit over it reads the
+early response's gain (up to a tenth above the static one on the D(z) plants), so a
+plan holding with it stalls short of the target and the feedback removes the rest
+only at the pipe's pace. The shape check fits ``y(j+1) - c = a' (y(j) - c) +
+beta0 u(j - d') + beta1 u(j - d' - 1)`` over the window (c: the mean of the d' + 1
+samples before the response, the rest level), which a first-order pipe behind a
+two-tap input filter meets exactly; it needs at least 3 rows with input (``d' <=
+d + m - 2``: not for a fit at d + 1 with m = 2) and a result with ``0 <= a' < 1``
+and taps the plan can invert. Its static gain ``(beta0 + beta1) / (1 - a')`` over the identified
+one is kept between 1 (the commissioning's static gain, from a long experiment) and
+the two-tap fit's gain (the short window's reading, which moves from the identified
+gain in the direction of a true gain change and beyond it in the direction of the
+early response): with the pole near 1 its sensitivity to noise is ``1 / (1 - a')``.
+When it is moved into that range, ``a'`` and ``beta0`` are fitted again with the
+static gain held (``beta1`` follows from it). The plan model becomes pole ``a'``, taps
+``beta0, beta1`` (over ``b' = K (1 - a')``, K the identified static gain: the hold
+power is the identified model's). Once per step; the estimate stays until the next
+step's check or reset.
 
 Pure Python; temperatures in degC, power in W, time in s.
 """
@@ -67,6 +85,8 @@ SECOND_TAP_SLOW = 0.15
 #: the second tap may lie between -0.5 and 0.9 times the first (the plan inverts the
 #: input filter g0 + g1 z^-1: its zero -g1/g0 must lie inside the unit circle)
 TAP_RATIO = (0.5, 0.9)
+#: the shape check's fit needs this many rows with input (three coefficients)
+SHAPE_ROWS = 3
 
 
 def least_squares(columns, y):
@@ -154,8 +174,11 @@ class ModelReference:
     def __init__(self, model, tau1_s, tau2_s, partial_fraction=1.0, check_samples=0,
                  power_min_w=0.0, power_max_w=math.inf, peak_ratio=0.0, ambient_c=None):
         h = float(model.sample_period_s)
-        self._a = -float(model.a1)
-        self._b = float(model.b1)
+        # the identified model; the plan model's pole and b (the shape check may replace
+        # them, with the same static gain) start there at every reset
+        self._a_id = -float(model.a1)
+        self._b_id = float(model.b1)
+        self._a, self._b = self._a_id, self._b_id
         self.delay_samples = int(model.d)
         self._p1 = math.exp(-h / float(tau1_s))
         self._p2 = math.exp(-h / float(tau2_s))
@@ -177,6 +200,8 @@ class ModelReference:
         (``fresh`` with ``ambient_c``: held by the model's power for ``level_c``)."""
         self.level_c = float(level_c)
         self._u0 = float(applied_power_w)
+        self._a, self._b = self._a_id, self._b_id
+        self.shape_fit = None            # the shape check's (pole, taps, gain), if it ran
         # the feedforward's constant correction of the start's holding power [W]
         self._hold_fix = 0.0
         self._p1, self._p2 = self._p_searched
@@ -232,7 +257,7 @@ class ModelReference:
         if self.peak_ratio:
             # the plan's change within (peak_ratio - 1) |hold| of hold, the change that
             # holds the target on the identified model: [0, 2 hold] for 2 and a rise
-            hold = (self._target - self.level_c) * (1.0 - a) / self._b
+            hold = (self._target - self.level_c) * (1.0 - self._a_id) / self._b_id
             room = (self.peak_ratio - 1.0) * abs(hold)
             u = hold - room if u < hold - room else (hold + room if u > hold + room else u)
         # what goes out (the change plus the correction of the start's holding power,
@@ -278,7 +303,7 @@ class ModelReference:
         n = len(ys)
         y = [float(v) for v in ys]
         u = [float(v) for v in us]
-        a, b = self._a, self._b
+        a, b = self._a_id, self._b_id     # the fit is against the identified model
 
         def response(d):                 # unit-gain model, delay d, from rest at the step
             p = [0.0] * n
@@ -320,6 +345,7 @@ class ModelReference:
         g = best[1] + best[2]
         lo, hi = GAIN_RANGE
         scale = min(max(g, lo), hi) / g
+        self._a, self._b = a, b
         self._g0, self._g1 = best[1] * scale, best[2] * scale
         self.gain = self._g0 + self._g1
         self.delay_shift = best[3]
@@ -328,7 +354,50 @@ class ModelReference:
             # lags of one sample each (the inverse of a wrong pole wobbles: a dip)
             lim = math.exp(-1.0)
             self._p1, self._p2 = max(self._p1, lim), max(self._p2, lim)
+            shape = self._shape_fit(y, u, self.delay_samples + best[3], g)
+            if shape is not None:
+                self.shape_fit = shape
+                self._a, self._b = shape['pole'], shape['b']
+                self._g0, self._g1 = shape['taps']
+                self.gain = self._g0 + self._g1
         self._rerun_model()
+
+    def _shape_fit(self, y, u, d, fit_gain):
+        """The shape check of the module doc over the window ``y`` [degC], ``u`` [W] at
+        delay ``d`` [samples] after a two-tap fit of gain ``fit_gain`` [-]; None when the
+        window is too short or the result is not a plan model (a pole outside [0, 1),
+        taps the plan cannot invert). Returns ``{'pole', 'b' [K/W], 'taps', 'gain'}``."""
+        n = len(y)
+        if n - 1 - d < SHAPE_ROWS:
+            return None
+        c = sum(y[:d + 1]) / (d + 1)
+        yc = [v - c for v in y]
+        u0 = [u[j - d] if j - d >= 0 else 0.0 for j in range(n - 1)]
+        u1 = [u[j - d - 1] if j - d - 1 >= 0 else 0.0 for j in range(n - 1)]
+        lhs, rhs = yc[:-1], yc[1:]
+        k_id = self._b_id / (1.0 - self._a_id)      # the identified static gain [K/W]
+        pole, beta0, beta1 = least_squares([lhs, u0, u1], rhs)
+        if not pole < 1.0:
+            return None
+        g = (beta0 + beta1) / (1.0 - pole) / k_id
+        held = min(max(g, min(1.0, fit_gain)), max(1.0, fit_gain))
+        if held != g:
+            # the static gain held at ``held``: beta1 = K (1 - pole) - beta0, linear in
+            # (pole, beta0): y(j+1) - K u1 = pole (y(j) - K u1) + beta0 (u0 - u1)
+            k = k_id * held
+            pole, beta0 = least_squares([[v - k * w for v, w in zip(lhs, u1)],
+                                         [v - w for v, w in zip(u0, u1)]],
+                                        [v - k * w for v, w in zip(rhs, u1)])
+            beta1 = k * (1.0 - pole) - beta0
+        if not (0.0 <= pole < 1.0 and beta0 > 0.0
+                and -TAP_RATIO[0] * beta0 <= beta1 <= TAP_RATIO[1] * beta0):
+            return None
+        lo, hi = GAIN_RANGE
+        b = k_id * (1.0 - pole)                     # a unit-gain model with this pole
+        g0, g1 = beta0 / b, beta1 / b
+        scale = min(max(g0 + g1, lo), hi) / (g0 + g1)
+        return {'pole': pole, 'b': b, 'taps': (g0 * scale, g1 * scale),
+                'gain': (g0 + g1) * scale}
 
     def _rerun_model(self):
         """The plan model's run-ahead output again over the kept history, with the new
@@ -345,4 +414,5 @@ class ModelReference:
         self._ahead = new
 
 
-__all__ = ['ModelReference', 'least_squares', 'GAIN_RANGE', 'TAP_RATIO', 'SECOND_TAP_SLOW']
+__all__ = ['ModelReference', 'least_squares', 'GAIN_RANGE', 'TAP_RATIO', 'SECOND_TAP_SLOW',
+           'SHAPE_ROWS']

@@ -123,6 +123,35 @@ def test_the_check_finds_an_input_filter_as_two_taps():
     assert ys[-1] == pytest.approx(50.0, abs=0.01)
 
 
+def test_the_shape_check_holds_the_static_gain_of_an_input_filter_plant():
+    """A D(z) = 1 + 0.5 z^-1 pipe of pole 0.5 identified as a first-order model of the
+    same static gain and a compromise pole 0.586 (d4-mid's): the two-tap fit over the
+    identified pole reads the early response's gain, 1.1 x the static one; the shape
+    check fits the pipe's pole and taps, so the plan model's static gain is the pipe's
+    within 1e-6 and the feedforward alone brings the pipe within 0.1 K of the target."""
+    a_t, d = 0.5, 4
+    k_w = 80.0 / 11889.0                      # static gain [K/W]
+    b_t = k_w * (1.0 - a_t) / 1.5
+    a_id = 0.5856
+    m = DiscreteFOPDT(-a_id, k_w * (1.0 - a_id), d, H)
+    ref = ModelReference(m, 15.0, 5.0, partial_fraction=0.5, check_samples=2,
+                         power_max_w=60300.0, peak_ratio=2.0)
+    ref.reset(0.0, 0.0)
+    powers, ys = [], []
+    y = 0.0
+    for k in range(60):
+        ys.append(y)
+        powers.append(ref.step(y, 80.0, powers[-1] if powers else None)[1])
+        u = [powers[j] if j >= 0 else 0.0 for j in (k - d, k - d - 1)]
+        y = a_t * y + b_t * (u[0] + 0.5 * u[1])
+    assert ref.checks == 1
+    assert ref.last_fit['gain'] > 1.05          # the short window's reading
+    plan_k_w = ref._b * ref.gain / (1.0 - ref._a)
+    assert plan_k_w == pytest.approx(k_w, rel=1e-6)
+    assert ys[-1] == pytest.approx(80.0, abs=0.1)
+    assert ref.shape_fit['pole'] == pytest.approx(a_t, abs=1e-6)
+
+
 def test_a_fresh_start_plans_from_the_models_holding_power():
     """A cold pipe (at its rest temperature) behind a converter whose floor is 7.67 kW: the
     reset is told that floor was applied. With ``ambient_c`` the fresh start plans from the
