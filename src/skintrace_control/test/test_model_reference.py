@@ -95,6 +95,20 @@ def test_the_check_finds_gain_and_delay_of_the_perturbed_plant(gain, shift):
     assert ys[-1] == pytest.approx(60.0, abs=0.01)
 
 
+def run_input_filter_pipe(ref, pole, b_k_per_w, d, target_c, n):
+    """``n`` samples of a pipe of ``pole`` behind D(z) = 1 + 0.5 z^-1 at its input (gain
+    ``b_k_per_w`` [K/W], delay ``d``) driven by ``ref`` toward ``target_c``: (powers
+    [W], measurements [degC])."""
+    powers, ys = [], []
+    y = 0.0
+    for k in range(n):
+        ys.append(y)
+        powers.append(ref.step(y, target_c, powers[-1] if powers else None)[1])
+        u = [powers[j] if j >= 0 else 0.0 for j in (k - d, k - d - 1)]
+        y = pole * y + b_k_per_w * (u[0] + 0.5 * u[1])
+    return powers, ys
+
+
 def test_the_check_finds_an_input_filter_as_two_taps():
     """A plant with D(z) = 1 + 0.5 z^-1 at its input, identified as a first-order model with
     the static gain lumped into b1 (b1 = 1.5 b): noise-free, the check's two-tap fit is exact
@@ -104,13 +118,7 @@ def test_the_check_finds_an_input_filter_as_two_taps():
     m = DiscreteFOPDT(-0.6, 1.5 * b, 4, H)
     ref = ModelReference(m, 15.0, 12.0, partial_fraction=0.8, check_samples=2)
     ref.reset(0.0, 0.0)
-    powers, ys = [], []
-    y = 0.0
-    for k in range(40):
-        ys.append(y)
-        powers.append(ref.step(y, 50.0, powers[-1] if powers else None)[1])
-        u = [powers[j] if j >= 0 else 0.0 for j in (k - 4, k - 5)]
-        y = 0.6 * y + b * (u[0] + 0.5 * u[1])
+    powers, ys = run_input_filter_pipe(ref, 0.6, b, 4, 50.0, 40)
     fit = ref.last_fit
     assert fit['delay_shift'] == 0
     assert fit['taps'] == pytest.approx((1 / 1.5, 0.5 / 1.5), rel=1e-9)
@@ -137,16 +145,11 @@ def test_the_shape_check_holds_the_static_gain_of_an_input_filter_plant():
     ref = ModelReference(m, 15.0, 5.0, partial_fraction=0.5, check_samples=2,
                          power_max_w=60300.0, peak_ratio=2.0)
     ref.reset(0.0, 0.0)
-    powers, ys = [], []
-    y = 0.0
-    for k in range(60):
-        ys.append(y)
-        powers.append(ref.step(y, 80.0, powers[-1] if powers else None)[1])
-        u = [powers[j] if j >= 0 else 0.0 for j in (k - d, k - d - 1)]
-        y = a_t * y + b_t * (u[0] + 0.5 * u[1])
+    powers, ys = run_input_filter_pipe(ref, a_t, b_t, d, 80.0, 60)
     assert ref.checks == 1
     assert ref.last_fit['gain'] > 1.05          # the short window's reading
-    plan_k_w = ref._b * ref.gain / (1.0 - ref._a)
+    shape = ref.shape_fit
+    plan_k_w = shape['b'] * ref.gain / (1.0 - shape['pole'])
     assert plan_k_w == pytest.approx(k_w, rel=1e-6)
     assert ys[-1] == pytest.approx(80.0, abs=0.1)
     assert ref.shape_fit['pole'] == pytest.approx(a_t, abs=1e-6)

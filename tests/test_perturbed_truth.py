@@ -1,16 +1,10 @@
-"""The commissioning bench's perturbed truth (bench/bench_commission.py): the tuning run
-in-process on the true plant with b1 x0.8/x1.25 and d +-1. About 10 s (one in-process
-commissioning of the paper plant)."""
-
-import os
-import sys
+"""The perturbed truth of a commissioning (skintrace_bringup.perturbed_truth, which
+bench/bench_commission.py scores): the tuning run in-process on the true plant with b1
+x0.8/x1.25 and d +-1. About 10 s (one in-process commissioning of the paper plant)."""
 
 import pytest
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                                'bench'))
-
-import bench_commission as bc  # noqa: E402
+from skintrace_bringup import perturbed_truth as bc
 
 pytestmark = pytest.mark.slow
 
