@@ -103,7 +103,7 @@ def failed_zero(f):
 
 def gap_in_dead_time(f):
     """A bridge began: a heater gap inside the dead time after steady heating, the pipe
-    settled or in an earlier gap's dip (``heater_gap.gap_in_dead_time``, ``settled``,
+    settled or in an earlier gap's dip (``heater_gap.heater_gap``, ``settled``,
     ``dip_of_a_gap``)."""
     return f.supervisor_mode == RUN and f.bridge_step == BEGAN
 

@@ -14,9 +14,9 @@ The decisions, each a named function that the transition table's guards name
 (:mod:`skintrace_control.controller_states`; the guard reads the :class:`GapBridge`'s
 ``step`` of the sample):
 
-* :func:`gap_in_dead_time`: the history before a restart (or a mid-run report) shows a
-  gap among its d + 1 unseen intervals, after steady heating (:func:`heater_gap`);
-  the bridge begins when the pipe is also :func:`settled` (or below the band only in the
+* a gap inside the dead time (the table's ``gap_in_dead_time``): the history before a
+  restart (or a mid-run report) shows a gap among its d + 1 unseen intervals, after
+  steady heating (:func:`heater_gap`); the bridge begins when the pipe is also :func:`settled` (or below the band only in the
   dip of an earlier gap: :func:`dip_of_a_gap`); step :data:`BEGAN`;
 * :func:`gap_shown`: the newest gap interval has shown in the measurement;
 * :func:`settled`: the pipe is within 2 % of the setpoint (at least 0.5 K);
@@ -142,12 +142,6 @@ def heater_gap(history_w: Sequence[float], delay_samples: int, min_before: int =
 
 
 # --- the named decisions ----------------------------------------------------------------
-def gap_in_dead_time(history_w: Sequence[float], delay_samples: int) -> bool:
-    """The history shows a heater gap among its d + 1 unseen intervals after steady
-    heating (:func:`heater_gap`)."""
-    return heater_gap(history_w, delay_samples) is not None
-
-
 def settled(measurement_c: float, setpoint_c: float) -> bool:
     """The pipe is within :data:`BAND_SHARE` of the setpoint (at least
     :data:`BAND_MIN_C`)."""
@@ -217,7 +211,7 @@ class GapBridge:
     def plan(self, stamp_ns: int, measurement_c: float, setpoint_c: float,
              earlier_w: List[float], newest_w: float, why: str) -> Optional[Bridge]:
         """The :class:`Bridge` of a heater gap in ``earlier_w`` + the newest interval's
-        ``newest_w`` when :func:`gap_in_dead_time` holds and the pipe is :func:`settled`
+        ``newest_w`` when :func:`heater_gap` finds one and the pipe is :func:`settled`
         (or below the band in the :func:`dip_of_a_gap`); else None."""
         if not earlier_w or not self.enabled:
             return None
@@ -311,5 +305,5 @@ class GapBridge:
 
 
 __all__ = ['HEATER_GAP_DEFICIT', 'BAND_SHARE', 'BAND_MIN_C', 'Bridge', 'GapBridge',
-           'heater_gap', 'gap_in_dead_time', 'settled', 'gap_shown', 'cap_reached',
+           'heater_gap', 'settled', 'gap_shown', 'cap_reached',
            'dip_of_a_gap', 'STEPS', 'BEGAN', 'HELD', 'SETTLED', 'CAP_REACHED']

@@ -789,8 +789,9 @@ class SupervisedLoop:
         """
         earlier = self.earlier_power_w(stamp_ns)
         if first_start_w is not None:
-            power, note = self._newest_interval_w(stamp_ns, first_start_w)
-            power = float(power)
+            # the report for the interval just before the sample, when the history has it
+            power, note = (float(first_start_w), '') if self._h_ns is None else \
+                self.history.interval_before_w(stamp_ns, self._h_ns, first_start_w)
             reason = f'first start beside the converter at {power:g} W'
         else:
             power, reason = self._restart_power()
@@ -800,13 +801,6 @@ class SupervisedLoop:
         bridge = self.gap_bridge.plan(stamp_ns, measurement_c, self._setpoint_c, earlier,
                                       float(power), reason)
         return RestartPlan(power, earlier, bridge, reason, note)
-
-    def _newest_interval_w(self, stamp_ns, given_w):
-        """(power over the interval before ``stamp_ns`` [W], why it is not ``given_w``
-        or ''): :meth:`initialise`."""
-        if self._h_ns is None:
-            return float(given_w), ''
-        return self.history.interval_before_w(stamp_ns, self._h_ns, given_w)
 
     def _release(self):
         out = []

@@ -126,11 +126,9 @@ def test_realtime_at_a_slow_pace_re_sends_the_limiters_readings_between_samples(
     assert st.realtime_tick_s(10.0) == pytest.approx(0.5) and st.subticks == 20
     (first,) = st.start(0)
     assert not first.limiter_only and first.limiter is not None
-    resent = []
     for i in range(1, 20):
         (a,) = st.tick(i * S // 2)
         assert a.limiter_only and a.stamp_ns == 0
-        resent.append(a)
     acts = st.tick(10 * S)
     assert kinds(acts) == ['Emit', 'Record'] and acts[0].stamp_ns == H and not acts[0].limiter_only
     # fast real time and a stepper without a converter: one tick a sample
