@@ -258,6 +258,20 @@ class Observer:
                    abs(self.states[k - i].true_temperature_c - SETPOINT_C) <= BAND
                    for i in range(n))
 
+    def back_in_band(self, k_end, n=3):
+        """The first sample k_back after k_end + 1 from which n samples in a row were
+        received within the 2 % band (None: not yet). Read from the record, not from
+        the newest sample at the moment of asking: in lockstep the observer takes
+        hundreds of samples in one spin, and the newest then is far past the recovery."""
+        run = 0
+        for k in range(k_end + 2, self.newest() + 1):
+            st = self.states.get(k)
+            run = run + 1 if st is not None and \
+                abs(st.true_temperature_c - SETPOINT_C) <= BAND else 0
+            if run >= n:
+                return k - n + 1
+        return None
+
 
 
 def set_param(obs, node_name, values):
@@ -392,9 +406,9 @@ def run_fault(kind, circ, obs, mode, rtf, settle_timeout_s, respawn_delay_s):
     # back: 3 consecutive samples in band, at most 400 s of sim time (+ margin) later
     recover_wall = 60.0 + 60 * wall_per_sample
     try:
-        obs.wait(lambda: obs.newest() > k_end + 3 and obs.in_band(3), recover_wall,
+        obs.wait(lambda: obs.back_in_band(k_end) is not None, recover_wall,
                  f'{kind}: back in the 2 % band')
-        k_back = obs.newest() - 2
+        k_back = obs.back_in_band(k_end)
     except TimeoutError:
         k_back = None
     ks = [k for k in obs.states if k >= k0]

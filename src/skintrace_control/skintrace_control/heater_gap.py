@@ -87,9 +87,11 @@ def heater_gap(history_w: Sequence[float], delay_samples: int, min_before: int =
         measurement d + 1 samples later, so the newest d + 1 intervals are not
         seen yet.
     min_before : int
-        Intervals before those d + 1 that must be known. The newest
-        ``max(min_before, d + 1)`` of them are the power before the gap: their
-        median, if they were steady (``spread``).
+        Heated intervals before the gap that must be known: those before the d + 1
+        unseen ones (with fewer than ``min_before`` of those, as in a history that
+        begins shortly before the restart, the unseen intervals before the gap's
+        first one count too). The newest ``max(min_before, d + 1)`` of them are the
+        power before the gap: their median, if they were steady (``spread``).
     deficit : float
         An interval is part of a gap when its power is below ``deficit`` times
         that median.
@@ -103,8 +105,8 @@ def heater_gap(history_w: Sequence[float], delay_samples: int, min_before: int =
         ``n``: samples from the restart's on until the newest gap interval has
         shown in the measurement (d + 1 samples after it); the power before the
         gap [W]. None without a gap in the unseen intervals, with fewer than
-        ``min_before`` known intervals before them, or no steady heating before
-        them (a gap while the pipe was heating up or changing is not bridged: the
+        ``min_before`` known heated intervals before the gap, or no steady heating
+        before it (a gap while the pipe was heating up or changing is not bridged: the
         controller answers it). An earlier gap among the intervals before (below
         ``deficit`` times their median) does not count against steady heating: two
         gaps a few samples apart are both bridged.
@@ -124,13 +126,21 @@ def heater_gap(history_w: Sequence[float], delay_samples: int, min_before: int =
     if not heated:
         return None
     ref = _median(heated[-want:])
-    before = sorted([p for p in hist[:-unseen] if p >= deficit * ref][-want:])
+    window = hist[-unseen:]
+    before = [p for p in hist[:-unseen] if p >= deficit * ref]
+    if len(before) < int(min_before):
+        # a history that begins shortly before (a converter that restarted keeps only the
+        # reports since): the unseen intervals before the gap's first one are heating
+        # before the gap too, and count when the shown ones are too few
+        first_low = next((i for i, p in enumerate(window) if not p >= deficit * ref),
+                         len(window))
+        before += [p for p in window[:first_low] if p >= deficit * ref]
+    before = sorted(before[-want:])
     if len(before) < int(min_before):
         return None
     ref = _median(before)
     if not (ref > 0.0 and math.isfinite(ref)) or before[-1] - before[0] > spread * ref:
         return None
-    window = hist[-unseen:]
     low = [i for i, p in enumerate(window) if not p >= deficit * ref]
     if not low:
         return None
@@ -197,6 +207,7 @@ class GapBridge:
         self.active: Optional[Bridge] = None
         self.step = ''                  # the last sample's step (STEPS)
         self._gap_seen = None           # a heater gap reported mid-run: (stamp, W, W asked)
+        self._extended_ns = None        # the sample of the bridge's last extension
 
     @property
     def enabled(self) -> bool:
@@ -207,6 +218,7 @@ class GapBridge:
         """A failure, a trip or a new timeline ends the bridge (and forgets a gap seen)."""
         self.active = None
         self._gap_seen = None
+        self._extended_ns = None
 
     def plan(self, stamp_ns: int, measurement_c: float, setpoint_c: float,
              earlier_w: List[float], newest_w: float, why: str) -> Optional[Bridge]:
@@ -231,6 +243,7 @@ class GapBridge:
         if bridge is None:
             return False
         self.active = replace(bridge, began_ns=stamp_ns)
+        self._extended_ns = None
         n = (bridge.end_ns - stamp_ns) // self.h_ns
         self._emit(f'heater gap inside the dead time at t = {stamp_ns * 1e-9:g} s '
                    f'({bridge.why}): {bridge.power_w:g} W, the power before the gap, held for '
@@ -278,12 +291,19 @@ class GapBridge:
                              f'({why})', 'until the newest gap has shown')
 
     def _hold_until(self, shows_ns: int, stamp_ns: int, what: str, until: str) -> None:
+        """Extend the bridge until ``shows_ns``; logged when a run of extensions at
+        consecutive samples begins (a converter held at 0 W for many samples, by the
+        limiter's enable or its own watchdog, extends it at every sample: one line, and
+        the restart that ends the bridge says what it bridged)."""
         b = self.active
         if shows_ns <= b.end_ns:
             return
         b = self.active = replace(b, end_ns=shows_ns, cap_ns=max(
             b.cap_ns, shows_ns + (self._delay() + 1) * self.h_ns))
-        self._emit(f'{what}: {b.power_w:g} W held {until}', stamp_ns, b.power_w)
+        quiet = self._extended_ns is not None and stamp_ns - self._extended_ns <= self.h_ns
+        self._extended_ns = stamp_ns
+        if not quiet:
+            self._emit(f'{what}: {b.power_w:g} W held {until}', stamp_ns, b.power_w)
 
     def at_sample(self, stamp_ns: int, measurement_c: float,
                   setpoint_c: float) -> Optional[Bridge]:

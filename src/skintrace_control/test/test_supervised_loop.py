@@ -435,12 +435,15 @@ def test_R13_a_converter_that_restarted_behind_the_loop_is_followed(republished)
     assert loop.on_sample(back[-1] - 5 * H, 80.0) == []
 
 
-def test_R5_a_first_start_beside_a_converter_that_held_0_hz_bridges_the_gap():
+@pytest.mark.parametrize('converter_since', [None, 33])
+def test_R5_a_first_start_beside_a_converter_that_held_0_hz_bridges_the_gap(converter_since):
     """A controller killed at steady state and started again (a new process: a new
     loop): the converter's watchdog held 0 Hz for the samples without a controller.
     Its first start (initialise, from the converter's history) finds that gap inside
     the dead time and bridges it like a restart: no overshoot after the dip (without
-    the bridge at the first start the dip's answer overshoots by about 3 K)."""
+    the bridge at the first start the dip's answer overshoots by about 3 K).
+    ``converter_since``: the converter itself restarted at that sample (0 W over its
+    first interval) and the new controller receives only its reports since then."""
     from skintrace_plant.simulator import PlantSimulator
     pc = PlantConfig(disturbance='input')
     ctl, cmd = build('ladrc', 'robust', pc)
@@ -450,10 +453,12 @@ def test_R5_a_first_start_beside_a_converter_that_held_0_hz_bridges_the_gap():
     temps, reports = [], []
     for k in range(40):          # settle at the setpoint
         (ans,) = loop.on_sample(k * H, sim.measurement())
-        rec = sim.step(cmd.command(ans.power_w).frequency_hz)
+        rec = sim.step(0.0 if k == converter_since else cmd.command(ans.power_w).frequency_hz)
         loop.on_applied(k * H, rec.power_w, source='converter')
         reports.append((k * H, rec.power_w))
         temps.append(rec.true_temperature_c)
+    if converter_since is not None:
+        reports = [r for r in reports if r[0] >= converter_since * H]
     for k in range(40, 43):      # the controller is dead: 0 Hz from the converter's watchdog
         rec = sim.step(0.0)
         reports.append((k * H, rec.power_w))
@@ -631,8 +636,25 @@ def test_R5_heater_gap_two_gaps_apart():
     shown) does not count against steady heating, if min_before steady ones remain."""
     from skintrace_control.heater_gap import heater_gap
     assert heater_gap([10.0] * 4 + [0.0] + [10.0] * 2 + [10.0, 0.0, 10.0], 2) == (2, 10.0)
-    # too few steady intervals left beside it: not bridged
-    assert heater_gap([10.0, 0.0, 0.0, 10.0, 10.0, 0.0, 10.0], 2) is None
+    # too few steady intervals left beside it, shown or unseen before the gap: not bridged
+    assert heater_gap([10.0, 0.0, 0.0, 10.0, 0.0, 0.0, 10.0], 2) is None
+
+
+def test_R5_a_history_that_begins_shortly_before_counts_the_unseen_heating_before_the_gap():
+    """heater_gap on the history a controller restarted beside a converter that itself
+    restarted a few samples earlier receives (d = 6: the newest 7 intervals unseen): the
+    converter's first report was its own gap, so only 2 heated intervals have shown; the
+    4 unseen ones before the new gap are the same steady heating and count with them."""
+    from skintrace_control.heater_gap import heater_gap
+    p = 17836.0
+    hist = [0.0, p, p] + [p] * 4 + [0.0, 0.0, 0.0]
+    assert heater_gap(hist, 6) == (7, p)
+    # the shown heating alone decides when there is enough of it: unchanged
+    assert heater_gap([p] * 3 + [1.1 * p] * 4 + [0.0] * 3, 6) == (7, p)
+    # unseen heating before the gap that is not steady with the shown one: not bridged
+    assert heater_gap([0.0, p, p] + [0.5 * p] * 4 + [0.0, 0.0, 0.0], 6) is None
+    # without the converter's first gap (3 shown) the same history was bridged before
+    assert heater_gap([p, p, p] + [p] * 4 + [0.0, 0.0, 0.0], 6) == (7, p)
 
 
 def test_R4_a_first_start_before_the_converters_history_has_all_arrived_assumes_0_w():
@@ -690,3 +712,24 @@ def test_unsupervised_counts_what_the_supervisor_counts_as_a_number():
     for x in (80.0, -5, float('nan'), float('inf'), 10 ** 400, '80.0', True, None, object()):
         assert bare.is_plausible(x) == wide.is_plausible(x), x
     assert bare.is_plausible(80.0) and not bare.is_plausible('80.0')
+
+
+def test_R6_a_converter_held_at_0_w_for_many_samples_extends_the_bridge_with_one_log_line():
+    """The limiter's enable (or the converter's watchdog) holding the converter at 0 W
+    for many samples reports a gap at each: each extends the bridge until that gap has
+    shown, and the run of extensions at consecutive samples is logged once; an extension
+    after a pause is logged again."""
+    from skintrace_control.heater_gap import GapBridge
+    p, d = 1000.0, 6
+    logged = []
+    bridge = GapBridge(H, lambda: d, lambda msg, stamp, w: logged.append((stamp, msg)))
+    hist = [p] * 20
+    assert bridge.begin(bridge.plan(20 * H, R, R, hist, 0.0, 'a gap'), 20 * H)
+    for k in range(21, 40):      # 0 W reported for every interval 20-38
+        bridge.note_report((k - 1) * H, 0.0, p)
+        bridge.take_gap(k * H, R, R, hist)
+    assert bridge.active.end_ns == (38 + d + 1) * H
+    assert [s for s, _ in logged] == [20 * H, 22 * H]   # the begin, the first extension
+    bridge.note_report(44 * H, 0.0, p)                  # after a pause: logged again
+    bridge.take_gap(45 * H, R, R, hist)
+    assert [s for s, _ in logged][-1] == 45 * H and bridge.active.end_ns == (44 + d + 1) * H
