@@ -30,6 +30,10 @@ run), medians:
   on the command, so its two messages a step are on the loop's path): what the limiter
   costs.
 
+- ``skeleton``: the graph's processes and every message ``up`` carries a step, with
+  its types, QoS and subscribers, and no computation; and the skeleton without each of
+  its message groups in turn (``SKELETON_GROUPS``): what each group costs a step.
+
 After the rounds, where a step's time goes: two ``up`` runs of different lengths
 (``SPLIT_STEPS``), each process's CPU time read from /proc until it exits; the
 difference over the difference in steps is each process's CPU per step, start-up and
@@ -166,6 +170,187 @@ if role != 'plant':
 '''
 
 
+
+# one process of the skeleton graph; argv: role executor steps warmup drop (the message
+# groups left out, comma-separated: SKELETON_GROUPS)
+SKELETON = r"""
+import json, sys, time
+import rclpy
+from rclpy.parameter import Parameter
+from rclpy.qos import qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Temperature
+from skintrace_msgs.msg import (AppliedHeating, ControllerState, FlowMeasurement,
+                                FrequencyCommand, HeatingEnable, HeatingPower, LimiterInputs,
+                                LimiterState, PlantState)
+from skintrace_bringup.graph import STATE_READER_QOS
+from skintrace_infra.executor import make_executor
+from skintrace_infra.qos import (CLOCK_QOS, COMMAND_PUB_QOS, COMMAND_QOS, HISTORY_QOS,
+                                 LATEST_QOS, STATE_QOS)
+
+role, kind, steps, warmup = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+drop = set(filter(None, sys.argv[5].split(',')))
+rclpy.init()
+sim = [Parameter('use_sim_time', value=True)] \
+    if role in ('controller', 'commander') and 'clock' not in drop else []
+node = rclpy.create_node('sk_' + role, parameter_overrides=sim)
+ex = make_executor(kind)
+ex.add_node(node)
+H_NS = 10_000_000_000
+
+def stamp_of(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+def set_stamp(msg, t_ns):
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
+
+state = {'k': 0, 'done': False, 't_warm': None, 'sent_wall': 0.0, 'freq': -1,
+         'enable': None if 'limiter' in drop else -1}
+if role == 'plant':
+    clock_pub = node.create_publisher(Clock, '/clock', CLOCK_QOS)
+    temp_pub = node.create_publisher(Temperature, 'pipe/temperature', qos_profile_sensor_data)
+    state_pub = node.create_publisher(PlantState, 'pipe/state', STATE_QOS)
+    applied_pub = node.create_publisher(AppliedHeating, 'heating/applied', COMMAND_PUB_QOS)
+    inputs_pub = node.create_publisher(LimiterInputs, 'limiter/inputs', COMMAND_PUB_QOS)
+    flow_pub = node.create_publisher(FlowMeasurement, 'pipe/flow', STATE_QOS)
+    want = {temp_pub: 1, applied_pub: 1 if 'applied_commander' in drop else 2,
+            inputs_pub: 0 if 'limiter' in drop else 1, state_pub: 0 if 'states' in drop else 1,
+            clock_pub: 0 if 'clock' in drop else 2, flow_pub: 0 if 'flow' in drop else 1}
+
+    def emit():
+        k = state['k']
+        if 'clock' not in drop:
+            c = Clock()
+            c.clock.sec, c.clock.nanosec = divmod(k * H_NS, 1_000_000_000)
+            clock_pub.publish(c)
+        if k > 0 and 'states' not in drop:
+            st = PlantState()
+            set_stamp(st, (k - 1) * H_NS)
+            st.step = k - 1
+            state_pub.publish(st)
+        a = AppliedHeating()
+        set_stamp(a, (k - 1) * H_NS)
+        a.step, a.power_w, a.sample_period_s = max(k - 1, 0), 1.0, 10.0
+        applied_pub.publish(a)
+        if 'limiter' not in drop:
+            li = LimiterInputs()
+            set_stamp(li, k * H_NS)
+            inputs_pub.publish(li)
+        if 'flow' not in drop:
+            fl = FlowMeasurement()
+            set_stamp(fl, k * H_NS)
+            flow_pub.publish(fl)
+        t = Temperature()
+        set_stamp(t, k * H_NS)
+        t.temperature = 20.0
+        temp_pub.publish(t)
+        state['sent_wall'] = time.monotonic()
+
+    def advance():
+        # lockstep: the command and the limiter's enable beat for this sample
+        if state['freq'] != state['k'] * H_NS or state['enable'] not in (None, state['k'] * H_NS):
+            return
+        state['k'] += 1
+        if state['k'] == warmup:
+            state['t_warm'] = time.perf_counter()
+        if state['k'] > steps:
+            state['done'] = True
+            return
+        emit()
+
+    def on_freq(msg):
+        state['freq'] = stamp_of(msg)
+        advance()
+
+    def on_enable(msg):
+        state['enable'] = stamp_of(msg)
+        advance()
+    node.create_subscription(FrequencyCommand, 'heating/frequency', on_freq, COMMAND_QOS)
+    node.create_subscription(HeatingEnable, 'heating/enable', on_enable, COMMAND_QOS)
+    deadline = time.monotonic() + 60
+    while any(pub.get_subscription_count() < n for pub, n in want.items()):
+        ex.spin_once(timeout_sec=0.01)
+        if time.monotonic() > deadline:
+            sys.exit('plant: no subscribers')
+    time.sleep(0.5)   # let the reliable pairs finish matching both ways
+    emit()
+    while not state['done']:
+        ex.spin_once(timeout_sec=0.5)
+        if not state['done'] and time.monotonic() - state['sent_wall'] > 0.5:
+            emit()   # a lost best-effort sample: send it again (as the plant node does)
+    dt = time.perf_counter() - state['t_warm']
+    print(json.dumps({'steps_per_s': (steps - warmup) / dt}), flush=True)
+elif role == 'controller':
+    power_pub = node.create_publisher(HeatingPower, 'heating/power', COMMAND_PUB_QOS)
+    cstate_pub = node.create_publisher(ControllerState, '~/state', STATE_QOS)
+    have = {'temp': None, 'applied': None}
+
+    def answer():
+        t, a = have['temp'], have['applied']
+        if t is None or a is None or a != t - H_NS:
+            return
+        p = HeatingPower()
+        set_stamp(p, t)
+        p.power_w = 1.0
+        power_pub.publish(p)
+        if 'states' not in drop:
+            cs = ControllerState()
+            set_stamp(cs, t)
+            cstate_pub.publish(cs)
+
+    def on_temp(msg):
+        have['temp'] = stamp_of(msg)
+        answer()
+
+    def on_applied(msg):
+        new = stamp_of(msg)
+        if new != have['applied']:
+            have['applied'] = new
+            answer()
+    node.create_subscription(Temperature, 'pipe/temperature', on_temp, qos_profile_sensor_data)
+    node.create_subscription(AppliedHeating, 'heating/applied', on_applied, HISTORY_QOS)
+    if 'echo' not in drop:
+        node.create_subscription(FrequencyCommand, 'heating/frequency', lambda m: None,
+                                 LATEST_QOS)
+    if 'flow' not in drop:
+        node.create_subscription(FlowMeasurement, 'pipe/flow', lambda m: None, LATEST_QOS)
+    if 'limiter' not in drop:
+        node.create_subscription(LimiterState, 'limiter/state', lambda m: None, LATEST_QOS)
+elif role == 'commander':
+    freq_pub = node.create_publisher(FrequencyCommand, 'heating/frequency', COMMAND_PUB_QOS)
+
+    def on_power(msg):
+        f = FrequencyCommand()
+        f.header = msg.header
+        f.frequency_hz = 1.0
+        freq_pub.publish(f)
+    node.create_subscription(HeatingPower, 'heating/power', on_power, LATEST_QOS)
+    if 'applied_commander' not in drop:
+        node.create_subscription(AppliedHeating, 'heating/applied', lambda m: None, LATEST_QOS)
+elif role == 'limiter':
+    enable_pub = node.create_publisher(HeatingEnable, 'heating/enable', COMMAND_PUB_QOS)
+    lstate_pub = node.create_publisher(LimiterState, 'limiter/state', STATE_QOS)
+
+    def on_inputs(msg):
+        e = HeatingEnable(enable=True, sequence=stamp_of(msg) // H_NS)
+        e.header = msg.header
+        enable_pub.publish(e)
+        ls = LimiterState()
+        ls.header = msg.header
+        lstate_pub.publish(ls)
+    node.create_subscription(LimiterInputs, 'limiter/inputs', on_inputs, COMMAND_QOS)
+else:   # the runner's monitor
+    node.create_subscription(PlantState, 'pipe/state', lambda m: None, STATE_READER_QOS)
+    node.create_subscription(ControllerState, 'sk_controller/state', lambda m: None,
+                             STATE_READER_QOS)
+if role != 'plant':
+    try:
+        while True:
+            ex.spin_once(timeout_sec=0.5)
+    except BaseException:
+        pass
+"""
+
 # one process of the bare Float64 ring; argv: role trips warmup (role a starts and counts)
 RING = r'''
 import json, sys, time
@@ -258,6 +443,27 @@ def pingpong(domain, kind):
     """Steps per wall second of the bare three-process loop (after WARMUP steps)."""
     return three_processes(domain, PINGPONG, ('controller', 'commander'), 'plant',
                            (kind, str(STEPS), str(WARMUP)), 'steps_per_s')
+
+
+#: the skeleton's message groups, each of which an ablation leaves out: what it carries
+#: per step beyond the ping-pong's four messages
+SKELETON_GROUPS = {
+    'clock': '/clock to the controller and the commander (their sim-time clocks)',
+    'states': '/pipe/state and ~/state to the runner\'s monitor (a fifth process)',
+    'limiter': 'the limiter: its readings, enable beat (the plant steps on it) and state',
+    'flow': '/pipe/flow to the controller',
+    'echo': "the commander's /heating/frequency echo to the controller",
+    'applied_commander': '/heating/applied to the commander',
+}
+
+
+def skeleton(domain, drop=()):
+    """Steps per wall second of the skeleton graph (the graph's processes, messages and
+    QoS, no computation; after WARMUP steps), without the message groups in ``drop``."""
+    roles = ['controller', 'commander'] + (['limiter'] if 'limiter' not in drop else []) \
+        + (['monitor'] if 'states' not in drop else [])
+    return three_processes(domain, SKELETON, tuple(roles), 'plant',
+                           ('sample', str(STEPS), str(WARMUP), ','.join(drop)), 'steps_per_s')
 
 
 def ring(domain):
@@ -391,6 +597,33 @@ Without the limiter a step takes {1e3 / m["up_no_limiter"]:.2f} ms against
 cost {limiter_ms:.2f} ms of wall time per step.'''
 
 
+def skeleton_section(m, runs):
+    """The markdown of the skeleton graph and its ablations (``m``: the medians)."""
+    full = m['skeleton']
+    extra_ms = 1e3 / m['up'] - 1e3 / full
+    pace = ("the messages, not the nodes' computation, set the pace" if full <= 1.15 * m['up']
+            else f"the nodes' computation and supervision cost {extra_ms:.2f} ms a step beyond "
+                 "the messages")
+    rows = ''.join(
+        f'| {what} | {m[f"skeleton_no_{g}"]:.0f} | {runs(f"skeleton_no_{g}")} | '
+        f'{1e3 / full - 1e3 / m[f"skeleton_no_{g}"]:.2f} |\n'
+        for g, what in SKELETON_GROUPS.items())
+    return f'''
+
+The skeleton graph: the graph's processes (plant, controller, commander, limiter, the
+runner's monitor), every message `up` carries a step with its type, QoS and subscribers
+(14 deliveries a step against the ring's 3 and the ping-pong's 4), the sim-time clocks,
+the plant stepping on the command and the enable beat; no computation, no diagnostics.
+It runs at {full:.0f} steps/s (runs {runs("skeleton")}), {full / m["up"]:.2f}x `up`: {pace}. Each row leaves one group of
+messages out; the last column is what that group costs a step (the skeleton's wall time
+per step less the ablation's; the groups overlap on 2 CPUs, so the column does not add up
+to the difference to the ping-pong, {1e3 / full - 1e3 / m["pingpong_sample"]:.2f} ms).
+
+| left out of the skeleton | median [steps/s] | runs | cost of the group [ms per step] |
+| --- | --- | --- | --- |
+{rows}'''
+
+
 def in_process():
     """Steps per second of closed_loop.simulate on the same scenario (no ROS)."""
     from skintrace_control.closed_loop import build, simulate
@@ -419,7 +652,8 @@ def main(argv):
     if n < 3:
         raise SystemExit('bench_lockstep needs 3 domains (SKINTRACE_TEST_DOMAINS)')
     items = {k: [] for k in ('ring', 'up', 'up_container', 'pingpong_sample', 'pingpong_rclpy',
-                             'in_process', 'up_no_limiter')}
+                             'in_process', 'up_no_limiter', 'skeleton')
+             + tuple(f'skeleton_no_{g}' for g in SKELETON_GROUPS)}
     load = []
     domains = iter(lo + i % n for i in range(10 ** 6))   # a fresh domain for every run
     for r in range(repeats):
@@ -433,6 +667,9 @@ def main(argv):
         items['pingpong_rclpy'].append(pingpong(next(domains), 'single_threaded'))
         items['in_process'].append(in_process())
         items['up_no_limiter'].append(up(next(domains), extra=('--arg', 'limiter:=false')))
+        items['skeleton'].append(skeleton(next(domains)))
+        for g in SKELETON_GROUPS:
+            items[f'skeleton_no_{g}'].append(skeleton(next(domains), (g,)))
     split = cost_split(next(domains), next(domains))
     m = {k: statistics.median(v) for k, v in items.items()}
     floor = m['ring']
@@ -465,7 +702,8 @@ loop's types and QoS; `up` also carries what the graph has besides: /clock and t
 sim-time clocks of the controller and the commander, /pipe/state and ~/state (read by
 the runner's monitor, a fourth process, for the summary), the frequency echo to the
 controller, the applied report to the commander, the supervision and the controller's
-computation, and the independent limiter's readings and enable beat.''' + split_section(split, m)
+computation, and the independent limiter's readings and enable beat.''' + split_section(split, m) \
+        + skeleton_section(m, runs)
     print(section)
     print(json.dumps({'median_per_s': m, 'runs_per_s': items, 'cost_split': split,
                       'ratio_up_to_ring': ratio_up, 'ratio_container_to_ring': ratio_container,
