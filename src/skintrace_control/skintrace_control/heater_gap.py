@@ -89,8 +89,8 @@ def heater_gap(history_w: Sequence[float], delay_samples: int, min_before: int =
     min_before : int
         Heated intervals before the gap that must be known: those before the d + 1
         unseen ones (with fewer than ``min_before`` of those, as in a history that
-        begins shortly before the restart, the unseen intervals before the gap's
-        first one count too). The newest ``max(min_before, d + 1)`` of them are the
+        begins shortly before the restart, even inside the dead time, the unseen
+        intervals before the newest run of gap intervals count too). The newest ``max(min_before, d + 1)`` of them are the
         power before the gap: their median, if they were steady (``spread``).
     deficit : float
         An interval is part of a gap when its power is below ``deficit`` times
@@ -114,27 +114,36 @@ def heater_gap(history_w: Sequence[float], delay_samples: int, min_before: int =
     d = int(delay_samples)
     hist = [float(p) for p in history_w]
     unseen = d + 1
-    if d <= 0 or len(hist) < unseen + int(min_before):
+    if d <= 0 or len(hist) <= int(min_before):
         return None
     want = max(int(min_before), unseen)
+    shown, window = hist[:-unseen] if len(hist) > unseen else [], hist[-unseen:]
+    # intervals between the oldest one kept and the oldest unseen one: unknown
+    offset = unseen - len(window)
     # an earlier gap among them (already shown in the measurement) is not the heating
     # the pipe was held at: the steady intervals are the newest others, further back
     # if need be, at least min_before of them. The first estimate of that heating is the
     # median of the newest heated intervals (not of the newest intervals: after a long
     # gap, or two, most of those are 0 W, and their median said "no heating")
-    heated = [p for p in hist[:-unseen] if p > 0.0]
-    if not heated:
-        return None
-    ref = _median(heated[-want:])
-    window = hist[-unseen:]
-    before = [p for p in hist[:-unseen] if p >= deficit * ref]
+    heated = [p for p in shown if p > 0.0]
+    before = []
+    if heated:
+        ref = _median(heated[-want:])
+        before = [p for p in shown if p >= deficit * ref]
     if len(before) < int(min_before):
         # a history that begins shortly before (a converter that restarted keeps only the
-        # reports since): the unseen intervals before the gap's first one are heating
-        # before the gap too, and count when the shown ones are too few
-        first_low = next((i for i, p in enumerate(window) if not p >= deficit * ref),
-                         len(window))
-        before += [p for p in window[:first_low] if p >= deficit * ref]
+        # reports since, its first one its own gap): the unseen intervals before the
+        # newest gap are heating before the gap too, and count with the shown ones
+        heated = [p for p in hist if p > 0.0]
+        if not heated:
+            return None
+        ref = _median(heated[-want:])
+        lows = [i for i, p in enumerate(window) if not p >= deficit * ref]
+        start = lows[-1] if lows else len(window)
+        while start - 1 in lows:
+            start -= 1              # the newest run of gap intervals begins here
+        before = [p for p in shown if p >= deficit * ref] + \
+            [p for p in window[:start] if p >= deficit * ref]
     before = sorted(before[-want:])
     if len(before) < int(min_before):
         return None
@@ -145,10 +154,10 @@ def heater_gap(history_w: Sequence[float], delay_samples: int, min_before: int =
     if not low:
         return None
     newest = low[-1]            # window index, 0 = oldest unseen interval
-    # the interval at window index i was applied over t_(k-unseen+i); it shows in
-    # the sample t_(k-unseen+i+d+1) = t_(k+i): from the restart's sample k on, i + 1
-    # samples until it has been measured once
-    return newest + 1, ref
+    # the interval at window index i was applied over t_(k-unseen+offset+i); it shows in
+    # the sample t_(k+offset+i): from the restart's sample k on, offset + i + 1 samples
+    # until it has been measured once
+    return offset + newest + 1, ref
 
 
 # --- the named decisions ----------------------------------------------------------------

@@ -655,6 +655,11 @@ def test_R5_a_history_that_begins_shortly_before_counts_the_unseen_heating_befor
     assert heater_gap([0.0, p, p] + [0.5 * p] * 4 + [0.0, 0.0, 0.0], 6) is None
     # without the converter's first gap (3 shown) the same history was bridged before
     assert heater_gap([p, p, p] + [p] * 4 + [0.0, 0.0, 0.0], 6) == (7, p)
+    # shorter than the dead time: the converter restarted 5 intervals before the sample
+    # (its first 0 W, 3 heated, then the new gap over the interval just before); the
+    # newest gap interval shows 7 samples on, as in a full history
+    assert heater_gap([0.0, p, p, p, 0.0], 6) == (7, p)
+    assert heater_gap([0.0, p, p, 0.0], 6) is None         # 2 heated: too few
 
 
 def test_R4_a_first_start_before_the_converters_history_has_all_arrived_assumes_0_w():
