@@ -238,9 +238,10 @@ class GapBridge:
         return True
 
     def note_report(self, stamp_ns: int, got_w: float, asked_w: float) -> None:
-        """The converter's report for the sample just answered: ``got_w`` [W] below
-        :data:`HEATER_GAP_DEFICIT` times ``asked_w`` is a heater gap in mid-run, taken
-        up at the next sample (:meth:`take_gap`)."""
+        """The converter's report for an interval (``asked_w``: the answer in force over
+        it, that of its own sample or, when the loop missed that sample, of an earlier
+        one): ``got_w`` [W] below :data:`HEATER_GAP_DEFICIT` times ``asked_w`` is a
+        heater gap in mid-run, taken up at the next sample (:meth:`take_gap`)."""
         if got_w < HEATER_GAP_DEFICIT * asked_w:
             self._gap_seen = (stamp_ns, got_w, asked_w)
 

@@ -88,6 +88,10 @@ from skintrace_infra.stamps import TIME_BACK_STAMPS, StampOrder
 
 from .applied_history import APPLIED_SOURCES, AppliedHistory
 from .heater_gap import GapBridge, HEATER_GAP_DEFICIT
+
+#: Answers kept for judging a converter report against the answer in force over its
+#: interval (:meth:`SupervisedLoop.on_applied`); more than the dead time of the plants here.
+ANSWERS_KEPT = 16
 from .supervision import SupervisionConfig, Supervisor
 
 #: Consecutive samples stamped before the last answered one after which the loop
@@ -395,6 +399,10 @@ class SupervisedLoop:
         self._buffer = deque()          # _Waiting samples
         self._order = StampOrder(TIME_BACK_SAMPLES)   # the answered samples' stamps (R13)
         self._last_answer = None
+        # the newest answers to samples (the converter applies each until the next one
+        # comes): a report for an interval without an answer of its own (the loop missed
+        # or was late for its sample) is judged against the answer in force
+        self._answers = deque(maxlen=ANSWERS_KEPT)
         self._updated_last = False      # did the last answer update the controller?
         self._notice_stamp = None       # stamp of the last notice (its echo is accepted)
         self._stale_since = None        # stamp at which stale data was detected (restart policy)
@@ -558,6 +566,7 @@ class SupervisedLoop:
                     'loop follows its new time', stamp_ns)
         self._last_stamp = None
         self._last_answer = None
+        self._answers.clear()
         self._awaiting = None
         self._buffer.clear()
         self.history.forget_applied()
@@ -626,6 +635,7 @@ class SupervisedLoop:
         ans = self._answer(stamp, power, mode, out, verdict, restart=restart)
         self._last_stamp = stamp
         self._last_answer = ans
+        self._answers.append(ans)
         self._awaiting = stamp
         return ans
 
@@ -716,18 +726,29 @@ class SupervisedLoop:
                 if self._updated_last and stamp_ns == self._last_stamp and (
                         awaited or source == 'converter'):
                     self.controller.set_applied_power(p)
-            a = self._last_answer
-            if (source == 'converter' and stamp_ns == self._last_stamp and a is not None
-                    and a.mode == 'run' and not a.notice
+        if source == 'converter' and math.isfinite(p):
+            a = self._answer_in_force(stamp_ns)
+            if (a is not None and a.mode == 'run' and not a.notice
                     and p < HEATER_GAP_DEFICIT * a.power_w):
                 # the converter heated far less than this loop asked for (the commander's
                 # watchdog sent 0 Hz before a late answer, a command lost): a heater gap
-                # in mid-run, bridged like the gap of a restart (module doc)
+                # in mid-run, bridged like the gap of a restart (module doc). The
+                # interval need not be the one just answered: under load the loop can
+                # miss the sample of the very interval the watchdog's 0 Hz was applied
+                # over, or answer the next sample before this report is taken
                 self.gap_bridge.note_report(stamp_ns, p, a.power_w)
         if awaited:
             self._awaiting = None
             return self._release()
         return []
+
+    def _answer_in_force(self, stamp_ns):
+        """The answer the converter was applying over the interval at ``stamp_ns``: the
+        newest kept answer to a sample at or before it (None when none is kept)."""
+        for a in reversed(self._answers):
+            if a.stamp_ns <= stamp_ns:
+                return a
+        return None
 
     def note_applied(self, stamp_ns, power_w, source='converter'):
         """Keep a report of the power applied over the interval at ``stamp_ns`` for

@@ -519,6 +519,52 @@ def test_R6_a_heater_gap_in_mid_run_is_bridged_not_answered():
     assert len(bridges) == 1 and 'the converter applied 0 W over t = 4000 s' in bridges[0].message
 
 
+@pytest.mark.parametrize('missed, late_report', [({401}, False), ({400, 401}, False),
+                                                 ({401}, True)])
+def test_R6_a_heater_gap_over_an_interval_the_loop_did_not_answer_is_bridged(missed,
+                                                                            late_report):
+    """Real time under load: the loop's process misses the samples in ``missed`` (no
+    answer), the converter goes on with the last command, and the commander's watchdog
+    sends 0 Hz, applied over interval 401, which the loop never answered; the converter
+    reports it (``late_report``: only after the loop has answered sample 402). Judged only
+    against the answer to the same sample, that report was no gap: the LADRC answered the
+    dip (18.46 C) and the pipe went to 112.4 C, an over-temperature trip (the live 20x
+    circuit of test_commission_live: 18.5 C, then 93.4 C). Bridged like any other
+    mid-run gap: no overshoot."""
+    from skintrace_plant.simulator import PlantSimulator
+    from skintrace_control.supervision import Supervisor
+    pc = PlantConfig()
+    ctl, com = build('ladrc', 'robust', pc)
+    sim = PlantSimulator(pc)
+    loop = SupervisedLoop(ctl, Supervisor(SupervisionConfig()), setpoint_c=R,
+                          applied_power_timeout_s=0.0, sample_period_s=10.0)
+    ctl.reset(sim.measurement(), 0.0)
+    com.reset(0.0)
+    f, p = 0.0, 0.0
+    held, events, temps = None, [], []
+    for k in range(520):
+        if k not in missed:
+            (ans,) = loop.on_sample(k * H, sim.measurement())
+            c = com.command(ans.power_w)
+            f, p = c.frequency_hz, c.expected_power_w
+            if held is not None:
+                loop.on_applied(*held, source='converter')
+                held = None
+        fk, pk = (0.0, 0.0) if k == 401 else (f, p)
+        if late_report and k == 401:
+            held = (k * H, pk)
+        else:
+            loop.on_applied(k * H, pk, source='converter')
+        sim.step(fk)
+        events += loop.take_events()
+        temps.append(sim.true_temperature_c())
+    assert min(temps[300:]) < 20.0                      # the gap's dip, whatever is done
+    assert max(temps[300:]) <= R + 0.05, max(temps[300:])
+    bridges = [e for e in events if e.kind == 'bridge']
+    assert len(bridges) == 1 and 'the converter applied 0 W over t = 4010 s' in \
+        bridges[0].message, [e.message for e in bridges]
+
+
 @pytest.mark.parametrize('share, velocity', [(0.1, 0.5), (0.03, 0.3)])
 def test_R6_random_heater_gaps_never_take_the_pipe_above_the_setpoint(share, velocity):
     """Gaps at random (a share of the intervals, seeded), two of them often a few
