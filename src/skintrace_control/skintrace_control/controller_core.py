@@ -498,9 +498,11 @@ class ControllerCore:
                            "converter's full history (it did not arrive within "
                            f'{gate.limit_ns * 1e-9:g} s)', stamp_ns=ev.stamp_ns))
         elif verdict == gate.WAIT:
-            newest = self.link.newest_interval_ns * 1e-9
-            why = (f"waiting for the converter's history (its reports so far end at "
-                   f't = {newest:g} s)')
+            newest = self.link.newest_interval_ns
+            why = ("waiting for the converter's history " + (
+                f'(its reports so far end at t = {newest * 1e-9:g} s)' if newest is not None
+                else '(only its idle state so far, from t = '
+                     f'{self.link.newest.stamp_ns * 1e-9:g} s)'))
             out.append(Log('info', 'first_start', f'first start at t = {t:g} s {why}',
                            stamp_ns=ev.stamp_ns))
         if verdict in (gate.WAIT, gate.HELD):

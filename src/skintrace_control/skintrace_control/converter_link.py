@@ -267,10 +267,18 @@ class ConverterLink:
         before it. A restarted controller receives the converter's transient-local
         history in a burst that can come after its first sample; started without it,
         every interval between counts as 0 W (R4), so its first start waits (R2).
+        The history comes oldest first, the converter's idle state (stamped when it
+        started, ``sample_period_s`` 0) at its head: an idle state alone that is older
+        than the sample is such a head, not a cold start (taken as one, a controller
+        restarted beside a heating converter started from the idle state's 0 W).
         False without converter reports (a cold start, or the commander's echo in use)."""
-        newest = self.newest_interval_ns
-        if not self.using_converter or newest is None:
+        if not self.using_converter:
             return False
+        newest = self.newest_interval_ns
+        if newest is None:
+            if self._newest is None:
+                return False
+            newest = self._newest.stamp_ns
         h = int(sample_period_ns)
         return newest < int(stamp_ns) - h - h // 2
 

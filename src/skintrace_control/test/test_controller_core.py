@@ -129,6 +129,36 @@ def test_R2_a_first_start_waits_for_the_converters_history_then_starts_on_it():
     assert p.stamp_ns == 20 * H and core.state in (S.RUN, S.BRIDGING)
 
 
+def test_R2_a_restart_that_takes_the_idle_state_before_the_history_waits_for_it():
+    """A controller restarted beside a heating converter receives the converter's
+    transient-local reports oldest first: its idle state (stamped 0 s, from the
+    converter's start, 0 W) heads them. Under load its first sample came right after
+    that idle state, before any interval report (tests/test_converter_feedback.py in
+    parallel: 'restart power 0 W', 'mode init -> run at t = 660 s' 2 ms later, then the
+    cold-start transient again, down to 0.006 C). Only the idle state, 66 samples
+    older than the sample, is the head of a history still arriving: the start waits
+    for it and starts from the converter's newest interval."""
+    core = make_core('converter', timeout_s=2.0)
+    core.handle(CONVERTER_LINK)
+    core.handle(ConverterReport(0, 0.0, sample_period_s=0.0))   # the idle state
+    acts = core.handle(Sample(66 * H, 80.0, wall_ns=0))
+    assert powers(acts) == [] and core.state == S.WAIT_HISTORY
+    for k in range(65):
+        core.handle(ConverterReport(k * H, 17_836.5, sample_period_s=10.0, wall_ns=5))
+    (p,) = powers(core.handle(ConverterReport(65 * H, 17_836.5, sample_period_s=10.0,
+                                              wall_ns=6)))
+    assert p.stamp_ns == 66 * H and p.power_w == pytest.approx(17_836.5, rel=0.03)
+
+
+def test_R2_a_cold_start_on_the_idle_state_does_not_wait():
+    """The converter's idle state as recent as the first sample: a cold start at once."""
+    core = make_core('converter', timeout_s=2.0)
+    core.handle(CONVERTER_LINK)
+    core.handle(ConverterReport(0, 0.0, sample_period_s=0.0))
+    (p,) = powers(core.handle(Sample(0, 80.0, wall_ns=0)))
+    assert p.stamp_ns == 0 and core.state == S.RUN
+
+
 def test_R2_a_first_start_without_the_history_after_the_timeout():
     core = make_core('converter', timeout_s=1.0)
     core.handle(CONVERTER_LINK)

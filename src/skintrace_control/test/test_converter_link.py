@@ -108,7 +108,11 @@ def test_R2_history_behind_the_first_sample():
     link.set_matched(1, 1, 1, 1)
     assert not link.history_behind(740 * 10 ** 9, h)        # no report yet: a cold start
     link.on_report(0, 0.0, 0.0, 0.0)                          # the idle state only
-    assert not link.history_behind(740 * 10 ** 9, h)
+    assert not link.history_behind(0, h)                      # as recent: a cold start
+    assert not link.history_behind(10 * 10 ** 9, h)
+    # from long before the sample: the head of a history still arriving (the history
+    # comes oldest first; started on the idle state alone, the controller took 0 W)
+    assert link.history_behind(740 * 10 ** 9, h)
     for k in range(26):                                       # intervals 0 .. 250 s
         link.on_report(k * h, 17000.0, 160.0, 10.0)
     assert link.newest_interval_ns == 250 * 10 ** 9
