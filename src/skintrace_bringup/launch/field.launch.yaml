@@ -114,6 +114,10 @@ launch:
     param:
     - {from: "$(var config)"}
     - {name: realtime_priority, value: "$(var rt_priority)", type: int}
+    # a field circuit runs on its sample clock: answers can be late, and the commander's
+    # echo alone is never taken as the applied power (converter_feedback auto waits for
+    # the converter's reports)
+    - {name: time_mode, value: realtime}
 
 - node:
     pkg: skintrace_control

@@ -202,3 +202,18 @@ def test_field_launch_file_runs_the_limiter_over_its_own_connection(tmp_path):
     by = {s.executable: s for s in specs}
     assert 'temperature_limiter' not in by
     assert '--limiter-lease off' in ' '.join(by['field_device'].args)
+
+
+def test_field_launch_file_runs_the_controller_in_real_time(tmp_path):
+    """field.launch.yaml: the controller runs with time_mode realtime whatever the
+    parameter file says (a field circuit runs on its sample clock: in lockstep mode the
+    controller could take the commander's echo as the applied power before the
+    converter's reports came, and start from it)."""
+    import os
+    here = os.path.join(os.path.dirname(__file__), '..', 'launch')
+    cfg = tmp_path / 'c.yaml'
+    cfg.write_text('{}')
+    specs, _ = load(os.path.join(here, 'field.launch.yaml'),
+                    {'config': str(cfg), 'limiter_config': str(cfg)})
+    ctl = {s.executable: s for s in specs}['ladrc_controller']
+    assert ctl.params['time_mode'] == 'realtime'
