@@ -18,9 +18,9 @@ run), medians:
   the measurement k (sensor_msgs/Temperature, best effort); the "controller"
   answers with HeatingPower k once it holds both; the "commander" answers with
   FrequencyCommand k; the plant steps on the command stamped k (lockstep). No
-  /clock, no state topics, no diagnostics, no parameter services, no
-  computation: what four messages of the loop's types cost over the ring's
-  three. Once with skintrace's executor (SampleExecutor) and once with rclpy's
+  /clock, no state topics, no diagnostics, no computation (the skeleton below
+  without every one of its message groups): what four messages of the loop's
+  types cost over the ring's three. Once with skintrace's executor (SampleExecutor) and once with rclpy's
   SingleThreadedExecutor;
 - ``in-process``: :func:`skintrace_control.closed_loop.simulate` of the same
   scenario (2000 samples, supervised as the node is), no ROS: the computation
@@ -63,114 +63,6 @@ STEPS = 2000
 WARMUP = 100
 HEADING = '## Lockstep throughput (bench/bench_lockstep.py)'
 
-# one process of the bare ping-pong; argv: role executor steps
-PINGPONG = r'''
-import json, sys, time
-import rclpy
-from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import Temperature
-from skintrace_msgs.msg import AppliedHeating, FrequencyCommand, HeatingPower
-from skintrace_infra.executor import make_executor
-from skintrace_infra.qos import COMMAND_PUB_QOS, COMMAND_QOS, HISTORY_QOS, LATEST_QOS
-
-role, kind, steps, warmup = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
-rclpy.init()
-node = rclpy.create_node('pp_' + role)
-ex = make_executor(kind)
-ex.add_node(node)
-H_NS = 10_000_000_000
-
-def stamp_of(msg):
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-
-def set_stamp(msg, t_ns):
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
-
-state = {'k': 0, 'done': False, 't_warm': None, 'sent_wall': 0.0}
-if role == 'plant':
-    temp_pub = node.create_publisher(Temperature, 'pipe/temperature', qos_profile_sensor_data)
-    applied_pub = node.create_publisher(AppliedHeating, 'heating/applied', COMMAND_PUB_QOS)
-
-    def emit():
-        k = state['k']
-        a = AppliedHeating()
-        set_stamp(a, (k - 1) * H_NS)
-        a.step, a.power_w, a.sample_period_s = max(k - 1, 0), 1.0, 10.0
-        applied_pub.publish(a)
-        t = Temperature()
-        set_stamp(t, k * H_NS)
-        t.temperature = 20.0
-        temp_pub.publish(t)
-        state['sent_wall'] = time.monotonic()
-
-    def on_freq(msg):
-        if stamp_of(msg) != state['k'] * H_NS:
-            return
-        state['k'] += 1
-        if state['k'] == warmup:
-            state['t_warm'] = time.perf_counter()
-        if state['k'] > steps:
-            state['done'] = True
-            return
-        emit()
-    node.create_subscription(FrequencyCommand, 'heating/frequency', on_freq, COMMAND_QOS)
-    deadline = time.monotonic() + 60
-    while temp_pub.get_subscription_count() < 1 or applied_pub.get_subscription_count() < 1:
-        ex.spin_once(timeout_sec=0.01)
-        if time.monotonic() > deadline:
-            sys.exit('plant: no subscribers')
-    time.sleep(0.5)   # let the reliable pairs finish matching both ways
-    emit()
-    while not state['done']:
-        ex.spin_once(timeout_sec=0.5)
-        if not state['done'] and time.monotonic() - state['sent_wall'] > 0.5:
-            emit()   # a lost best-effort sample: send it again (as the plant node does)
-    dt = time.perf_counter() - state['t_warm']
-    print(json.dumps({'steps_per_s': (steps - warmup) / dt}), flush=True)
-elif role == 'controller':
-    power_pub = node.create_publisher(HeatingPower, 'heating/power', COMMAND_PUB_QOS)
-    have = {'temp': None, 'applied': None}
-
-    def answer():
-        # (a sample sent again gets its answer again, as the controller node does)
-        t, a = have['temp'], have['applied']
-        if t is None or a is None or a != t - H_NS:
-            return
-        p = HeatingPower()
-        set_stamp(p, t)
-        p.power_w = 1.0
-        power_pub.publish(p)
-
-    def on_temp(msg):
-        have['temp'] = stamp_of(msg)
-        answer()
-
-    def on_applied(msg):
-        new = stamp_of(msg)
-        if new != have['applied']:   # the same report sent again answers nothing
-            have['applied'] = new
-            answer()
-    node.create_subscription(Temperature, 'pipe/temperature', on_temp, qos_profile_sensor_data)
-    node.create_subscription(AppliedHeating, 'heating/applied', on_applied, HISTORY_QOS)
-else:
-    freq_pub = node.create_publisher(FrequencyCommand, 'heating/frequency', COMMAND_PUB_QOS)
-
-    def on_power(msg):
-        f = FrequencyCommand()
-        f.header = msg.header
-        f.frequency_hz = 1.0
-        freq_pub.publish(f)
-    node.create_subscription(HeatingPower, 'heating/power', on_power, LATEST_QOS)
-if role != 'plant':
-    try:
-        while True:
-            ex.spin_once(timeout_sec=0.5)
-    except BaseException:
-        pass
-'''
-
-
-
 # one process of the skeleton graph; argv: role executor steps warmup drop (the message
 # groups left out, comma-separated: SKELETON_GROUPS)
 SKELETON = r"""
@@ -207,15 +99,17 @@ def set_stamp(msg, t_ns):
 state = {'k': 0, 'done': False, 't_warm': None, 'sent_wall': 0.0, 'freq': -1,
          'enable': None if 'limiter' in drop else -1}
 if role == 'plant':
-    clock_pub = node.create_publisher(Clock, '/clock', CLOCK_QOS)
+    def pub(group, cls, topic, qos):   # a left-out group has no publisher at all
+        return None if group in drop else node.create_publisher(cls, topic, qos)
+    clock_pub = pub('clock', Clock, '/clock', CLOCK_QOS)
     temp_pub = node.create_publisher(Temperature, 'pipe/temperature', qos_profile_sensor_data)
-    state_pub = node.create_publisher(PlantState, 'pipe/state', STATE_QOS)
+    state_pub = pub('states', PlantState, 'pipe/state', STATE_QOS)
     applied_pub = node.create_publisher(AppliedHeating, 'heating/applied', COMMAND_PUB_QOS)
-    inputs_pub = node.create_publisher(LimiterInputs, 'limiter/inputs', COMMAND_PUB_QOS)
-    flow_pub = node.create_publisher(FlowMeasurement, 'pipe/flow', STATE_QOS)
+    inputs_pub = pub('limiter', LimiterInputs, 'limiter/inputs', COMMAND_PUB_QOS)
+    flow_pub = pub('flow', FlowMeasurement, 'pipe/flow', STATE_QOS)
     want = {temp_pub: 1, applied_pub: 1 if 'applied_commander' in drop else 2,
-            inputs_pub: 0 if 'limiter' in drop else 1, state_pub: 0 if 'states' in drop else 1,
-            clock_pub: 0 if 'clock' in drop else 2, flow_pub: 0 if 'flow' in drop else 1}
+            inputs_pub: 1, state_pub: 1, clock_pub: 2, flow_pub: 1}
+    want = {p: n for p, n in want.items() if p is not None}
 
     def emit():
         k = state['k']
@@ -266,7 +160,8 @@ if role == 'plant':
         state['enable'] = stamp_of(msg)
         advance()
     node.create_subscription(FrequencyCommand, 'heating/frequency', on_freq, COMMAND_QOS)
-    node.create_subscription(HeatingEnable, 'heating/enable', on_enable, COMMAND_QOS)
+    if 'limiter' not in drop:
+        node.create_subscription(HeatingEnable, 'heating/enable', on_enable, COMMAND_QOS)
     deadline = time.monotonic() + 60
     while any(pub.get_subscription_count() < n for pub, n in want.items()):
         ex.spin_once(timeout_sec=0.01)
@@ -282,7 +177,8 @@ if role == 'plant':
     print(json.dumps({'steps_per_s': (steps - warmup) / dt}), flush=True)
 elif role == 'controller':
     power_pub = node.create_publisher(HeatingPower, 'heating/power', COMMAND_PUB_QOS)
-    cstate_pub = node.create_publisher(ControllerState, '~/state', STATE_QOS)
+    if 'states' not in drop:
+        cstate_pub = node.create_publisher(ControllerState, '~/state', STATE_QOS)
     have = {'temp': None, 'applied': None}
 
     def answer():
@@ -439,10 +335,6 @@ def three_processes(domain, program, helpers, leader, args, key):
                 p.kill()
 
 
-def pingpong(domain, kind):
-    """Steps per wall second of the bare three-process loop (after WARMUP steps)."""
-    return three_processes(domain, PINGPONG, ('controller', 'commander'), 'plant',
-                           (kind, str(STEPS), str(WARMUP)), 'steps_per_s')
 
 
 #: the skeleton's message groups, each of which an ablation leaves out: what it carries
@@ -457,13 +349,20 @@ SKELETON_GROUPS = {
 }
 
 
-def skeleton(domain, drop=()):
+def skeleton(domain, drop=(), kind='sample'):
     """Steps per wall second of the skeleton graph (the graph's processes, messages and
-    QoS, no computation; after WARMUP steps), without the message groups in ``drop``."""
+    QoS, no computation; after WARMUP steps), without the message groups in ``drop``, its
+    nodes on the executor ``kind`` (:func:`skintrace_infra.executor.make_executor`)."""
     roles = ['controller', 'commander'] + (['limiter'] if 'limiter' not in drop else []) \
         + (['monitor'] if 'states' not in drop else [])
     return three_processes(domain, SKELETON, tuple(roles), 'plant',
-                           ('sample', str(STEPS), str(WARMUP), ','.join(drop)), 'steps_per_s')
+                           (kind, str(STEPS), str(WARMUP), ','.join(drop)), 'steps_per_s')
+
+
+def pingpong(domain, kind):
+    """Steps per wall second of the bare three-process loop: the skeleton without every
+    group, the loop's four messages alone (after WARMUP steps)."""
+    return skeleton(domain, tuple(SKELETON_GROUPS), kind)
 
 
 def ring(domain):
