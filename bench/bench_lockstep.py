@@ -513,7 +513,8 @@ The skeleton graph: the graph's processes (plant, controller, commander, limiter
 runner's monitor), every message `up` carries a step with its type, QoS and subscribers
 (14 deliveries a step against the ring's 3 and the ping-pong's 4), the sim-time clocks,
 the plant stepping on the command and the enable beat; no computation, no diagnostics.
-It runs at {full:.0f} steps/s (runs {runs("skeleton")}), {full / m["up"]:.2f}x `up`: {pace}. Each row leaves one group of
+It runs at {full:.0f} steps/s (runs {runs("skeleton")}), {full / m["up"]:.2f}x `up`:
+{pace}. Each row leaves one group of
 messages out; the last column is what that group costs a step (the skeleton's wall time
 per step less the ablation's; the groups overlap on 2 CPUs, so the column does not add up
 to the difference to the ping-pong, {1e3 / full - 1e3 / m["pingpong_sample"]:.2f} ms).

@@ -90,8 +90,9 @@ def heater_gap(history_w: Sequence[float], delay_samples: int, min_before: int =
         Heated intervals before the gap that must be known: those before the d + 1
         unseen ones (with fewer than ``min_before`` of those, as in a history that
         begins shortly before the restart, even inside the dead time, the unseen
-        intervals before the newest run of gap intervals count too). The newest ``max(min_before, d + 1)`` of them are the
-        power before the gap: their median, if they were steady (``spread``).
+        intervals before the newest run of gap intervals count too). The newest
+        ``max(min_before, d + 1)`` of them are the power before the gap: their median,
+        if they were steady (``spread``).
     deficit : float
         An interval is part of a gap when its power is below ``deficit`` times
         that median.

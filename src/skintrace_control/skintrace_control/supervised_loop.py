@@ -398,7 +398,6 @@ class SupervisedLoop:
         self._awaiting = None           # stamp whose applied power is outstanding
         self._buffer = deque()          # _Waiting samples
         self._order = StampOrder(TIME_BACK_SAMPLES)   # the answered samples' stamps (R13)
-        self._last_answer = None
         # the newest answers to samples (the converter applies each until the next one
         # comes): a report for an interval without an answer of its own (the loop missed
         # or was late for its sample) is judged against the answer in force
@@ -565,7 +564,6 @@ class SupervisedLoop:
                     f't = {old * 1e-9:g} s to t = {stamp_ns * 1e-9:g} s: it restarted; the '
                     'loop follows its new time', stamp_ns)
         self._last_stamp = None
-        self._last_answer = None
         self._answers.clear()
         self._awaiting = None
         self._buffer.clear()
@@ -634,7 +632,6 @@ class SupervisedLoop:
         self._absorb(verdict, stamp)
         ans = self._answer(stamp, power, mode, out, verdict, restart=restart)
         self._last_stamp = stamp
-        self._last_answer = ans
         self._answers.append(ans)
         self._awaiting = stamp
         return ans
@@ -741,6 +738,11 @@ class SupervisedLoop:
             self._awaiting = None
             return self._release()
         return []
+
+    @property
+    def _last_answer(self):
+        """The newest answer to a sample (None before any, or after a new timeline)."""
+        return self._answers[-1] if self._answers else None
 
     def _answer_in_force(self, stamp_ns):
         """The answer the converter was applying over the interval at ``stamp_ns``: the
